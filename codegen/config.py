@@ -80,7 +80,7 @@ class InnerLoop(_Section):
     """Inner-loop integrated controller, §5.2."""
 
     design_file: str = Field(
-        "placeholder", description="'placeholder' for the built-in design, or a path to a design JSON"
+        "placeholder", description="a shipped design by name (codegen/designs/NAME_inner_loop.json) or a path"
     )
     flap_limit_deg: float = Field(15.0, gt=0, le=30)
     flap_rate_limit_deg_s: float = Field(500.0, gt=0, le=5000)

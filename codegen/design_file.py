@@ -72,7 +72,10 @@ class Design:
 
 
 def resolve(name_or_path: str) -> Path:
-    return PLACEHOLDER if name_or_path == "placeholder" else Path(name_or_path)
+    """A bare name picks a shipped design (`codegen/designs/<name>_inner_loop.json`)."""
+    if "/" not in name_or_path and not name_or_path.endswith(".json"):
+        return DESIGNS / f"{name_or_path}_inner_loop.json"
+    return Path(name_or_path)
 
 
 def load_design(name_or_path: str, ts_s: float) -> Design:
