@@ -141,6 +141,9 @@ class Daq(_Section):
     acc2: DaqChannel = Field(default_factory=_acc)
     acc3: DaqChannel = Field(default_factory=_acc)
     acc4: DaqChannel = Field(default_factory=_acc)
+    can_layout: str = Field(
+        "default", description="CAN frame layout: 'default' or a layout JSON from `sewt dbc import`"
+    )
 
 
 class Pwm(_Section):
@@ -166,6 +169,8 @@ class Pwm(_Section):
                 raise ValueError(
                     f"{ch}: pulse range {self.min_ns[i]:.0f}–{self.max_ns[i]:.0f} ns does not fit "
                     f"the {period_ns:.0f} ns period at {self.frequency_hz:g} Hz"
+                    + (" (standard 1000–2000 µs servo pulses do not fit; use narrow-pulse servos)"
+                       if period_ns <= 2e6 else "")
                 )
         return self
 

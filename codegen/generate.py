@@ -1,0 +1,230 @@
+"""`sewt generate`: CasADi C for the math, Jinja2 templates for the glue, a manifest for both.
+
+Output depends only on the definitions (configuration, design file, sewt's own sources):
+no timestamps, no absolute paths, so the same inputs give a byte-identical tree.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import jinja2
+
+from sewt import __version__
+from sewt.codegen.block import Block
+from sewt.codegen.chain import Definitions
+from sewt.paths import CODEGEN, TEMPLATES
+
+MANIFEST = "manifest.json"
+CASADI_OPTIONS = {
+    "with_header": True,
+    "casadi_int": "int",
+    "casadi_real": "double",
+    "with_export": False,
+    "main": False,
+    "mex": False,
+    "avoid_stack": True,
+    "verbose": False,
+}
+
+
+@dataclass(frozen=True)
+class Generated:
+    out_dir: Path
+    manifest: dict[str, Any]
+
+    @property
+    def definition_sha256(self) -> str:
+        return str(self.manifest["definition_sha256"])
+
+
+def c_double(value: float) -> str:
+    """A C double literal that reads back to exactly `value` (17 significant digits)."""
+    text = f"{value:.17g}"
+    return text if any(ch in text for ch in ".eEn") else text + ".0"
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def generator_sha256() -> str:
+    """Hash of sewt's own generator sources and templates: a change there regenerates."""
+    h = hashlib.sha256(__version__.encode())
+    for path in sorted([*CODEGEN.rglob("*.py"), *TEMPLATES.glob("*.j2")]):
+        h.update(path.relative_to(CODEGEN.parent).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def definition_sha256(defs: Definitions) -> str:
+    """Hash of what the code computes: every block's CasADi function, signals and defaults."""
+    h = hashlib.sha256()
+    for blk in defs.all_blocks():
+        h.update(json.dumps(block_manifest(blk), sort_keys=True).encode())
+        h.update(blk.function.serialize().encode())
+    return h.hexdigest()
+
+
+def params_sha256(blk: Block) -> str:
+    """Hash of the model's parameter set (names and default bit patterns), for arming checks."""
+    text = ";".join(f"{p.name}={p.value.hex()}" for p in blk.params)
+    return _sha(text.encode())
+
+
+def block_manifest(blk: Block) -> dict[str, Any]:
+    def sig(s: Any) -> dict[str, Any]:
+        return {"name": s.name, "unit": s.unit, "doc": s.doc}
+
+    return {
+        "c_name": blk.c_name,
+        "paper": blk.paper,
+        "casadi_function": blk.function.name(),
+        "n_ops": int(blk.function.n_instructions()),
+        "inputs": [sig(s) for s in blk.inputs],
+        "outputs": [sig(s) for s in blk.outputs],
+        "states": [{**sig(s), "initial": s.initial} for s in blk.states],
+        "params": [
+            {**sig(p), "value": p.value, "lo": p.lo, "hi": p.hi} for p in blk.params
+        ],
+    }
+
+
+def _environment() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+        autoescape=False,
+    )
+
+
+def _block_context(blk: Block, defs_sha: str, ts_s: float) -> dict[str, Any]:
+    lines = [ln.rstrip() for ln in blk.doc.strip().splitlines()]
+    return {
+        "c": blk.c_name,
+        "C": blk.c_name.upper(),
+        "guard": f"{blk.c_name.upper()}_H",
+        "f": blk.function.name(),
+        "prefix": f"{blk.c_name}_casadi",
+        "title": lines[0] if lines else blk.name,
+        "doc_lines": [ln.replace("*/", "* /") for ln in lines[1:]],
+        "paper": blk.paper or "-",
+        "n_ops": int(blk.function.n_instructions()),
+        "definition_sha256": defs_sha,
+        "ts_s": c_double(ts_s),
+        "inputs": blk.inputs,
+        "outputs": blk.outputs,
+        "states": [
+            {"name": s.name, "unit": s.unit, "doc": s.doc, "initial_c": c_double(s.initial)}
+            for s in blk.states
+        ],
+        "params": [
+            {
+                "name": p.name,
+                "unit": p.unit,
+                "value_c": c_double(p.value),
+                "lo_c": c_double(p.lo),
+                "hi_c": c_double(p.hi),
+            }
+            for p in blk.params
+        ],
+    }
+
+
+def _casadi_sources(blk: Block, out_dir: Path) -> list[str]:
+    stem = f"{blk.c_name}_casadi"
+    cg = ca.CodeGenerator(f"{stem}.c", CASADI_OPTIONS)
+    cg.add(blk.function)
+    cg.generate(str(out_dir) + "/")
+    return [f"{stem}.c", f"{stem}.h"]
+
+
+def generate(defs: Definitions, out_dir: Path) -> Generated:
+    """Write the whole tree into `out_dir` (replaced), return the manifest."""
+    if out_dir.exists():
+        shutil.rmtree(out_dir)
+    out_dir.mkdir(parents=True)
+    env = _environment()
+    defs_sha = definition_sha256(defs)
+    ts_s = defs.config.timing.ts_s
+    common = {"version": __version__}
+    files: dict[str, str] = {}
+
+    def render(template: str, target: str, **ctx: Any) -> None:
+        text = env.get_template(template).render(template=template, **common, **ctx)
+        (out_dir / target).write_text(text, encoding="utf-8")
+        files[target] = f"template {template}"
+
+    render(
+        "types.h.j2",
+        "sewt_types.h",
+        real_size=8,
+        ts_s=c_double(ts_s),
+        definition_sha256=defs_sha,
+        params_sha256=params_sha256(defs.model),
+    )
+    contexts = []
+    for blk in defs.all_blocks():
+        for name in _casadi_sources(blk, out_dir):
+            files[name] = f"CasADi {ca.__version__} CodeGenerator"
+        ctx = _block_context(blk, defs_sha, ts_s)
+        contexts.append(ctx)
+        render("block.h.j2", f"{blk.c_name}.h", **ctx)
+        render("block.c.j2", f"{blk.c_name}.c", **ctx)
+    render("verify.c.j2", "sewt_verify.c", blocks=contexts)
+    render("ffi.h.j2", "sewt_ffi.h", blocks=contexts)
+    # interface code (CAN decoders, PWM tables) — issue 4 adds its renderer here.
+
+    manifest = _manifest(defs, defs_sha, out_dir, files)
+    (out_dir / MANIFEST).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    return Generated(out_dir, manifest)
+
+
+def _manifest(
+    defs: Definitions, defs_sha: str, out_dir: Path, files: dict[str, str]
+) -> dict[str, Any]:
+    from sewt.codegen.build import PINNED_CFLAGS, default_cc
+
+    d = defs.design
+    return {
+        "format": "sewt-manifest/1",
+        "sewt_version": __version__,
+        "casadi_version": ca.__version__,
+        "definition_sha256": defs_sha,
+        "generator_sha256": generator_sha256(),
+        "params_sha256": params_sha256(defs.model),
+        "ts_s": defs.config.timing.ts_s,
+        "config": defs.config.model_dump(mode="json"),
+        "design": {
+            "name": d.name,
+            "placeholder": d.placeholder,
+            "order": d.order,
+            "sha256": d.sha256,
+            "metadata": d.metadata,
+        },
+        "compiler": {"cc": default_cc(), "cflags": PINNED_CFLAGS},
+        "blocks": {blk.name: block_manifest(blk) for blk in defs.all_blocks()},
+        "files": {
+            name: {"sha256": _sha((out_dir / name).read_bytes()), "from": origin}
+            for name, origin in sorted(files.items())
+        },
+    }
+
+
+def read_manifest(out_dir: Path) -> dict[str, Any] | None:
+    path = out_dir / MANIFEST
+    if not path.is_file():
+        return None
+    try:
+        return dict(json.loads(path.read_text()))
+    except json.JSONDecodeError:
+        return None

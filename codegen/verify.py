@@ -1,0 +1,195 @@
+"""`sewt verify`: the generated C computes exactly what the CasADi definitions compute.
+
+For the chained model and every block alone, the same input profile runs through the
+shared library (cffi) and through CasADi's own evaluation of the same Function, and every
+output and state of every step is compared by IEEE-754 bit pattern. No tolerance.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from sewt.codegen.block import Block
+from sewt.codegen.chain import Definitions
+from sewt.codegen.library import BlockInstance, ModelLibrary
+from sewt.codegen.profiles import (
+    Profile,
+    perturbed_params,
+    random_block_profile,
+    random_model_profile,
+    scenario_profile,
+)
+
+CHUNK = 10_000  # steps per CasADi mapaccum call: bounded memory, same arithmetic
+
+
+@dataclass(frozen=True)
+class Mismatch:
+    block: str
+    profile: str
+    step: int
+    signal: str
+    c_value: float
+    casadi_value: float
+    count: int  # differing values in this profile
+
+    def describe(self) -> str:
+        return (
+            f"block {self.block}, {self.profile}, step {self.step}, signal {self.signal}: "
+            f"C {_hex(self.c_value)} vs CasADi {_hex(self.casadi_value)}"
+        )
+
+
+@dataclass
+class Report:
+    blocks: int = 0
+    model_steps: int = 0
+    signals: int = 0
+    per_block: dict[str, int] = field(default_factory=dict)
+    mismatch: Mismatch | None = None
+
+    def line(self) -> str:
+        head = f"{self.blocks} blocks, {self.model_steps} steps, {self.signals} signals"
+        if self.mismatch is None:
+            return f"bit-exact: {head}, 0 mismatches"
+        m = self.mismatch
+        return f"NOT bit-exact: {head}, {m.count} mismatches; first in {m.describe()}"
+
+
+def _hex(value: float) -> str:
+    bits = np.array([value], dtype=np.float64).view(np.uint64)[0]
+    return f"0x{int(bits):016x} ({float(value)!r})"
+
+
+def casadi_run(
+    block: Block, x0: np.ndarray, u: np.ndarray, p: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """CasADi's own evaluation of the block over a profile: outputs and state after each step."""
+    ys, xs = [], []
+    x = x0
+    for start in range(0, u.shape[0], CHUNK):
+        part = u[start : start + CHUNK]
+        n = part.shape[0]
+        acc = block.function.mapaccum(n)
+        x_traj, y_traj = acc(x, part.T, np.repeat(p.reshape(-1, 1), n, axis=1))
+        x_arr = np.asarray(ca.DM(x_traj)).reshape(len(block.states), n).T
+        ys.append(np.asarray(ca.DM(y_traj)).reshape(len(block.outputs), n).T)
+        xs.append(x_arr)
+        if len(block.states):
+            x = x_arr[-1]
+    return np.vstack(ys), np.vstack(xs)
+
+
+def first_mismatch(c: np.ndarray, ref: np.ndarray) -> tuple[int, int, int] | None:
+    """(step, column, count) of the first differing bit pattern, or None."""
+    diff = c.view(np.uint64) != ref.view(np.uint64)
+    if not diff.any():
+        return None
+    step, col = np.argwhere(diff)[0]
+    return int(step), int(col), int(diff.sum())
+
+
+def check_profile(
+    inst: BlockInstance, profile: Profile, x0: np.ndarray, p: np.ndarray
+) -> Mismatch | None:
+    block = inst.block
+    inst.reset()
+    inst.set_state(x0)
+    inst.set_params(p)
+    y_c, x_c = inst.run_with_states(profile.inputs)
+    y_ref, x_ref = casadi_run(block, x0, profile.inputs, p)
+    names = [*inst.outputs, *(f"state {s}" for s in inst.states)]
+    got = np.hstack([y_c, x_c])
+    want = np.hstack([y_ref, x_ref])
+    hit = first_mismatch(got, want)
+    if hit is None:
+        return None
+    step, col, count = hit
+    return Mismatch(
+        block.name, profile.name, step, names[col], got[step, col], want[step, col], count
+    )
+
+
+def chain_signals(defs: Definitions, profile: Profile) -> dict[str, np.ndarray]:
+    """Every named signal of the chain over a profile, from CasADi's evaluation."""
+    model = defs.model
+    y, _ = casadi_run(model, np.array(model.initial_state()), profile.inputs,
+                      np.array(model.param_values()))
+    columns = {s.name: profile.inputs[:, i] for i, s in enumerate(model.inputs)}
+    columns.update({s.name: y[:, i] for i, s in enumerate(model.outputs)})
+    columns["mz_ac_nm"] = np.zeros(profile.inputs.shape[0])
+    return columns
+
+
+def _block_inputs(block: Block, name: str, columns: dict[str, np.ndarray]) -> Profile:
+    """The inputs a block sees inside the chain."""
+    return Profile(name, np.column_stack([columns[s.name] for s in block.inputs]))
+
+
+def verify(
+    lib: ModelLibrary,
+    steps: int = 100_000,
+    seed: int = 1,
+    progress: Callable[[str], None] = lambda _msg: None,
+) -> Report:
+    defs = lib.defs
+    rng = np.random.default_rng(seed)
+    report = Report()
+    scenarios = [scenario_profile(defs, s) for s in (1, 2, 3)]
+    for block, runs in _plan(defs, scenarios, steps, rng):
+        inst = lib.instance("model" if block is defs.model else block.name)
+        report.blocks += 1
+        report.signals += len(block.outputs) + len(block.states)
+        n_steps = 0
+        for profile, x0, p in runs:
+            progress(f"{block.name}: {profile.name}, {profile.inputs.shape[0]} steps")
+            bad = check_profile(inst, profile, x0, p)
+            n_steps += profile.inputs.shape[0]
+            if bad is not None:
+                report.mismatch = bad
+                report.per_block[block.name] = n_steps
+                if block is defs.model:
+                    report.model_steps = n_steps
+                return report
+        report.per_block[block.name] = n_steps
+        if block is defs.model:
+            report.model_steps = n_steps
+    return report
+
+
+Run = tuple[Profile, np.ndarray, np.ndarray]
+
+
+def _plan(
+    defs: Definitions, scenarios: list[Profile], steps: int, rng: np.random.Generator
+) -> Iterator[tuple[Block, list[Run]]]:
+    """What to run: model over the scenarios and `steps` random steps (half of them with
+    perturbed parameters); each block alone over its in-chain scenario inputs and random
+    inputs from a random state."""
+    model = defs.model
+    x0, p0 = np.array(model.initial_state()), np.array(model.param_values())
+    half = steps // 2
+    runs: list[Run] = [(s, x0, p0) for s in scenarios]
+    runs.append((random_model_profile(defs, half, rng), x0, p0))
+    runs.append(
+        (random_model_profile(defs, steps - half, rng), x0, perturbed_params(model, rng))
+    )
+    yield model, runs
+    per_block = max(1000, min(steps, 20_000))
+    in_chain = [(s.name, chain_signals(defs, s)) for s in scenarios]
+    for block in defs.blocks.values():
+        bx0 = np.array(block.initial_state())
+        bp0 = np.array(block.param_values())
+        b_runs: list[Run] = [
+            (_block_inputs(block, name, cols), bx0, bp0) for name, cols in in_chain
+        ]
+        x_rand = rng.normal(0, 0.5, len(block.states))
+        b_runs.append((random_block_profile(block, per_block, rng), x_rand, bp0))
+        b_runs.append(
+            (random_block_profile(block, per_block, rng), x_rand, perturbed_params(block, rng))
+        )
+        yield block, b_runs

@@ -1,0 +1,28 @@
+"""sewt build [--config FILE] [--build-dir DIR]"""
+
+from __future__ import annotations
+
+import argparse
+
+from sewt.codegen.pipeline import ensure_built
+from sewt.host.commands._common import add_build_dir, add_config, config_of, layout_of
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "build", help="compile the generated C (generating first if needed)",
+        description="Compile with pinned flags (C99 -O2 -ffp-contract=off, no fast-math, "
+        "-Wall -Wextra -Werror) into DIR/lib/libsewt.so. The compiler is $CC (default cc).",
+    )
+    add_config(p)
+    add_build_dir(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    layout = layout_of(args)
+    pipe = ensure_built(config_of(args), layout)
+    info = pipe.built.info
+    state = "built" if pipe.rebuilt else "up to date"
+    print(f"{state}: {pipe.built.library} ({info['cc_version']}; {' '.join(info['cflags'])})")
+    return 0

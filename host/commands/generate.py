@@ -1,0 +1,30 @@
+"""sewt generate [--config FILE] [--out DIR]"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from sewt.codegen.chain import build_definitions
+from sewt.codegen.generate import generate
+from sewt.host.commands._common import add_config, config_of
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("generate", help="generate C for every block and the chained model",
+                       description="Generate CasADi C, glue from templates, and manifest.json.")
+    add_config(p)
+    p.add_argument("--out", metavar="DIR", type=Path, default=Path("build/gen"),
+                   help="output directory, replaced (default build/gen)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    defs = build_definitions(config_of(args))
+    gen = generate(defs, args.out)
+    files = gen.manifest["files"]
+    print(f"generated {len(files)} files in {args.out} "
+          f"(definition {gen.definition_sha256[:12]}, design {defs.design.name})")
+    if defs.design.placeholder:
+        print("note: inner loop uses the PLACEHOLDER design (not synthesised)")
+    return 0
