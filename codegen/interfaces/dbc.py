@@ -20,7 +20,6 @@ from typing import Any
 import cantools
 from cantools.database import Database, Message, Signal
 from cantools.database.conversion import BaseConversion
-
 from sewt.codegen.interfaces.can_daq import (
     CHANNEL_NAMES,
     LAYOUT_FORMAT,
@@ -30,6 +29,7 @@ from sewt.codegen.interfaces.can_daq import (
     SignalLayout,
     layout_to_dict,
 )
+
 from sewt.errors import UserError
 
 _RATE = re.compile(r"rate_hz=([0-9.eE+-]+)")
@@ -74,7 +74,8 @@ def import_dbc(
     mapping = dict(mapping or {})
     for ch in mapping:
         if ch not in CHANNEL_NAMES:
-            raise UserError(f"--map {ch}=...: unknown DAQ channel (known: {', '.join(CHANNEL_NAMES)})")
+            known = ", ".join(CHANNEL_NAMES)
+            raise UserError(f"--map {ch}=...: unknown DAQ channel (known: {known})")
     found: dict[str, tuple[Message, Signal]] = {}
     for msg in db.messages:
         for sig in msg.signals:
@@ -82,8 +83,9 @@ def import_dbc(
             if ch is None:
                 continue
             if ch in found:
-                raise UserError(f"{path}: DAQ channel {ch} matches both "
-                                f"{found[ch][0].name}.{found[ch][1].name} and {msg.name}.{sig.name}")
+                first = f"{found[ch][0].name}.{found[ch][1].name}"
+                raise UserError(f"{path}: DAQ channel {ch} matches both {first} "
+                                f"and {msg.name}.{sig.name}")
             found[ch] = (msg, sig)
     missing = [ch for ch in CHANNEL_NAMES if ch not in found]
     if missing:

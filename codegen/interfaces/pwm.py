@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from sewt.codegen.config import DEG, Config
+
 from sewt.errors import UserError
 
 STANDARD_SERVO_NS = (1_000_000, 2_000_000)
@@ -74,5 +75,7 @@ def validate_pwm(channels: list[PwmChannel]) -> None:
             raise UserError(f"PWM {c.name}: gain_ns_per_rad must be positive")
         key = (c.chip, c.channel)
         if key in seen:
-            raise UserError(f"PWM {c.name}: pwmchip{c.chip}/pwm{c.channel} also used by {seen[key]}")
+            raise UserError(
+                f"PWM {c.name}: pwmchip{c.chip}/pwm{c.channel} also used by {seen[key]}"
+            )
         seen[key] = c.name
