@@ -183,6 +183,10 @@ def generate(defs: Definitions, out_dir: Path) -> Generated:
     render("verify.c.j2", "sewt_verify.c", blocks=contexts)
     render("ffi.h.j2", "sewt_ffi.h", blocks=contexts)
     # interface code (CAN decoders, PWM tables) — issue 4 adds its renderer here.
+    from sewt.codegen.interfaces import render_interfaces
+
+    for path in render_interfaces(defs, defs.config, out_dir):
+        files[path.name] = "sewt.codegen.interfaces (templates can_/pwm_/target_*.j2)"
 
     manifest = _manifest(defs, defs_sha, out_dir, files)
     (out_dir / MANIFEST).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
