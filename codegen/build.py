@@ -99,7 +99,10 @@ def build_library(
     obj_dir.mkdir(parents=True, exist_ok=True)
     objects = [obj_dir / (s.stem + ".o") for s in sources]
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
-        list(pool.map(lambda so: _compile(cc, so[0], so[1], extra), zip(sources, objects)))
+        pairs = zip(sources, objects, strict=True)
+        jobs = [pool.submit(_compile, cc, s, o, extra) for s, o in pairs]
+        for job in jobs:
+            job.result()
     library = out_dir / LIBRARY
     link = [cc, "-shared", "-o", str(library), *map(str, objects), "-lm"]
     res = subprocess.run(link, capture_output=True, text=True, check=False)

@@ -36,7 +36,7 @@ class Pilot(_Section):
     bank_limit_deg: float = Field(60.0, gt=0, lt=90, description="hard bank-angle limit ±")
     stick_rate_limit_deg_s: float = Field(15.0, gt=0, le=90, description="stick rate limit ±")
     blend_band_deg: float = Field(
-        2.0, gt=0, le=10, description="width of the smooth RCAH→attitude blend beyond the RCAH range"
+        2.0, gt=0, le=10, description="width of the smooth RCAH→attitude blend past the RCAH range"
     )
 
     @model_validator(mode="after")
@@ -80,7 +80,8 @@ class InnerLoop(_Section):
     """Inner-loop integrated controller, §5.2."""
 
     design_file: str = Field(
-        "placeholder", description="a shipped design by name (codegen/designs/NAME_inner_loop.json) or a path"
+        "placeholder",
+        description="a shipped design by name (codegen/designs/NAME_inner_loop.json) or a path",
     )
     flap_limit_deg: float = Field(15.0, gt=0, le=30)
     flap_rate_limit_deg_s: float = Field(500.0, gt=0, le=5000)
@@ -125,7 +126,9 @@ class DaqChannel(_Section):
         if self.scale == 0:
             raise ValueError("scale must be non-zero")
         if self.raw_min >= self.raw_max:
-            raise ValueError(f"raw_min must be below raw_max (got {self.raw_min} >= {self.raw_max})")
+            raise ValueError(
+                f"raw_min must be below raw_max (got {self.raw_min} >= {self.raw_max})"
+            )
         return self
 
 

@@ -126,7 +126,8 @@ def _validate(path: Path, doc: Any, ts_s: float, sha: str) -> Design:
         elif m.shape != shape:
             raise fail(f"'{key}' has shape {m.shape}, expected {shape} for order {n}")
     if n and np.max(np.abs(np.linalg.eigvals(mats["a"]))) >= 1.0:
-        raise fail("the controller is not stable: an eigenvalue of 'a' lies on or outside the unit circle")
+        raise fail("the controller is not stable: an eigenvalue of 'a' is on or outside the unit "
+                   "circle")
     return Design(
         name=str(doc.get("name", path.stem)),
         placeholder=bool(doc.get("placeholder", False)),

@@ -102,7 +102,7 @@ def check_profile(
     inst.set_params(p)
     y_c, x_c = inst.run_with_states(profile.inputs)
     y_ref, x_ref = casadi_run(block, x0, profile.inputs, p)
-    names = [*inst.outputs, *(f"state {s}" for s in inst.states)]
+    names = [*inst.outputs, *(f"x.{s}" for s in inst.states)]  # x.: a state
     got = np.hstack([y_c, x_c])
     want = np.hstack([y_ref, x_ref])
     hit = first_mismatch(got, want)
@@ -125,6 +125,20 @@ def chain_signals(defs: Definitions, profile: Profile) -> dict[str, np.ndarray]:
     return columns
 
 
+def check_defaults(inst: BlockInstance) -> Mismatch | None:
+    """The C defaults (parameter values, initial state) are the definitions' own bits."""
+    inst.reset()
+    block = inst.block
+    got = np.concatenate([inst.get_params(), inst.get_state()]).reshape(1, -1)
+    want = np.array([*block.param_values(), *block.initial_state()]).reshape(1, -1)
+    names = [*(f"p.{n}" for n in inst.params), *(f"x0.{n}" for n in inst.states)]
+    hit = first_mismatch(got, want)
+    if hit is None:
+        return None
+    _, col, count = hit
+    return Mismatch(block.name, "defaults", 0, names[col], got[0, col], want[0, col], count)
+
+
 def _block_inputs(block: Block, name: str, columns: dict[str, np.ndarray]) -> Profile:
     """The inputs a block sees inside the chain."""
     return Profile(name, np.column_stack([columns[s.name] for s in block.inputs]))
@@ -145,6 +159,10 @@ def verify(
         report.blocks += 1
         report.signals += len(block.outputs) + len(block.states)
         n_steps = 0
+        bad_default = check_defaults(inst)
+        if bad_default is not None:
+            report.mismatch = bad_default
+            return report
         for profile, x0, p in runs:
             progress(f"{block.name}: {profile.name}, {profile.inputs.shape[0]} steps")
             bad = check_profile(inst, profile, x0, p)

@@ -49,4 +49,5 @@ def build(cfg: Config) -> Block:
     z_next = clamp(x["integrator_rad_s2"] + increment, -z_lim, z_lim)
     pdot_cmd = u["phi_ddot_ref_rad_s2"] + z_next
     f = make_function("error_controller", x, u, p, [z_next, e_rate], [pdot_cmd, z_next])
-    return Block("error_controller", __doc__ or "", INPUTS, OUTPUTS, STATES, params, f, "§5.1 Fig. 9")
+    doc = __doc__ or ""
+    return Block("error_controller", doc, INPUTS, OUTPUTS, STATES, params, f, "§5.1 Fig. 9")

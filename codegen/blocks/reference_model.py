@@ -41,4 +41,5 @@ def build(cfg: Config) -> Block:
     rate_next = rate + ts * accel
     angle_next = angle + ts * rate_next
     f = make_function("reference_model", x, u, p, [angle_next, rate_next], [angle, rate, accel])
-    return Block("reference_model", __doc__ or "", INPUTS, OUTPUTS, STATES, params, f, "§5.1 Fig. 8")
+    doc = __doc__ or ""
+    return Block("reference_model", doc, INPUTS, OUTPUTS, STATES, params, f, "§5.1 Fig. 8")

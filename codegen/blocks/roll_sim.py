@@ -3,8 +3,8 @@
     ṗ = (J_zz · M_x + J_zx · M_z) / (J_xx J_zz − J_zx²),   M_x = M_x,AC + L_p · p + M_other
     Φ̇ = p
 
-M_x,AC (both wings) comes from the tunnel (via the simulation interface); roll damping L_p and the other
-components' moment are estimates of what the clamped wing cannot show. Integrated with
+M_x,AC (both wings) comes from the tunnel via the simulation interface; roll damping L_p
+and the other components' moment are estimates of what the clamped wing cannot show. Integrated with
 semi-implicit Euler at Ts: p_k+1 = p_k + Ts ṗ_k, then Φ_k+1 = Φ_k + Ts p_k+1. The outputs are
 the state at the start of the step (what the controller sees) and ṗ_k.
 """
