@@ -1,0 +1,48 @@
+#include "params_hash.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "sha256.h"
+
+void params_hash_python_hex(double v, char *buf, size_t size)
+{
+    if (v != v) {
+        snprintf(buf, size, "nan");
+        return;
+    }
+    uint64_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    const char *sign = (bits >> 63) ? "-" : "";
+    const int biased = (int)((bits >> 52) & 0x7FFu);
+    const unsigned long long mantissa = (unsigned long long)(bits & 0xFFFFFFFFFFFFFull);
+    if (biased == 0x7FF) {
+        snprintf(buf, size, "%sinf", sign);
+    } else if (biased == 0 && mantissa == 0u) {
+        snprintf(buf, size, "%s0x0.0p+0", sign);
+    } else if (biased == 0) {
+        snprintf(buf, size, "%s0x0.%013llxp-1022", sign, mantissa);
+    } else {
+        const int e = biased - 1023;
+        snprintf(buf, size, "%s0x1.%013llxp%c%d", sign, mantissa, e < 0 ? '-' : '+', e < 0 ? -e : e);
+    }
+}
+
+void params_hash_compute(const char *const *names, const double *values, size_t n, char hex[65])
+{
+    sha256_t s;
+    sha256_initialize(&s);
+    for (size_t i = 0u; i < n; ++i) {
+        char text[40];
+        params_hash_python_hex(values[i], text, sizeof text);
+        if (i > 0u) {
+            sha256_update(&s, ";", 1u);
+        }
+        sha256_update(&s, names[i], strlen(names[i]));
+        sha256_update(&s, "=", 1u);
+        sha256_update(&s, text, strlen(text));
+    }
+    sha256_finish_hex(&s, hex);
+}

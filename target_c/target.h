@@ -1,0 +1,90 @@
+/* sewt-target: the 1 kHz step around the generated model, with its I/O and supervisor.
+ * One static instance; nothing is allocated after sewt_target_initialize. */
+#ifndef SEWT_TARGET_H
+#define SEWT_TARGET_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "can_hal.h"
+#include "cmd_port.h"
+#include "flap_limits.h"
+#include "pwm_hal.h"
+#include "rt_loop.h"
+#include "rt_stats.h"
+#include "sewt_can_daq.h"
+#include "sewt_model.h"
+#include "sewt_pwm_map.h"
+#include "supervisor.h"
+
+typedef struct {
+    const char *can_spec;
+    const char *pwm_spec;
+    const char *cmd_endpoint;
+    const char *params_sha256; /* expected; default the manifest's, built in */
+    long pwm_chip; /* -1: the table's */
+    bool lockstep;
+    bool realtime;
+    int priority;
+    uint32_t overrun_limit;
+    double duration_s; /* free run: 0 = until quit */
+    uint64_t max_steps; /* 0 = unlimited */
+    bool allow_inject;
+    bool verbose;
+} target_options_t;
+
+typedef struct {
+    target_options_t opt;
+    sewt_model_t model;
+    sewt_pwm_map_t pwm_map;
+    sewt_can_daq_rx_t daq;
+    can_hal_t can;
+    pwm_hal_t pwm;
+    cmd_port_t cmd;
+    supervisor_t sup;
+    flap_limits_t limits;
+    rt_schedule_t sched;
+    rt_series_t tet;
+    rt_series_t wake_latency;
+    rt_series_t period_error;
+    int64_t last_start_ns;
+    /* operator inputs, as last commanded */
+    double stick_rad_s;
+    double ctrl;
+    double gla;
+    bool arm_request;
+    bool disarm_request;
+    bool ack_request;
+    /* results of the last step */
+    uint64_t step;
+    sewt_model_out_t out;
+    double flap_rad[FLAP_LIMITS_N]; /* after the limits: what pwm_map got */
+    uint32_t pulse_ns[PWM_HAL_N_CHANNELS];
+    uint32_t neutral_ns[PWM_HAL_N_CHANNELS];
+    bool pwm_ok;
+    bool params_match;
+    char params_hash[65];
+    /* fault injection (only with --allow-inject) */
+    int64_t slow_step_ns;
+    uint64_t slow_steps_left;
+    uint64_t ticks_ignored;
+    bool quit;
+    bool realtime_ok;
+    char realtime_note[160];
+} sewt_target_t;
+
+int sewt_target_initialize(sewt_target_t *t, const target_options_t *opt, char *err,
+                           size_t err_size);
+/* Take in the CAN frames pending now (they count towards the next step's mean). */
+void sewt_target_receive(sewt_target_t *t);
+/* One control step: DAQ in, supervisor, model, limits, pulse widths, PWM out. */
+void sewt_target_step(sewt_target_t *t);
+/* Apply one operator command; replies for status/tick/quit are the caller's. */
+void sewt_target_command(sewt_target_t *t, const cmd_t *cmd);
+/* One key=value line describing the target now. */
+void sewt_target_status(const sewt_target_t *t, char *buf, size_t size);
+/* Flaps to neutral, HALs closed. */
+void sewt_target_terminate(sewt_target_t *t);
+void sewt_target_print_stats(const sewt_target_t *t, FILE *out);
+
+#endif /* SEWT_TARGET_H */
