@@ -83,7 +83,8 @@ def build_target(gen_dir: Path, out_dir: Path, cc: str) -> Path:
     obj_dir.mkdir(parents=True, exist_ok=True)
     objects = [obj_dir / f"{s.parent.name}_{s.stem}.o" for s in sources]
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
-        list(pool.map(lambda so: _compile(cc, so[0], so[1], gen_dir), zip(sources, objects)))
+        pairs = zip(sources, objects, strict=True)
+        list(pool.map(lambda so: _compile(cc, so[0], so[1], gen_dir), pairs))
     link = [cc, "-o", str(exe), *map(str, objects), "-lm"]
     res = subprocess.run(link, capture_output=True, text=True, check=False)
     if res.returncode != 0:
