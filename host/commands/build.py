@@ -25,4 +25,13 @@ def run(args: argparse.Namespace) -> int:
     info = pipe.built.info
     state = "built" if pipe.rebuilt else "up to date"
     print(f"{state}: {pipe.built.library} ({info['cc_version']}; {' '.join(info['cflags'])})")
+    from sewt.codegen.build_target import build_target
+    from sewt.codegen.interfaces import build_interfaces, bus_load
+
+    idefs = build_interfaces(pipe.defs.config)
+    for warning in idefs.warnings:
+        print(f"warning: {warning}")
+    target = build_target(layout.gen, layout.root, info["cc"])
+    print(f"built: {target} (CAN bus load {100 * bus_load(idefs.can):.0f} % at "
+          f"{idefs.can.bitrate} bit/s)")
     return 0
