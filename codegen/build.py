@@ -123,6 +123,40 @@ def build_library(
     return Built(library, info)
 
 
+RUNNER = "sewt-verify-runner"
+
+
+def runner_sources(gen_dir: Path, manifest: dict[str, Any]) -> list[Path]:
+    """Just the blocks and the runner: nothing OS-specific, so any C99 cross compiler works."""
+    names = [f"{b['c_name']}{suffix}" for b in manifest["blocks"].values()
+             for suffix in (".c", "_casadi.c")]
+    return [gen_dir / n for n in [*names, "sewt_verify.c", "runner/sewt_verify_runner.c"]]
+
+
+def build_runner(
+    gen_dir: Path, out_dir: Path, cc: str, extra_cflags: list[str] | None = None
+) -> Path:
+    """A static verification executable, for targets that run under an emulator (qemu-user)."""
+    manifest = json.loads((gen_dir / "manifest.json").read_text())
+    out_dir.mkdir(parents=True, exist_ok=True)
+    compiler_version(cc)
+    exe = out_dir / RUNNER
+    objects = []
+    for src in runner_sources(gen_dir, manifest):
+        obj = out_dir / (src.stem + ".o")
+        cmd = [cc, *_flags_for(src), *(extra_cflags or []), f"-I{gen_dir}", "-c", str(src),
+               "-o", str(obj)]
+        res = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        if res.returncode != 0:
+            raise UserError(f"{src}: compilation with {cc} failed: {res.stderr.strip()}")
+        objects.append(str(obj))
+    res = subprocess.run([cc, "-static", "-o", str(exe), *objects, "-lm"],
+                         capture_output=True, text=True, check=False)
+    if res.returncode != 0:
+        raise UserError(f"linking {exe} with {cc} failed: {res.stderr.strip()}")
+    return exe
+
+
 def read_build(out_dir: Path) -> Built | None:
     path = out_dir / BUILD_INFO
     if not path.is_file():

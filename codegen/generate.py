@@ -22,6 +22,7 @@ from sewt.codegen.chain import Definitions
 from sewt.paths import CODEGEN, TEMPLATES
 
 MANIFEST = "manifest.json"
+RUNNER_SOURCE = "runner/sewt_verify_runner.c"  # a main(): kept out of the library's *.c
 CASADI_OPTIONS = {
     "with_header": True,
     "casadi_int": "int",
@@ -180,8 +181,12 @@ def generate(defs: Definitions, out_dir: Path) -> Generated:
         contexts.append(ctx)
         render("block.h.j2", f"{blk.c_name}.h", **ctx)
         render("block.c.j2", f"{blk.c_name}.c", **ctx)
+    render("verify.h.j2", "sewt_verify.h", blocks=contexts)
     render("verify.c.j2", "sewt_verify.c", blocks=contexts)
     render("ffi.h.j2", "sewt_ffi.h", blocks=contexts)
+    (out_dir / "runner").mkdir()
+    most = max(len(b.params) + len(b.states) for b in defs.all_blocks())
+    render("verify_runner.c.j2", RUNNER_SOURCE, blocks=contexts, max_params_states=max(most, 1))
     # interface code (CAN decoders, PWM tables) — issue 4 adds its renderer here.
     from sewt.codegen.interfaces import render_interfaces
 

@@ -23,6 +23,7 @@ from sewt.codegen.profiles import (
     random_model_profile,
     scenario_profile,
 )
+from sewt.codegen.runner import RunnerInstance, RunnerLibrary
 
 CHUNK = 10_000  # steps per CasADi mapaccum call: bounded memory, same arithmetic
 
@@ -94,7 +95,7 @@ def first_mismatch(c: np.ndarray, ref: np.ndarray) -> tuple[int, int, int] | Non
 
 
 def check_profile(
-    inst: BlockInstance, profile: Profile, x0: np.ndarray, p: np.ndarray
+    inst: BlockInstance | RunnerInstance, profile: Profile, x0: np.ndarray, p: np.ndarray
 ) -> Mismatch | None:
     block = inst.block
     inst.reset()
@@ -125,7 +126,7 @@ def chain_signals(defs: Definitions, profile: Profile) -> dict[str, np.ndarray]:
     return columns
 
 
-def check_defaults(inst: BlockInstance) -> Mismatch | None:
+def check_defaults(inst: BlockInstance | RunnerInstance) -> Mismatch | None:
     """The C defaults (parameter values, initial state) are the definitions' own bits."""
     inst.reset()
     block = inst.block
@@ -145,7 +146,7 @@ def _block_inputs(block: Block, name: str, columns: dict[str, np.ndarray]) -> Pr
 
 
 def verify(
-    lib: ModelLibrary,
+    lib: ModelLibrary | RunnerLibrary,
     steps: int = 100_000,
     seed: int = 1,
     progress: Callable[[str], None] = lambda _msg: None,

@@ -1,0 +1,54 @@
+"""Cross-target proof: the stand-alone runner, natively and for aarch64 under qemu-user."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from sewt.codegen.build import build_runner
+from sewt.codegen.runner import RunnerLibrary
+from sewt.codegen.verify import verify
+
+AARCH64_CC, QEMU = "aarch64-linux-gnu-gcc", "qemu-aarch64"
+needs_aarch64 = pytest.mark.skipif(
+    shutil.which(AARCH64_CC) is None or shutil.which(QEMU) is None,
+    reason="needs Debian gcc-aarch64-linux-gnu and qemu-user (.ci/run installs them)",
+)
+
+
+def test_native_runner_is_bit_exact(default_lib, default_layout, tmp_path) -> None:
+    exe = build_runner(default_layout.gen, tmp_path, "cc")
+    report = verify(RunnerLibrary(exe, default_lib.defs), steps=1000, seed=5)
+    assert report.mismatch is None, report.line()
+
+
+@needs_aarch64
+def test_aarch64_under_qemu_is_bit_exact_and_contraction_is_caught(
+    default_lib, default_layout, tmp_path
+) -> None:
+    exe = build_runner(default_layout.gen, tmp_path / "pinned", AARCH64_CC)
+    assert open(exe, "rb").read(20)[18] == 183  # ELF e_machine EM_AARCH64
+    report = verify(RunnerLibrary(exe, default_lib.defs, [QEMU]), steps=2000, seed=2)
+    assert report.mismatch is None, report.line()
+    # What aarch64 GCC does without the pinned flag: contract into FMA. Must be caught.
+    fused = build_runner(default_layout.gen, tmp_path / "fused", AARCH64_CC,
+                         ["-ffp-contract=fast"])
+    report = verify(RunnerLibrary(fused, default_lib.defs, [QEMU]), steps=2000, seed=2)
+    assert report.mismatch is not None
+    assert report.line().startswith("NOT bit-exact:")
+
+
+@needs_aarch64
+def test_cli_cross_verify_prints_the_contract_line(default_layout) -> None:
+    res = subprocess.run(
+        [sys.executable, "-m", "sewt.host.cli", "verify", "--cc", AARCH64_CC, "--runner", QEMU,
+         "--steps", "1000", "--quiet", "--build-dir", str(default_layout.root)],
+        capture_output=True, text=True, check=False,
+    )
+    assert res.returncode == 0, res.stderr
+    assert re.fullmatch(r"bit-exact: 10 blocks, \d+ steps, \d+ signals, 0 mismatches\n",
+                        res.stdout)
