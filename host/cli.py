@@ -15,7 +15,7 @@ from sewt import __version__
 from sewt.errors import UserError
 
 # Order is the order of `sewt --help`: the user's workflow.
-VERBS = ["demo", "generate", "build", "verify"]
+VERBS = ["demo", "generate", "build", "verify", "dbc"]
 
 
 def parser() -> argparse.ArgumentParser:

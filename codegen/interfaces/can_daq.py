@@ -21,7 +21,6 @@ from typing import Any, Literal
 
 from sewt.codegen.blocks.daq_map import CHANNELS
 from sewt.codegen.config import Config
-
 from sewt.errors import UserError
 
 LAYOUT_FORMAT = "sewt-can-layout/1"

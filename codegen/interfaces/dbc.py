@@ -18,8 +18,9 @@ from pathlib import Path
 from typing import Any
 
 import cantools
-from cantools.database import Database, Message, Signal
+from cantools.database import Database, Message, Node, Signal
 from cantools.database.conversion import BaseConversion
+
 from sewt.codegen.interfaces.can_daq import (
     CHANNEL_NAMES,
     LAYOUT_FORMAT,
@@ -29,7 +30,6 @@ from sewt.codegen.interfaces.can_daq import (
     SignalLayout,
     layout_to_dict,
 )
-
 from sewt.errors import UserError
 
 _RATE = re.compile(r"rate_hz=([0-9.eE+-]+)")
@@ -46,6 +46,7 @@ def to_cantools(daq: CanDaq) -> Database:
                 conversion=BaseConversion.factory(scale=s.scale, offset=s.offset),
                 minimum=s.phys_min, maximum=s.phys_max, unit=s.unit,
                 comment=f"DAQ channel {s.channel}; model input {s.model_input}",
+                receivers=["TARGET"],
             )
             for s in m.signals
         ]
@@ -54,7 +55,9 @@ def to_cantools(daq: CanDaq) -> Database:
             is_extended_frame=m.extended, senders=["DAQ"],
             comment=f"rate_hz={m.rate_hz:g} timeout_ms={m.timeout_ms:g}",
         ))
-    return Database(messages=messages)
+    nodes = [Node("DAQ", comment="tunnel data acquisition"),
+             Node("TARGET", comment="sewt-target, the 1 kHz real-time target")]
+    return Database(messages=messages, nodes=nodes)
 
 
 def export_dbc(daq: CanDaq, path: Path) -> None:

@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from sewt.codegen.config import DEG, Config
-
 from sewt.errors import UserError
 
 STANDARD_SERVO_NS = (1_000_000, 2_000_000)

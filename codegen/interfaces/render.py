@@ -11,11 +11,11 @@ from pathlib import Path
 from typing import Any
 
 import jinja2
+
 from sewt.codegen.chain import Definitions
 from sewt.codegen.config import DEG, Config
 from sewt.codegen.interfaces.can_daq import CanDaq, bus_load, timeout_steps
 from sewt.codegen.interfaces.defs import InterfaceDefs, build_interfaces
-
 from sewt.paths import TEMPLATES
 
 OUTPUTS = [
