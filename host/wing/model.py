@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 from scipy.signal import cont2discrete
-from sewt.host.wing.params import DEFAULT_FILE, WingParams, load_params
-from sewt.host.wing.strip_model import build_matrices
 
 from sewt.errors import UserError
+from sewt.host.wing.params import DEFAULT_FILE, WingParams, load_params
+from sewt.host.wing.strip_model import build_matrices
 
 INPUTS = ["flap1_cmd_rad", "flap2_cmd_rad", "flap3_cmd_rad", "flap4_cmd_rad", "gust_m_s"]
 MEASURED = ["mx_wt_nm", "acc1_m_s2", "acc2_m_s2", "acc3_m_s2", "acc4_m_s2"]

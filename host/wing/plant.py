@@ -10,9 +10,9 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from sewt.host.wing.model import WingModel
 
 from sewt.errors import UserError
+from sewt.host.wing.model import WingModel
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from sewt.host.wing.params import WingParams
 
 BETA = [1.87510407, 4.69409113, 7.85475744]

@@ -1,0 +1,84 @@
+"""H∞ synthesis through slycot's SB10FD at a fixed γ, with our own γ search and checks.
+
+PITFALLS.md: control.hinfsyn (SB10AD from γ₀ = 1e100) returned a destabilising controller
+for a plant of this size. Here γ is searched by bisection over SB10FD calls; a γ counts as
+achieved only if the controller exists, the closed loop is stable and the recomputed peak
+gain is below γ. The returned controller is synthesised at `margin` × the smallest γ found.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+from slycot import sb10fd
+
+from sewt.codegen.synthesis.lti import SS, lft_lower
+
+
+@dataclass
+class HinfResult:
+    k: SS
+    gamma: float          # γ the controller was synthesised at
+    gamma_min: float      # smallest γ found feasible by the search
+    norm: float           # recomputed closed-loop peak gain on the grid
+    closed_loop: SS
+
+
+def controller_at(p: SS, nmeas: int, ncon: int, gamma: float) -> SS | None:
+    n, m = p.b.shape
+    np_ = p.c.shape[0]
+    try:
+        ak, bk, ck, dk, _ = sb10fd(n, m, np_, ncon, nmeas, gamma, p.a, p.b, p.c, p.d)
+    except Exception:  # slycot raises SlycotArithmeticError / ValueError when γ is too small
+        return None
+    return SS(np.asarray(ak), np.asarray(bk), np.asarray(ck), np.asarray(dk))
+
+
+def check(p: SS, k: SS, nmeas: int, ncon: int, omega: np.ndarray) -> tuple[bool, float, SS]:
+    cl = lft_lower(p, k, nmeas, ncon)
+    if not cl.is_stable():
+        return False, float("inf"), cl
+    return True, hinf_norm(cl), cl
+
+
+def hinf_norm(sys: SS) -> float:
+    """H∞ norm by SLICOT AB13DD (through python-control), independent of the synthesis."""
+    return float(ct.norm(ct.ss(sys.a, sys.b, sys.c, sys.d), "inf"))
+
+
+def synthesize(
+    p: SS, nmeas: int, ncon: int, omega: np.ndarray, margin: float = 1.1,
+    rel_tol: float = 0.01, max_iter: int = 40,
+) -> HinfResult:
+    def feasible(g: float) -> bool:
+        k = controller_at(p, nmeas, ncon, g)
+        if k is None:
+            return False
+        ok, norm, _ = check(p, k, nmeas, ncon, omega)
+        return ok and norm <= g * 1.0001
+
+    hi = 1.0
+    for _ in range(max_iter):
+        if feasible(hi):
+            break
+        hi *= 2.0
+    else:
+        raise RuntimeError("H∞ synthesis: no stabilising controller found up to γ = "
+                           f"{hi:g}; check the generalised plant's assumptions")
+    lo = 0.0
+    while hi - lo > rel_tol * hi:
+        mid = 0.5 * (lo + hi)
+        if feasible(mid):
+            hi = mid
+        else:
+            lo = mid
+    gamma = margin * hi
+    k = controller_at(p, nmeas, ncon, gamma)
+    if k is None:
+        raise RuntimeError(f"H∞ synthesis: SB10FD failed at γ = {gamma:g}")
+    ok, norm, cl = check(p, k, nmeas, ncon, omega)
+    if not ok:
+        raise RuntimeError(f"H∞ synthesis: controller at γ = {gamma:g} does not stabilise")
+    return HinfResult(k, gamma, hi, norm, cl)

@@ -1,0 +1,50 @@
+"""Robust stability for the Eq. 9 uncertainty: μ upper bound by diagonal D-scaling.
+
+For the complex diagonal Δ = diag(δ_i,1..4, δ_o,1..5), ‖Δ‖∞ < 1, the loop is robustly
+stable iff μ_Δ(M(jω)) < 1 at every ω (M: closed-loop map w_Δ → z_Δ). μ is bounded above
+by min_D σ̄(D M D⁻¹), D > 0 diagonal; the minimisation (convex in log D) is done per
+frequency by Osborne balancing followed by a local search. The bound is the reported "μ".
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import minimize
+
+from sewt.codegen.synthesis.lti import SS
+
+
+def _sigma(m: np.ndarray, logd: np.ndarray) -> float:
+    d = np.exp(logd)
+    return float(np.linalg.svd(d[:, None] * m / d[None, :], compute_uv=False)[0])
+
+
+def mu_upper(m: np.ndarray) -> tuple[float, np.ndarray]:
+    """Upper bound of μ for a complex-diagonal structure; returns (bound, log D)."""
+    x0 = _osborne_simple(m)
+    best = minimize(lambda x: _sigma(m, x), x0, method="Nelder-Mead",
+                    options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 4000})
+    if best.fun < _sigma(m, x0):
+        return float(best.fun), best.x
+    return _sigma(m, x0), x0
+
+
+def _osborne_simple(m: np.ndarray, iters: int = 60) -> np.ndarray:
+    """Osborne's iteration on |M|: balances row and column i of D M D⁻¹ (Frobenius optimum)."""
+    a = np.abs(m) ** 2
+    np.fill_diagonal(a, 0.0)
+    logd = np.zeros(a.shape[0])
+    for _ in range(iters):
+        for i in range(a.shape[0]):
+            d2 = np.exp(2 * logd)
+            col = float(a[:, i] @ d2)        # Σ_j d_j² |m_ji|²
+            row = float(a[i, :] @ (1 / d2))  # Σ_j |m_ij|² / d_j²
+            if row > 0 and col > 0:
+                logd[i] = 0.25 * np.log(col / row)
+    return logd - logd.mean()
+
+
+def mu_bound_curve(cl: SS, n_unc: int, omega: np.ndarray) -> np.ndarray:
+    """μ upper bound of the w_Δ → z_Δ block of `cl` at each frequency."""
+    g = cl.freqresp(omega)[:, :n_unc, :n_unc]
+    return np.array([mu_upper(m)[0] for m in g])

@@ -1,0 +1,146 @@
+"""`sewt design`: wing → generalised plant → H∞ (or D-K) → checks → reduction → Tustin →
+discrete re-check with the delay → design file (codegen/design_file.py format)."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from sewt.codegen.design_file import Design
+from sewt.codegen.synthesis import analysis, dk, hinf
+from sewt.codegen.synthesis import generalized_plant as gp
+from sewt.codegen.synthesis.lti import SS, tustin
+from sewt.codegen.synthesis.weights import Weights
+from sewt.host.wing.model import WingModel
+
+METHOD_HINF = "hinf"
+METHOD_DK = "dk"
+
+
+@dataclass
+class SynthesisReport:
+    design: Design
+    summary: dict[str, Any] = field(default_factory=dict)
+
+
+def nominal_plant(g: gp.GeneralizedPlant) -> SS:
+    """The generalised plant without the uncertainty channels (performance channels only)."""
+    p, nu = g.p, g.n_unc
+    nw, nz = p.shape[1] - g.ncon, p.shape[0] - g.nmeas
+    kw = list(range(nu, nw)) + list(range(nw, nw + g.ncon))
+    kz = list(range(nu, nz)) + list(range(nz, nz + g.nmeas))
+    return SS(p.a, p.b[:, kw], p.c[kz], p.d[np.ix_(kz, kw)])
+
+
+def allocate(kv: SS) -> SS:
+    """K = B_alloc · K_v: three allocation directions → four flap commands."""
+    return SS(kv.a, kv.b, gp.B_ALLOC @ kv.c, gp.B_ALLOC @ kv.d, kv.dt)
+
+
+def reduce(kv: SS, g: gp.GeneralizedPlant, tol: float = 1e-5, max_order: int | None = None,
+           ) -> tuple[SS, list[float]]:
+    """Balanced truncation (control.balred); the smallest order whose Hankel singular values
+    beyond it sum below `tol` × the largest and whose loop is still stable."""
+    sys = ct.ss(kv.a, kv.b, kv.c, kv.d)
+    if np.max(np.linalg.eigvals(kv.a).real) >= 0:
+        raise RuntimeError("controller has unstable poles: balanced truncation needs a stable K")
+    hsv = np.sort(np.real(np.asarray(ct.hsvd(sys))))[::-1]
+    tail = np.cumsum(hsv[::-1])[::-1]
+    order = int(np.argmax(tail < tol * hsv[0])) if np.any(tail < tol * hsv[0]) else len(hsv)
+    if max_order is not None:
+        order = min(order, max_order)
+    for n in range(max(order, 1), len(hsv) + 1):
+        red = ct.balred(sys, n, method="truncate")
+        kr = SS(np.asarray(red.A), np.asarray(red.B), np.asarray(red.C), np.asarray(red.D))
+        _, _, ok = analysis.rs_mu(g, kr, np.logspace(-1, 3, 8))
+        if ok:
+            return kr, hsv.tolist()
+    return kv, hsv.tolist()
+
+
+def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.001,
+               method: str = METHOD_HINF, dk_iterations: int = 3, name: str = "robust",
+               gamma_margin: float = 1.1, reduce_tol: float = 1e-5,
+               max_order: int | None = None, mu_grid: np.ndarray | None = None,
+               ) -> SynthesisReport:
+    t0 = time.perf_counter()
+    w = weights or Weights()
+    g = gp.build(wing, w)
+    grid = np.logspace(-2, 4, 200)
+    if method == METHOD_DK:
+        d0 = 1.0 / np.array([0.2] * 4 + [20.0, 30.0, 30.0, 50.0, 50.0])
+        res = dk.iterate(g.p, g.nmeas, g.ncon, g.n_unc, d0, dk_iterations, gamma_margin)
+        kv, gamma, gamma_min = res.k, res.gamma, res.gamma / gamma_margin
+        extra: dict[str, Any] = {"dk_history": res.history, "dk_scales": res.d.tolist()}
+        pn = dk.scale(g.p, res.d, g.n_unc)
+        nmeas = g.nmeas
+    else:
+        pn = nominal_plant(g)
+        h = hinf.synthesize(pn, g.nmeas, g.ncon, grid, margin=gamma_margin)
+        kv, gamma, gamma_min = h.k, h.gamma, h.gamma_min
+        extra = {}
+        nmeas = g.nmeas
+    ok, norm_full, _ = hinf.check(pn, kv, nmeas, g.ncon, grid)
+    if not ok:
+        raise RuntimeError("synthesised controller does not stabilise the generalised plant")
+    mu_grid = analysis.OMEGA if mu_grid is None else mu_grid
+    mu_full, _, _ = analysis.rs_mu(g, kv, mu_grid)
+
+    kr, hsv = reduce(kv, g, reduce_tol, max_order)
+    ok_r, norm_red, _ = hinf.check(pn, kr, nmeas, g.ncon, grid)
+    mu_red, _, _ = analysis.rs_mu(g, kr, mu_grid)
+
+    kd_v = tustin(kr, ts_s)
+    kd = allocate(kd_v)
+    stable_d, rho = analysis.discrete_loop(wing, kd)
+    stable_d_nogla, rho_nogla = analysis.discrete_loop(wing, kd, gla=False)
+    kc = allocate(analysis.inverse_tustin(kd_v))
+    margins = analysis.disk_margins(wing, kc)
+    alloc = analysis.allocation(wing, kc)
+    mu_disc, mu_w_disc, _ = analysis.rs_mu(g, analysis.inverse_tustin(kd_v), mu_grid)
+
+    summary: dict[str, Any] = {
+        "method": ("H-infinity (SLICOT SB10FD, own gamma bisection) on the Fig. 10 plant; "
+                   "robust stability by a D-scaled mu upper bound" if method == METHOD_HINF else
+                   "D-K iteration with constant D scales around SB10FD; robust stability by a "
+                   "frequency-wise D-scaled mu upper bound"),
+        "gamma": gamma,
+        "gamma_min_found": gamma_min,
+        "gamma_recomputed_full_order": norm_full,
+        "gamma_recomputed_reduced": norm_red if ok_r else math.inf,
+        "mu_rs_upper_bound_full_order": mu_full,
+        "mu_rs_upper_bound_reduced": mu_red,
+        "mu_rs_upper_bound_discrete": mu_disc,
+        "mu_rs_peak_frequency_rad_s": mu_w_disc,
+        "robustly_stable": bool(mu_disc < 1.0),
+        "order_full": kv.n,
+        "order_reduced": kr.n,
+        "hankel_singular_values": hsv,
+        "discrete_loop_stable": stable_d,
+        "discrete_loop_spectral_radius": rho,
+        "discrete_loop_stable_gla_off": stable_d_nogla,
+        "discrete_loop_spectral_radius_gla_off": rho_nogla,
+        "disk_margins_flap_inputs": margins,
+        **alloc,
+        "plant_sha256": wing.digest(),
+        "plant_source": wing.source,
+        "plant_delay_s": wing.delay_s,
+        "allocation_matrix": gp.B_ALLOC.tolist(),
+        "weights": w.as_dict(),
+        "uncertainty": "Eq. 9: multiplicative input (4 flaps) and output (M_x, acc1..4) "
+                       "complex diagonal uncertainty, weights W_i, W_o in weights.py",
+        "synthesis_time_s": round(time.perf_counter() - t0, 1),
+        **extra,
+    }
+    design = Design(
+        name=name, a=kd.a, b=kd.b, c=kd.c, d=kd.d, ts_s=ts_s, placeholder=False,
+        description=("Robust integrated inner loop (roll-moment tracking + GLA on the outer "
+                     "flaps), synthesised by sewt design for the stand-in wing"),
+        metadata=summary,
+    )
+    return SynthesisReport(design, summary)

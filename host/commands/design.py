@@ -1,0 +1,63 @@
+"""sewt design [--config FILE] [--out FILE] [--wing FILE] [--method hinf|dk]"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from sewt.codegen.synthesis.run import METHOD_DK, METHOD_HINF, synthesize
+from sewt.host.commands._common import add_config, config_of
+from sewt.host.wing.model import load_wing
+
+_SHOWN = [
+    "gamma", "gamma_recomputed_reduced", "mu_rs_upper_bound_full_order",
+    "mu_rs_upper_bound_discrete", "robustly_stable", "order_full", "order_reduced",
+    "discrete_loop_stable", "discrete_loop_stable_gla_off", "track_inner_over_outer",
+    "gla_inner_over_outer", "synthesis_time_s",
+]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "design", help="synthesise the robust inner-loop controller for the wing",
+        description="Build the generalised plant of Fig. 10 (Table 1 weights, Eq. 9 "
+        "uncertainty) for the wing, synthesise H∞ with SLICOT SB10FD (own γ search; "
+        "closed loop and norm re-checked), bound μ for robust stability, reduce by "
+        "balanced truncation, discretise (Tustin, Ts of the config), re-check the discrete "
+        "loop with the delay, and write the design file. Exit 0 when robustly stable.",
+    )
+    add_config(p)
+    p.add_argument("--wing", metavar="FILE", help="wing model (.toml, .mat, .npz)")
+    p.add_argument("--out", metavar="FILE", type=Path, default=Path("robust_inner_loop.json"),
+                   help="design file to write (default ./robust_inner_loop.json)")
+    p.add_argument("--method", choices=[METHOD_HINF, METHOD_DK], default=METHOD_HINF,
+                   help="hinf: H∞ + μ-bound check (default); dk: D-K iteration, constant D")
+    p.add_argument("--name", default="robust", help="design name written into the file")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = config_of(args)
+    wing = load_wing(args.wing)
+    print(f"sewt design: wing {wing.source} ({wing.n_states} states, delay "
+          f"{wing.delay_s * 1e3:g} ms), method {args.method}", file=sys.stderr)
+    rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=args.method, name=args.name)
+    rep.design.save(args.out)
+    s = rep.summary
+    if args.json:
+        print(json.dumps({k: s[k] for k in _SHOWN} | {"out": str(args.out)}))
+    else:
+        for k in _SHOWN:
+            print(f"  {k:32s} {s[k]}")
+        for m in s["disk_margins_flap_inputs"]:
+            print(f"  disk margin flap {m['flap']}: ±{m['gain_margin_db']:.1f} dB, "
+                  f"±{m['phase_margin_deg']:.1f}°")
+        verdict = "robustly stable" if s["robustly_stable"] else "NOT robustly stable"
+        print(f"  {verdict} for the Eq. 9 uncertainty (μ upper bound "
+              f"{s['mu_rs_upper_bound_discrete']:.3f} < 1)" if s["robustly_stable"] else
+              f"  {verdict}: μ upper bound {s['mu_rs_upper_bound_discrete']:.3f} >= 1")
+        print(f"wrote {args.out}")
+    return 0 if s["robustly_stable"] else 1

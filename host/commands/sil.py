@@ -1,0 +1,50 @@
+"""sewt sil SCENARIO [--json] [--plots DIR] [--trace FILE] [--config FILE] [--wing FILE]"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from sewt.host.commands._common import add_config, config_of
+from sewt.host.sil import session
+from sewt.host.wing.model import load_wing
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "sil", help="run a paper scenario in software-in-the-loop against the stand-in wing",
+        description="The whole chain at 1 kHz: controller and roll simulation from the "
+        "generated shared library, the wing integrated at 3 kHz, DAQ at 3000 Hz (mean per "
+        "step, raw counts), PWM at 560 Hz. Scenarios: 1 full right stick and release "
+        "(Fig. 11), 2 alternating stick (Fig. 12), 3 harmonic 8.5 Hz gust with the "
+        "controller switched on part-way (Figs. 13-14). Exit 0 when the scenario's "
+        "acceptance holds, 1 otherwise.",
+    )
+    p.add_argument("scenario", type=int, choices=[1, 2, 3], help="scenario number")
+    add_config(p)
+    p.add_argument("--wing", metavar="FILE",
+                   help="wing model: a .toml parameter file, or a .mat/.npz state space "
+                   "(default: the shipped stand-in wing)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--plots", metavar="DIR", type=Path, help="write PNG figures into DIR")
+    p.add_argument("--trace", metavar="FILE", type=Path, help="write every signal as CSV")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = config_of(args)
+    wing = load_wing(args.wing)
+    res = session.run(cfg, args.scenario, wing)
+    written = session.write_outputs(res, cfg, args.plots, args.trace)
+    if args.json:
+        doc = {"scenario": args.scenario, "title": res.scenario.title,
+               "design": cfg.inner_loop.design_file, "accepted": res.accepted, **res.metrics}
+        print(json.dumps(doc))
+        print(session.table(res), file=sys.stderr)
+    else:
+        print(session.table(res))
+        for path in written:
+            print(f"wrote {path}")
+    return 0 if res.accepted else 1

@@ -1,0 +1,107 @@
+"""PNG figures analogous to the paper's Figs. 11–14 (degrees at the edge)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from sewt.codegen.config import Config
+from sewt.host.sil.metrics import gla_windows
+from sewt.host.sil.runner import Trace
+from sewt.host.sil.scenarios import Scenario
+
+D = 180.0 / math.pi
+FLAP_STYLE = [("flap 1 (inner)", "-"), ("flap 2 (inner)", "--"), ("flap 3 (outer)", "-"),
+              ("flap 4 (outer)", "--")]
+
+
+def _flaps(ax: plt.Axes, t: np.ndarray, tr: Trace, sel: slice | np.ndarray = slice(None)) -> None:
+    for i, (label, ls) in enumerate(FLAP_STYLE):
+        ax.plot(t[sel], tr[f"flap{i + 1}_cmd_rad"][sel] * D, ls, label=label,
+                color=f"C{i // 2}" if i < 2 else f"C{2 + i // 3}")
+    ax.set_ylabel("flap command δ [°]")
+    ax.legend(loc="upper right", fontsize=8, ncol=2)
+    ax.grid(True, alpha=0.3)
+
+
+def tracking_figure(tr: Trace, sc: Scenario, cfg: Config, path: Path) -> None:
+    """Figs. 11 / 12: roll angle, roll rate, roll moment, flap commands."""
+    t = tr.t_s
+    ci = cfg.control_interface
+    fig, ax = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
+    ax[0].plot(t, tr["phi_cmd_rad"] * D, "k", label="Φ_cmd,pilot")
+    ax[0].plot(t, tr["phi_ref_rad"] * D, "C0", label="Φ_ref")
+    ax[0].plot(t, tr["phi_rad"] * D, "C1", label="Φ")
+    ax[0].set_ylabel("roll angle [°]")
+    ax[1].plot(t, tr.stick_rad_s * D, "k", label="p_stick")
+    ax[1].plot(t, tr["phi_dot_ref_rad_s"] * D, "C0", label="p_ref")
+    ax[1].plot(t, tr["p_rad_s"] * D, "C1", label="p")
+    ax[1].set_ylabel("roll rate [°/s]")
+    ideal = 0.5 * ci.jxx_wt_kgm2 * ci.k_wt_ac * tr["phi_ddot_ref_rad_s2"]
+    ax[2].plot(t, tr["mx_cmd_wt_nm"], "k", label="M_x,cmd (reference)")
+    ax[2].plot(t, ideal, "C0", label="M_x,ideal (½ J k Φ̈_ref)")
+    ax[2].plot(t, tr["mx_wt_nm"], "C1", label="M_x,WT (balance)")
+    ax[2].set_ylabel("roll moment [N·m]")
+    for a in ax[:3]:
+        a.legend(loc="upper right", fontsize=8)
+        a.grid(True, alpha=0.3)
+    _flaps(ax[3], t, tr)
+    ax[3].set_xlabel("time [s]")
+    fig.suptitle(f"SIL scenario {sc.number}: {sc.title}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def gla_figures(tr: Trace, sc: Scenario, path13: Path, path14: Path) -> None:
+    """Fig. 13: roll moment over time, controller switched on; Fig. 14: excerpts off/on."""
+    t = tr.t_s
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    ax.plot(t, tr["mx_wt_nm"], "C0", lw=0.8, label="M_x,WT (balance)")
+    ax.axvline(sc.t_switch_s, color="k", ls="--", label="controller on")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("roll moment [N·m]")
+    ax.set_title(f"SIL scenario 3: {sc.title}")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path13, dpi=110)
+    plt.close(fig)
+
+    (a0, _), (b0, _) = gla_windows(sc)
+    span = 4.0 / sc.gust_frequency_hz if sc.gust_frequency_hz else 0.5
+    # excerpts start at the same gust phase
+    period = 1.0 / sc.gust_frequency_hz if sc.gust_frequency_hz else span
+    b0 = a0 + math.ceil((b0 - a0) / period) * period
+    off = (t >= a0) & (t < a0 + span)
+    on = (t >= b0) & (t < b0 + span)
+    fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    ax[0].plot(t[off] - a0, tr["mx_wt_nm"][off], "C3", label="GLA off")
+    ax[0].plot(t[on] - b0, tr["mx_wt_nm"][on], "C0", label="GLA on")
+    ax[0].set_ylabel("roll moment [N·m]")
+    ax[0].legend(loc="upper right", fontsize=8)
+    ax[0].grid(True, alpha=0.3)
+    tt = t - b0
+    _flaps(ax[1], tt, tr, on)
+    ax[1].set_xlabel("time within excerpt [s]")
+    fig.suptitle("SIL scenario 3: roll moment and flap commands, GLA off vs on")
+    fig.tight_layout()
+    fig.savefig(path14, dpi=110)
+    plt.close(fig)
+
+
+def write(tr: Trace, sc: Scenario, cfg: Config, out_dir: Path) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if sc.number in (1, 2):
+        p = out_dir / f"sil_scenario{sc.number}_fig{10 + sc.number}.png"
+        tracking_figure(tr, sc, cfg, p)
+        return [p]
+    p13, p14 = out_dir / "sil_scenario3_fig13.png", out_dir / "sil_scenario3_fig14.png"
+    gla_figures(tr, sc, p13, p14)
+    return [p13, p14]

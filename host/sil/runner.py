@@ -1,0 +1,127 @@
+"""The SIL loop: 1 kHz controller + roll simulation (generated C library), wing at 3 kHz.
+
+Per 1 ms step k (time t_k):
+  1. the DAQ delivered three samples (3000 Hz) since step k−1: each is quantised to raw
+     counts through the [daq] scale/offset (round, clamp to raw_min..raw_max); the model
+     gets their mean (counts, as a double);
+  2. the model step (controller + outer loop + roll simulation) gives four flap commands;
+  3. pwm_map turns them into pulse widths [ns]; the PWM latches the newest pulse at each
+     560 Hz period edge (edges resolved on the plant's 3 kHz grid), and the wing sees
+     the angle of the latched pulse, (pulse − neutral) / (direction · gain);
+  4. the wing advances three 1/3 ms steps (its own actuator lag and delay inside).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sewt.codegen.config import Config
+from sewt.host.sil.scenarios import Scenario
+from sewt.host.wing.model import WingModel
+from sewt.host.wing.plant import WingPlant
+from sewt.paths import DEFAULT_BUILD
+
+DAQ_HZ = 3000
+SUBSTEPS = 3
+CHANNELS = ["balance_mx", "acc1", "acc2", "acc3", "acc4"]
+
+
+@dataclass
+class Trace:
+    """Every signal at 1 kHz, SI."""
+
+    t_s: np.ndarray
+    stick_rad_s: np.ndarray
+    ctrl_enable: np.ndarray
+    gla_enable: np.ndarray
+    gust_m_s: np.ndarray
+    model_out: dict[str, np.ndarray]
+    flap_applied_rad: np.ndarray  # angle the wing saw at the step (PWM-quantised), (n, 4)
+    m_wr_x_nm: np.ndarray
+    m_wr_y_nm: np.ndarray
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.model_out[name]
+
+
+class _Daq:
+    def __init__(self, cfg: Config) -> None:
+        ch = [getattr(cfg.daq, c) for c in CHANNELS]
+        self.scale = np.array([c.scale for c in ch])
+        self.offset = np.array([c.offset for c in ch])
+        self.lo = np.array([c.raw_min for c in ch], dtype=float)
+        self.hi = np.array([c.raw_max for c in ch], dtype=float)
+
+    def counts(self, value: np.ndarray) -> np.ndarray:
+        return np.clip(np.floor((value - self.offset) / self.scale + 0.5), self.lo, self.hi)
+
+
+class _Pwm:
+    def __init__(self, cfg: Config) -> None:
+        w = cfg.pwm
+        self.period_s = 1.0 / w.frequency_hz
+        self.neutral = np.array(w.neutral_ns)
+        self.gain = np.array(w.direction) * np.array(w.gain_ns_per_rad)
+
+    def angle(self, pulse_ns: np.ndarray) -> np.ndarray:
+        return (pulse_ns - self.neutral) / self.gain
+
+
+def _instances(cfg: Config, build_root: Path | None = None) -> tuple[object, object]:
+    """The model and pwm_map from the generated library, built in a folder of its own per
+    configuration (build/sil/<hash>), so runs of different configurations never swap a
+    library under each other."""
+    from sewt.codegen.library import ModelLibrary
+    from sewt.codegen.pipeline import Layout
+
+    key = hashlib.sha256(cfg.model_dump_json().encode()).hexdigest()[:12]
+    root = (build_root or DEFAULT_BUILD) / "sil" / key
+    lib = ModelLibrary.ensure(cfg, Layout(root))
+    return lib.instance("model"), lib.instance("pwm_map")
+
+
+def run(cfg: Config, wing: WingModel, sc: Scenario, instances: tuple[object, object] | None = None,
+        ) -> Trace:
+    model, pwm_map = instances or _instances(cfg)
+    model.reset()  # type: ignore[attr-defined]
+    ts = cfg.timing.ts_s
+    n = round(sc.duration_s / ts)
+    plant = WingPlant(wing, ts / SUBSTEPS)
+    daq, pwm = _Daq(cfg), _Pwm(cfg)
+    outputs: list[str] = list(model.outputs)  # type: ignore[attr-defined]
+    y_all = np.zeros((n, len(outputs)))
+    t = np.arange(n) * ts
+    stick = np.array([sc.stick(x) for x in t])
+    ctrl = np.array([sc.ctrl_enable(x) for x in t])
+    gla = np.array([sc.gla_enable(x) for x in t])
+    gust_sub = np.array([[sc.gust(x + j * ts / SUBSTEPS) for j in range(SUBSTEPS)] for x in t])
+    applied = np.zeros((n, 4))
+    m_wr = np.zeros((n, 2))
+    samples = np.tile(daq.counts(np.zeros(5)), (SUBSTEPS, 1))
+    pending = np.asarray(pwm_map.step(np.zeros(4)))  # type: ignore[attr-defined]
+    latched = pending.copy()
+    next_edge = 0.0
+    u = np.zeros(8)
+    for k in range(n):
+        u[0], u[1], u[2] = stick[k], ctrl[k], gla[k]
+        u[3:] = samples.mean(axis=0)
+        y = model.step(u)  # type: ignore[attr-defined]
+        y_all[k] = y
+        pending = np.asarray(pwm_map.step(y[:4]))  # type: ignore[attr-defined]
+        applied[k] = pwm.angle(latched)
+        for j in range(SUBSTEPS):
+            tj = t[k] + j * ts / SUBSTEPS
+            if tj + 1e-12 >= next_edge:
+                latched = pending
+                next_edge += pwm.period_s * math.floor((tj - next_edge) / pwm.period_s + 1.0)
+            out = plant.step(pwm.angle(latched), gust_sub[k, j])
+            samples[j] = daq.counts(out.measured())
+        m_wr[k] = out.m_wr_x_nm, out.m_wr_y_nm
+    return Trace(t, stick, ctrl, gla, gust_sub[:, 0],
+                 {name: y_all[:, i] for i, name in enumerate(outputs)}, applied,
+                 m_wr[:, 0], m_wr[:, 1])

@@ -1,0 +1,101 @@
+"""The paper's three validation scenarios (§6, Figs. 11–14) as time functions."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from sewt.errors import UserError
+
+DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    number: int
+    title: str
+    duration_s: float
+    stick: Callable[[float], float]        # rad/s
+    gust: Callable[[float], float]         # m/s
+    ctrl_enable: Callable[[float], float]  # 0/1
+    gla_enable: Callable[[float], float]   # 0/1
+    t_switch_s: float = 0.0                # scenario 3: controller switched on
+    gust_frequency_hz: float = 0.0
+    stick_on_s: float = 0.0
+    stick_off_s: float = 0.0
+
+
+def _on(_: float) -> float:
+    return 1.0
+
+
+def _zero(_: float) -> float:
+    return 0.0
+
+
+def full_stick(rate_deg_s: float = 15.0, t_on: float = 1.0, t_release: float = 14.0,
+               duration: float = 26.0) -> Scenario:
+    """Fig. 11: full right stick (15°/s) until released at 14 s."""
+    def stick(t: float) -> float:
+        return rate_deg_s * DEG if t_on <= t < t_release else 0.0
+    return Scenario(1, "full right stick and release", duration, stick, _zero, _on, _on,
+                    stick_on_s=t_on, stick_off_s=t_release)
+
+
+# (start s, end s, stick °/s): right, hold, left through zero, hold, right, back to zero
+_ALTERNATING = [
+    (1.0, 3.0, 15.0), (4.0, 8.0, -15.0), (9.0, 10.0, 0.0), (10.0, 12.0, 10.0),
+    (13.0, 15.0, 15.0), (16.5, 19.0, -15.0), (20.0, 21.0, 7.0),
+]
+
+
+def _slewed(segments: list[tuple[float, float, float]], duration: float,
+            slew_deg_s2: float, dt: float = 0.001) -> Callable[[float], float]:
+    """Piecewise-constant stick targets moved at a finite slew (a hand on a stick)."""
+    n = round(duration / dt) + 1
+    out = np.zeros(n)
+    value = 0.0
+    for k in range(n):
+        t = k * dt
+        target = next((r for a, b, r in segments if a <= t < b), 0.0)
+        value += float(np.clip(target - value, -slew_deg_s2 * dt, slew_deg_s2 * dt))
+        out[k] = value * DEG
+    return lambda t: float(out[min(max(round(t / dt), 0), n - 1)])
+
+
+def alternating(duration: float = 25.0, slew_deg_s2: float = 60.0) -> Scenario:
+    """Fig. 12: alternating left-right stick with returns to zero, staying within ±35°.
+    The stick moves at 60 °/s² (full deflection in a quarter second)."""
+    stick = _slewed(_ALTERNATING, duration, slew_deg_s2)
+    return Scenario(2, "alternating left-right stick", duration, stick, _zero, _on, _on,
+                    stick_on_s=_ALTERNATING[0][0], stick_off_s=_ALTERNATING[-1][1])
+
+
+def harmonic_gust(amplitude_m_s: float, frequency_hz: float = 8.5, t_switch: float = 6.0,
+                  duration: float = 12.0, ramp_s: float = 1.0) -> Scenario:
+    """Figs. 13–14: harmonic gust near the first bending mode, stick zero; the integrated
+    controller (tracking and GLA) is switched on at t_switch. The gust generator runs up
+    over `ramp_s` (raised cosine), so that the uncontrolled aircraft does not drift in roll
+    from a start-up transient before the controller is switched on."""
+    def gust(t: float) -> float:
+        env = 0.5 - 0.5 * math.cos(math.pi * min(max(t / ramp_s, 0.0), 1.0))
+        return env * amplitude_m_s * math.sin(2 * math.pi * frequency_hz * t)
+
+    def enabled(t: float) -> float:
+        return 1.0 if t >= t_switch else 0.0
+    return Scenario(3, f"{frequency_hz:g} Hz harmonic gust, controller on at {t_switch:g} s",
+                    duration, _zero, gust, enabled, enabled, t_switch_s=t_switch,
+                    gust_frequency_hz=frequency_hz)
+
+
+def get(number: int, gust_amplitude_m_s: float) -> Scenario:
+    if number == 1:
+        return full_stick()
+    if number == 2:
+        return alternating()
+    if number == 3:
+        return harmonic_gust(gust_amplitude_m_s)
+    raise UserError(f"scenario {number}: expected 1, 2 or 3")

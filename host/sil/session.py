@@ -1,0 +1,50 @@
+"""One SIL run from a configuration: scenario, wing, library, metrics, outputs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from sewt.codegen.config import Config
+from sewt.host.sil import metrics, plots, runner, scenarios, trace
+from sewt.host.wing.model import WingModel, load_wing
+
+
+@dataclass
+class SilResult:
+    scenario: scenarios.Scenario
+    trace: runner.Trace
+    metrics: dict[str, Any]
+    accepted: bool
+
+
+def run(cfg: Config, number: int, wing: WingModel | None = None,
+        instances: tuple[object, object] | None = None) -> SilResult:
+    wing = wing or load_wing()
+    sc = scenarios.get(number, wing.gust_amplitude_m_s)
+    tr = runner.run(cfg, wing, sc, instances)
+    m = metrics.compute(tr, sc, cfg)
+    return SilResult(sc, tr, m, metrics.accepted(number, m, cfg))
+
+
+def write_outputs(res: SilResult, cfg: Config, plots_dir: Path | None,
+                  trace_file: Path | None) -> list[Path]:
+    written: list[Path] = []
+    if plots_dir is not None:
+        written += plots.write(res.trace, res.scenario, cfg, plots_dir)
+    if trace_file is not None:
+        trace_file.parent.mkdir(parents=True, exist_ok=True)
+        trace.write(res.trace, trace_file)
+        written.append(trace_file)
+    return written
+
+
+def table(res: SilResult) -> str:
+    lines = [f"scenario {res.scenario.number}: {res.scenario.title}"]
+    for k, v in res.metrics.items():
+        shown = f"{v:10.4f}" if isinstance(v, float) else str(v)
+        lines.append(f"  {k:28s} {shown}")
+    verdict = "PASS" if res.accepted else "FAIL"
+    lines.append(f"  acceptance ({metrics.ACCEPTANCE[res.scenario.number]}): {verdict}")
+    return "\n".join(lines)
