@@ -68,9 +68,8 @@ def scenario_profile(defs: Definitions, scenario: int) -> Profile:
 
     w = 2 * math.pi * _BENDING_HZ
     q = qd = 0.0  # bending mode: tip deflection [m] and its rate
+    step = _Stepper(model)
     flaps = np.zeros(4)
-    x = np.array(model.initial_state())
-    p = np.array(model.param_values())
     u_all = np.zeros((n, len(model.inputs)))
     for k in range(n):
         gust_n = 4.0 * gust[k] * math.sin(2 * math.pi * _BENDING_HZ * t[k])
@@ -82,12 +81,32 @@ def scenario_profile(defs: Definitions, scenario: int) -> Profile:
         acc = np.array([0.8, 0.7, 1.0, 0.9]) * qdd
         phys = np.concatenate([[mx], acc])
         raw = np.clip(np.round((phys - offsets) / scales), lo, hi)
-        u = np.concatenate([[stick[k], ctrl[k], 1.0], raw])
-        u_all[k] = u
-        x_next, y = model.function(x, u, p)
-        x = np.asarray(x_next).ravel()
-        flaps = np.asarray(y).ravel()[:4]
+        u_all[k] = np.concatenate([[stick[k], ctrl[k], 1.0], raw])
+        flaps = step(u_all[k])[:4]
     return Profile(f"scenario {scenario}", u_all)
+
+
+class _Stepper:
+    """CasADi's own evaluation of a block, one step at a time, through its low-overhead
+    buffer interface (a plain call converts every argument and costs ~20x more)."""
+
+    def __init__(self, block: Block) -> None:
+        self.x = np.array(block.initial_state(), dtype=float)
+        self.u = np.zeros(len(block.inputs))
+        self.p = np.array(block.param_values(), dtype=float)
+        self.x_next = np.zeros(len(block.states))
+        self.y = np.zeros(len(block.outputs))
+        self._buf, self._eval = block.function.buffer()
+        for i, arr in enumerate((self.x, self.u, self.p)):
+            self._buf.set_arg(i, memoryview(arr))
+        self._buf.set_res(0, memoryview(self.x_next))
+        self._buf.set_res(1, memoryview(self.y))
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        self.u[:] = u
+        self._eval()
+        self.x[:] = self.x_next
+        return self.y
 
 
 def _dwell(rng: np.random.Generator, n: int, values: np.ndarray) -> np.ndarray:

@@ -26,6 +26,18 @@ from sewt.codegen.profiles import (
 from sewt.codegen.runner import RunnerInstance, RunnerLibrary
 
 CHUNK = 10_000  # steps per CasADi mapaccum call: bounded memory, same arithmetic
+_ACCUMULATORS: dict[tuple[int, int], tuple[ca.Function, ca.Function]] = {}
+
+
+def _mapaccum(block: Block, n: int) -> ca.Function:
+    """Building a mapaccum costs far more than evaluating it: build each size once.
+    The cache holds the step function too, so its id cannot be reused by another."""
+    key = (id(block.function), n)
+    cached = _ACCUMULATORS.get(key)
+    if cached is None or cached[0] is not block.function:
+        cached = (block.function, block.function.mapaccum(n))
+        _ACCUMULATORS[key] = cached
+    return cached[1]
 
 
 @dataclass(frozen=True)
@@ -75,7 +87,7 @@ def casadi_run(
     for start in range(0, u.shape[0], CHUNK):
         part = u[start : start + CHUNK]
         n = part.shape[0]
-        acc = block.function.mapaccum(n)
+        acc = _mapaccum(block, n)
         x_traj, y_traj = acc(x, part.T, np.repeat(p.reshape(-1, 1), n, axis=1))
         x_arr = np.asarray(ca.DM(x_traj)).reshape(len(block.states), n).T
         ys.append(np.asarray(ca.DM(y_traj)).reshape(len(block.outputs), n).T)
