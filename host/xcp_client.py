@@ -1,0 +1,354 @@
+"""Host XCP master for the sewt target: pyxcp driven by the A2L that sewt generates.
+
+Everything the client needs about the target comes from the A2L: the UDP endpoint
+(IF_DATA XCP_ON_UDP_IP), the event channel (IF_DATA DAQ EVENT), and every measurement's
+and characteristic's address, type and limits. The seed & key secret comes from the key
+file written at deploy; the key for a seed is HMAC-SHA256(secret, seed).
+
+    with XcpClient(A2l.load("sewt.a2l"), secret) as xcp:
+        xcp.unlock()
+        xcp.read("phi_rad")
+        xcp.write("k_rate_1_s", 8.0)
+        samples = xcp.daq(["step_counter", "phi_rad"], seconds=2.0)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import logging
+import re
+import struct
+import threading
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+# pyxcp datatypes (DAQ) and struct formats (UPLOAD/DOWNLOAD) for each A2L datatype.
+_TYPES: dict[str, tuple[str, str]] = {
+    "UBYTE": ("U8", "<B"),
+    "SBYTE": ("I8", "<b"),
+    "UWORD": ("U16", "<H"),
+    "SWORD": ("I16", "<h"),
+    "ULONG": ("U32", "<I"),
+    "SLONG": ("I32", "<i"),
+    "A_UINT64": ("U64", "<Q"),
+    "A_INT64": ("I64", "<q"),
+    "FLOAT32_IEEE": ("F32", "<f"),
+    "FLOAT64_IEEE": ("F64", "<d"),
+}
+RESOURCE_CAL_PAG = 0x01
+
+
+class XcpClientError(RuntimeError):
+    """A request the client refuses before it reaches the target (unknown name, limits)."""
+
+
+# ---- A2L -----------------------------------------------------------------------------------
+
+_TOKEN = re.compile(r'"((?:[^"\\]|\\.)*)"|(/\*.*?\*/)|(//[^\n]*)|(\S+)', re.S)
+
+
+def _tokens(text: str) -> Iterator[str]:
+    for m in _TOKEN.finditer(text):
+        if m.group(1) is not None:
+            yield '"' + m.group(1).replace('\\"', '"')
+        elif m.group(4) is not None:
+            yield m.group(4)
+
+
+@dataclass(frozen=True)
+class Signal:
+    name: str
+    kind: str  # "MEASUREMENT" | "CHARACTERISTIC"
+    address: int
+    datatype: str
+    unit: str
+    lo: float
+    hi: float
+
+    @property
+    def size(self) -> int:
+        return struct.calcsize(_TYPES[self.datatype][1])
+
+    def pack(self, value: float) -> bytes:
+        fmt = _TYPES[self.datatype][1]
+        return struct.pack(fmt, value if fmt[-1] in "fd" else int(value))
+
+    def unpack(self, data: bytes) -> float:
+        return float(struct.unpack(_TYPES[self.datatype][1], data[: self.size])[0])
+
+
+@dataclass
+class A2l:
+    """The part of an A2L that a master needs: endpoint, events, signals."""
+
+    host: str = "127.0.0.1"
+    port: int = 5555
+    events: dict[str, int] = field(default_factory=dict)
+    signals: dict[str, Signal] = field(default_factory=dict)
+
+    @classmethod
+    def load(cls, path: Path | str) -> A2l:
+        return cls.parse(Path(path).read_text(encoding="utf-8"))
+
+    @classmethod
+    def parse(cls, text: str) -> A2l:
+        out = cls()
+        toks = list(_tokens(text))
+        record_types: dict[str, str] = {}
+        i = 0
+        while i < len(toks):
+            if toks[i] != "/begin" or i + 1 >= len(toks):
+                i += 1
+                continue
+            block = toks[i + 1]
+            end = _block_end(toks, i)
+            body = toks[i + 2 : end]
+            if block == "RECORD_LAYOUT":
+                record_types[body[0]] = body[3]
+            elif block == "MEASUREMENT":
+                out._add(_measurement(body))
+            elif block == "CHARACTERISTIC":
+                out._add(_characteristic(body, record_types))
+            elif block == "XCP_ON_UDP_IP":
+                out.port = int(body[1], 0)
+                if "ADDRESS" in body:
+                    out.host = body[body.index("ADDRESS") + 1].lstrip('"')
+            elif block == "EVENT":
+                out.events[body[0].lstrip('"')] = int(body[2], 0)
+            if block in ("MEASUREMENT", "CHARACTERISTIC", "RECORD_LAYOUT", "EVENT"):
+                i = end + 1  # leaf blocks: skip their bodies
+            else:
+                i += 2  # containers (PROJECT, MODULE, IF_DATA, DAQ, ...): descend
+        return out
+
+    def _add(self, sig: Signal) -> None:
+        self.signals[sig.name] = sig
+
+    def __getitem__(self, name: str) -> Signal:
+        try:
+            return self.signals[name]
+        except KeyError:
+            raise XcpClientError(f"A2L: no measurement or characteristic '{name}'") from None
+
+
+def _block_end(toks: list[str], start: int) -> int:
+    depth = 0
+    for j in range(start, len(toks)):
+        if toks[j] == "/begin":
+            depth += 1
+        elif toks[j] == "/end":
+            depth -= 1
+            if depth == 0:
+                return j
+    raise ValueError(f"A2L: /begin {toks[start + 1]} without /end")
+
+
+def _keyword(body: list[str], key: str, default: str = "") -> str:
+    return body[body.index(key) + 1] if key in body else default
+
+
+def _measurement(b: list[str]) -> Signal:
+    # name "long id" datatype conversion resolution accuracy lower upper [keywords]
+    unit = _keyword(b, "PHYS_UNIT", '"').lstrip('"')
+    addr = int(_keyword(b, "ECU_ADDRESS", "0"), 0)
+    return Signal(b[0], "MEASUREMENT", addr, b[2], unit, float(b[6]), float(b[7]))
+
+
+def _characteristic(b: list[str], record_types: dict[str, str]) -> Signal:
+    # name "long id" VALUE address record_layout maxdiff conversion lower upper [keywords]
+    unit = _keyword(b, "PHYS_UNIT", '"').lstrip('"')
+    return Signal(
+        b[0], "CHARACTERISTIC", int(b[3], 0), record_types[b[4]], unit, float(b[7]), float(b[8])
+    )
+
+
+# ---- seed & key ----------------------------------------------------------------------------
+
+
+def key_from_seed(secret: bytes, seed: bytes) -> bytes:
+    """The key the target expects: HMAC-SHA256(secret, seed)."""
+    return hmac.new(secret, seed, hashlib.sha256).digest()
+
+
+def seed_n_key(secret: bytes) -> Callable[[int, bytes], bytes]:
+    """pyxcp's `seed_n_key_function`: (resource, seed) → key."""
+
+    def function(resource: int, seed: bytes) -> bytes:
+        del resource  # one secret for every resource
+        return key_from_seed(secret, bytes(seed))
+
+    return function
+
+
+def read_secret(path: Path | str) -> bytes:
+    """The deploy-time key file: hex digits (whitespace ignored)."""
+    return bytes.fromhex("".join(Path(path).read_text().split()))
+
+
+# ---- the client ----------------------------------------------------------------------------
+
+
+@dataclass
+class DaqResult:
+    names: list[str]
+    timestamps_ns: list[int]
+    rows: list[list[float]]
+
+    def column(self, name: str) -> list[float]:
+        k = self.names.index(name)
+        return [r[k] for r in self.rows]
+
+
+class XcpClient:
+    """pyxcp Master on the A2L's UDP endpoint. Use as a context manager."""
+
+    def __init__(
+        self,
+        a2l: A2l,
+        secret: bytes | None = None,
+        timeout_s: float = 2.0,
+        host: str | None = None,
+    ) -> None:
+        from pyxcp import Master
+        from pyxcp.config import create_application_from_config
+
+        self.a2l = a2l
+        config: dict[str, Any] = {
+            "Transport": {
+                "Eth": {"host": host or a2l.host, "port": a2l.port, "protocol": "UDP"},
+            },
+            "General": {},
+        }
+        if secret is not None:
+            config["General"]["seed_n_key_function"] = seed_n_key(secret)
+        self._app = create_application_from_config(config, log_level=logging.WARNING)
+        self._app.transport.timeout = timeout_s
+        self.master = Master("eth", config=self._app)
+        self._lock = threading.Lock()
+
+    def __enter__(self) -> XcpClient:
+        self.master.transport.connect()  # the UDP socket (pyxcp's Master.__enter__ does this)
+        self.master.connect()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        try:
+            with self._lock:
+                self.master.disconnect()
+        except Exception:  # noqa: BLE001 - the link may be gone already; closing must not fail
+            pass
+        finally:
+            self.master.close()
+
+    # -- session -----------------------------------------------------------------------------
+
+    def status(self) -> Any:
+        with self._lock:
+            return self.master.getStatus()
+
+    def calibration_locked(self) -> bool:
+        return bool(self.status().resourceProtectionStatus.calpag)
+
+    def unlock(self) -> None:
+        """GET_SEED / UNLOCK for CAL/PAG with the seed & key function."""
+        with self._lock:
+            self.master.cond_unlock("calpag")
+
+    # -- memory ------------------------------------------------------------------------------
+
+    def read_raw(self, address: int, size: int) -> bytes:
+        with self._lock:
+            return bytes(self.master.shortUpload(size, address, 0))
+
+    def read(self, name: str) -> float:
+        sig = self.a2l[name]
+        return sig.unpack(self.read_raw(sig.address, sig.size))
+
+    def write(self, name: str, value: float) -> None:
+        """Write a characteristic after checking the A2L limits here as well."""
+        sig = self.a2l[name]
+        if sig.kind != "CHARACTERISTIC":
+            raise XcpClientError(f"'{name}' is a measurement, not a characteristic")
+        if not sig.lo <= value <= sig.hi:
+            raise XcpClientError(f"'{name}' = {value!r} outside [{sig.lo!r}, {sig.hi!r}]")
+        self.write_unchecked(name, value)
+
+    def write_unchecked(self, name: str, value: float) -> None:
+        """Send the write even if the A2L limits say no (the target must refuse it)."""
+        sig = self.a2l[name]
+        with self._lock:
+            self.master.setMta(sig.address, 0)
+            self.master.download(sig.pack(value))
+
+    # -- DAQ ---------------------------------------------------------------------------------
+
+    def daq(
+        self,
+        names: Sequence[str],
+        seconds: float,
+        event: str | None = None,
+        keepalive_s: float = 0.1,
+    ) -> DaqResult:
+        """One DAQ list of `names` on the event (default: the A2L's first), for `seconds`.
+
+        GET_STATUS goes out every `keepalive_s` meanwhile, so the target's link supervision
+        sees a live master during a long measurement."""
+        from pyxcp.daq_stim import DaqList
+
+        event_name = event or next(iter(self.a2l.events))
+        sigs = [self.a2l[n] for n in names]
+        daq_list = DaqList(
+            name="sewt",
+            event_num=self.a2l.events[event_name],
+            stim=False,
+            enable_timestamps=True,
+            measurements=[(s.name, s.address, 0, _TYPES[s.datatype][0]) for s in sigs],
+            priority=0,
+            prescaler=1,
+        )
+        policy = _collector([daq_list])
+        with self._lock:
+            policy.xcp_master = self.master
+            with self.master.transport.policy_lock:
+                self.master.transport.policy = policy
+            policy.setup()
+            policy.start()
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            time.sleep(min(keepalive_s, max(0.0, end - time.monotonic())))
+            self.status()
+        with self._lock:
+            policy.stop()
+        time.sleep(0.05)  # let the listener drain what is already on the socket
+        header = [h[0] for h in daq_list.headers]
+        return DaqResult(header, policy.timestamps, policy.rows)
+
+
+def _collector(daq_lists: list[Any]) -> Any:
+    from pyxcp.daq_stim import DaqOnlinePolicy
+
+    class Collector(DaqOnlinePolicy):  # type: ignore[misc]
+        def __init__(self, lists: list[Any]) -> None:
+            super().__init__(lists)
+            self.rows: list[list[float]] = []
+            self.timestamps: list[int] = []
+
+        def initialize(self) -> None:
+            pass
+
+        def finalize(self) -> None:
+            pass
+
+        def on_daq_list(self, daq_list: int, ts0: int, ts1: int, payload: list[Any]) -> None:
+            del daq_list, ts0
+            self.timestamps.append(int(ts1))
+            self.rows.append([float(v) for v in payload])
+
+    return Collector(daq_lists)

@@ -1,0 +1,48 @@
+/* Internal to the XCP slave: response helpers and the handlers split across the .c files.
+ * Not for the runtime; it includes xcp_slave.h only. */
+#ifndef XCP_INTERNAL_H
+#define XCP_INTERNAL_H
+
+#include "xcp_protocol.h"
+#include "xcp_slave.h"
+
+/* Little-endian field access: XCP on this target is Intel byte order (CONNECT says so). */
+static inline uint16_t xcp_get_u16(const uint8_t *p)
+{
+    return (uint16_t)(p[0] | (p[1] << 8));
+}
+
+static inline uint32_t xcp_get_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
+           ((uint32_t)p[3] << 24);
+}
+
+static inline void xcp_put_u16(uint8_t *p, uint16_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+}
+
+static inline void xcp_put_u32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+/* Send x->res[0..size) as a positive response (res[0] is set to 0xFF here). */
+void xcp_send_res(xcp_slave_t *x, uint16_t size);
+void xcp_send_err(xcp_slave_t *x, uint8_t code);
+
+/* Readable bytes at XCP address [addr, addr+size), or NULL if any byte is outside the
+ * registered regions and calibration shadows. */
+const uint8_t *xcp_resolve_read(const xcp_slave_t *x, uint32_t addr, uint32_t size);
+
+/* DAQ command handlers (xcp_daq.c); `p` has at least the command's minimum length. */
+void xcp_daq_handle(xcp_slave_t *x, const uint8_t *p, size_t size);
+void xcp_daq_free(xcp_slave_t *x);
+int xcp_daq_any_running(const xcp_slave_t *x);
+
+#endif /* XCP_INTERNAL_H */

@@ -1,0 +1,68 @@
+/* XCP 1.x protocol constants (ASAM MCD-1 XCP): command codes, packet identifiers, error
+ * codes, resource bits. Only what this slave implements or answers is listed. */
+#ifndef XCP_PROTOCOL_H
+#define XCP_PROTOCOL_H
+
+/* Packet identifiers of slave → master packets. */
+#define XCP_PID_RES 0xFFu
+#define XCP_PID_ERR 0xFEu
+#define XCP_PID_EV 0xFDu
+#define XCP_PID_SERV 0xFCu
+
+/* Commands (master → slave). */
+#define XCP_CMD_CONNECT 0xFFu
+#define XCP_CMD_DISCONNECT 0xFEu
+#define XCP_CMD_GET_STATUS 0xFDu
+#define XCP_CMD_SYNCH 0xFCu
+#define XCP_CMD_GET_COMM_MODE_INFO 0xFBu
+#define XCP_CMD_GET_SEED 0xF8u
+#define XCP_CMD_UNLOCK 0xF7u
+#define XCP_CMD_SET_MTA 0xF6u
+#define XCP_CMD_UPLOAD 0xF5u
+#define XCP_CMD_SHORT_UPLOAD 0xF4u
+#define XCP_CMD_DOWNLOAD 0xF0u
+#define XCP_CMD_SHORT_DOWNLOAD 0xEDu
+#define XCP_CMD_SET_DAQ_PTR 0xE2u
+#define XCP_CMD_WRITE_DAQ 0xE1u
+#define XCP_CMD_SET_DAQ_LIST_MODE 0xE0u
+#define XCP_CMD_START_STOP_DAQ_LIST 0xDEu
+#define XCP_CMD_START_STOP_SYNCH 0xDDu
+#define XCP_CMD_GET_DAQ_CLOCK 0xDCu
+#define XCP_CMD_GET_DAQ_PROCESSOR_INFO 0xDAu
+#define XCP_CMD_GET_DAQ_RESOLUTION_INFO 0xD9u
+#define XCP_CMD_GET_DAQ_EVENT_INFO 0xD7u
+#define XCP_CMD_FREE_DAQ 0xD6u
+#define XCP_CMD_ALLOC_DAQ 0xD5u
+#define XCP_CMD_ALLOC_ODT 0xD4u
+#define XCP_CMD_ALLOC_ODT_ENTRY 0xD3u
+
+/* Error codes (second byte of an ERR packet). */
+#define XCP_ERR_CMD_SYNCH 0x00u
+#define XCP_ERR_DAQ_ACTIVE 0x11u
+#define XCP_ERR_CMD_UNKNOWN 0x20u
+#define XCP_ERR_CMD_SYNTAX 0x21u
+#define XCP_ERR_OUT_OF_RANGE 0x22u
+#define XCP_ERR_WRITE_PROTECTED 0x23u
+#define XCP_ERR_ACCESS_DENIED 0x24u
+#define XCP_ERR_ACCESS_LOCKED 0x25u
+#define XCP_ERR_MODE_NOT_VALID 0x27u
+#define XCP_ERR_SEQUENCE 0x29u
+#define XCP_ERR_DAQ_CONFIG 0x2Au
+#define XCP_ERR_MEMORY_OVERFLOW 0x30u
+#define XCP_ERR_GENERIC 0x31u
+
+/* Resource bits (CONNECT, GET_STATUS, GET_SEED, UNLOCK). */
+#define XCP_RES_CAL_PAG 0x01u
+#define XCP_RES_DAQ 0x04u
+#define XCP_RES_STIM 0x08u
+#define XCP_RES_PGM 0x10u
+
+/* Session status bits (GET_STATUS). */
+#define XCP_SESSION_DAQ_RUNNING 0x40u
+
+/* DAQ list mode bits (SET_DAQ_LIST_MODE). */
+#define XCP_DAQ_MODE_DIRECTION_STIM 0x02u
+#define XCP_DAQ_MODE_TIMESTAMP 0x10u
+#define XCP_DAQ_MODE_PID_OFF 0x20u
+
+#endif /* XCP_PROTOCOL_H */

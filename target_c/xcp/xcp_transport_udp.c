@@ -1,0 +1,199 @@
+#include "xcp_transport_udp.h"
+
+#include <arpa/inet.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
+static uint16_t get_u16(const uint8_t *p)
+{
+    return (uint16_t)(p[0] | (p[1] << 8));
+}
+
+static void put_u16(uint8_t *p, uint16_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+}
+
+int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t now_ns)
+{
+    size_t pos = 0u;
+    int n = 0;
+    if (size < XCP_UDP_HEADER) {
+        xcp_count_malformed(x);
+        return 0;
+    }
+    while (size - pos >= XCP_UDP_HEADER) {
+        const uint16_t len = get_u16(&dgram[pos]);
+        if (len == 0u || len > size - pos - XCP_UDP_HEADER) {
+            xcp_count_malformed(x);
+            return n;
+        }
+        /* A LEN above MAX_CTO is well framed but too long: the slave answers CMD_SYNTAX. */
+        xcp_handle_packet(x, &dgram[pos + XCP_UDP_HEADER], len, now_ns);
+        pos += XCP_UDP_HEADER + len;
+        n++;
+    }
+    if (pos != size) {
+        xcp_count_malformed(x); /* 1..3 stray bytes after the last message */
+    }
+    return n;
+}
+
+static int udp_send(void *ctx, const uint8_t *packet, uint16_t size)
+{
+    xcp_udp_t *u = (xcp_udp_t *)ctx;
+    ssize_t sent;
+    if (!u->have_peer || size > XCP_MAX_DTO) {
+        return -1;
+    }
+    put_u16(&u->tx[0], size);
+    put_u16(&u->tx[2], u->ctr++);
+    memcpy(&u->tx[XCP_UDP_HEADER], packet, size);
+    /* MSG_DONTWAIT: a full socket buffer drops this packet (counted) instead of blocking
+     * the step. */
+    sent = sendto(u->fd, u->tx, XCP_UDP_HEADER + (size_t)size, MSG_DONTWAIT,
+                  (const struct sockaddr *)&u->peer, sizeof u->peer);
+    return sent == (ssize_t)(XCP_UDP_HEADER + size) ? 0 : -1;
+}
+
+static int udp_random(void *ctx, uint8_t *out, size_t size)
+{
+    const xcp_udp_t *u = (const xcp_udp_t *)ctx;
+    size_t got = 0u;
+    while (u->random_fd >= 0 && got < size) {
+        const ssize_t r = read(u->random_fd, out + got, size - got);
+        if (r <= 0) {
+            return -1;
+        }
+        got += (size_t)r;
+    }
+    return got == size ? 0 : -1;
+}
+
+uint64_t xcp_udp_now_ns(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (uint64_t)t.tv_sec * 1000000000u + (uint64_t)t.tv_nsec;
+}
+
+static uint64_t udp_clock(void *ctx)
+{
+    (void)ctx;
+    return xcp_udp_now_ns();
+}
+
+static int fail(char *err, size_t err_size, const char *what)
+{
+    if (err != NULL && err_size > 0u) {
+        snprintf(err, err_size, "xcp udp: %s: %s", what, strerror(errno));
+    }
+    return -1;
+}
+
+int xcp_udp_initialize(xcp_udp_t *u, const char *addr, uint16_t port, char *err,
+                       size_t err_size)
+{
+    struct sockaddr_in sa;
+    memset(u, 0, sizeof *u);
+    u->fd = -1;
+    u->random_fd = open("/dev/urandom", O_RDONLY | O_CLOEXEC);
+    if (u->random_fd < 0) {
+        return fail(err, err_size, "/dev/urandom");
+    }
+    memset(&sa, 0, sizeof sa);
+    sa.sin_family = AF_INET;
+    sa.sin_port = htons(port);
+    if (inet_pton(AF_INET, addr, &sa.sin_addr) != 1) {
+        errno = EINVAL;
+        return fail(err, err_size, addr);
+    }
+    u->fd = socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (u->fd < 0) {
+        return fail(err, err_size, "socket");
+    }
+    if (bind(u->fd, (const struct sockaddr *)&sa, sizeof sa) != 0) {
+        return fail(err, err_size, "bind");
+    }
+    return 0;
+}
+
+uint16_t xcp_udp_port(const xcp_udp_t *u)
+{
+    struct sockaddr_in sa;
+    socklen_t len = sizeof sa;
+    if (getsockname(u->fd, (struct sockaddr *)&sa, &len) != 0) {
+        return 0u;
+    }
+    return ntohs(sa.sin_port);
+}
+
+void xcp_udp_configure(xcp_udp_t *u, xcp_config_t *cfg)
+{
+    cfg->send = udp_send;
+    cfg->send_ctx = u;
+    cfg->random = udp_random;
+    cfg->random_ctx = u;
+    cfg->clock_ns = udp_clock;
+    cfg->clock_ctx = u;
+}
+
+static int same_peer(const struct sockaddr_in *a, const struct sockaddr_in *b)
+{
+    return a->sin_addr.s_addr == b->sin_addr.s_addr && a->sin_port == b->sin_port;
+}
+
+/* While connected only the connected master is heard; otherwise the sender of the latest
+ * datagram becomes the peer that responses go to. */
+static int accept_source(xcp_udp_t *u, const xcp_slave_t *x, const struct sockaddr_in *from)
+{
+    if (xcp_is_connected(x) && u->have_peer && !same_peer(&u->peer, from)) {
+        return 0;
+    }
+    if (!same_peer(&u->peer, from) || !u->have_peer) {
+        u->peer = *from;
+        u->have_peer = 1u;
+        u->ctr = 0u;
+    }
+    return 1;
+}
+
+void xcp_udp_poll(xcp_udp_t *u, xcp_slave_t *x, uint64_t now_ns)
+{
+    for (unsigned i = 0u; u->fd >= 0 && i < XCP_UDP_MAX_DATAGRAMS_PER_POLL; ++i) {
+        struct sockaddr_in from;
+        socklen_t from_len = sizeof from;
+        const ssize_t n = recvfrom(u->fd, u->rx, sizeof u->rx, MSG_DONTWAIT,
+                                   (struct sockaddr *)&from, &from_len);
+        if (n < 0) {
+            break; /* EAGAIN: nothing more this step (other errors: try next step) */
+        }
+        if (from_len != sizeof from || from.sin_family != AF_INET) {
+            continue;
+        }
+        if (!accept_source(u, x, &from)) {
+            x->stats.rx_foreign++;
+            continue;
+        }
+        (void)xcp_eth_dispatch(x, u->rx, (size_t)n, now_ns);
+    }
+    xcp_link_check(x, now_ns);
+}
+
+void xcp_udp_terminate(xcp_udp_t *u)
+{
+    if (u->fd >= 0) {
+        close(u->fd);
+    }
+    if (u->random_fd >= 0) {
+        close(u->random_fd);
+    }
+    u->fd = -1;
+    u->random_fd = -1;
+}

@@ -1,0 +1,59 @@
+/* XCP on Ethernet, UDP (ASAM XCP Part 3): framing and a non-blocking POSIX socket.
+ *
+ * Each XCP message is LEN:u16 CTR:u16 (little-endian) followed by LEN bytes of packet; a
+ * datagram may hold several. The master's CTR is not checked (the standard leaves it to
+ * the master); the slave numbers its own messages, responses and DTOs alike.
+ *
+ * The socket is served by xcp_udp_poll() from the real-time thread once per step: it reads
+ * at most XCP_UDP_MAX_DATAGRAMS_PER_POLL datagrams without blocking, so the time it takes
+ * per step is bounded whatever the master sends. */
+#ifndef XCP_TRANSPORT_UDP_H
+#define XCP_TRANSPORT_UDP_H
+
+#include "xcp_slave.h"
+
+#include <netinet/in.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#define XCP_UDP_HEADER 4u
+#define XCP_UDP_MAX_DATAGRAM 1500u
+#define XCP_UDP_MAX_DATAGRAMS_PER_POLL 8u
+
+typedef struct {
+    int fd;
+    int random_fd; /* /dev/urandom, opened at init for the seeds */
+    struct sockaddr_in peer;
+    uint8_t have_peer;
+    uint16_t ctr;
+    uint8_t rx[XCP_UDP_MAX_DATAGRAM];
+    uint8_t tx[XCP_UDP_HEADER + XCP_MAX_DTO];
+} xcp_udp_t;
+
+/* Bind a non-blocking UDP socket to addr:port ("127.0.0.1", "0.0.0.0", ...).
+ * 0, or -1 with a message in err. */
+int xcp_udp_initialize(xcp_udp_t *u, const char *addr, uint16_t port, char *err,
+                       size_t err_size);
+
+/* The UDP port actually bound (useful with port 0). */
+uint16_t xcp_udp_port(const xcp_udp_t *u);
+
+/* Fill the transport's callbacks into a slave configuration (send, random, clock). */
+void xcp_udp_configure(xcp_udp_t *u, xcp_config_t *cfg);
+
+/* Serve the link: read pending datagrams (bounded), hand their packets to the slave,
+ * then run the slave's link supervision. Never blocks. */
+void xcp_udp_poll(xcp_udp_t *u, xcp_slave_t *x, uint64_t now_ns);
+
+/* Split one datagram into XCP packets and hand each to the slave. Framing errors (shorter
+ * than a header, LEN 0, LEN past the end of the datagram) are counted and the rest of the
+ * datagram dropped: after a bad LEN nothing that follows can be trusted. Returns the number
+ * of packets handed on. No socket involved, so tests can feed it directly. */
+int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t now_ns);
+
+/* CLOCK_MONOTONIC in ns. */
+uint64_t xcp_udp_now_ns(void);
+
+void xcp_udp_terminate(xcp_udp_t *u);
+
+#endif /* XCP_TRANSPORT_UDP_H */
