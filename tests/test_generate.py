@@ -23,8 +23,8 @@ def test_generate_twice_gives_byte_identical_trees(tmp_path) -> None:
     a, b = tmp_path / "a", tmp_path / "b"
     _generate_cli(a)
     _generate_cli(b)
-    names = sorted(p.name for p in a.iterdir())
-    assert names == sorted(p.name for p in b.iterdir())
+    names = sorted(str(p.relative_to(a)) for p in a.rglob("*") if p.is_file())
+    assert names == sorted(str(p.relative_to(b)) for p in b.rglob("*") if p.is_file())
     match, mismatch, errors = filecmp.cmpfiles(a, b, names, shallow=False)
     assert mismatch == [] and errors == []
     assert len(match) == len(names) > 20
