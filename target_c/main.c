@@ -199,6 +199,7 @@ static void run_free(sewt_target_t *t)
     const int64_t end_ns = t->opt.duration_s > 0.0
                                ? start_ns + (int64_t)(t->opt.duration_s * 1e9) : INT64_MAX;
     rt_schedule_initialize(&t->sched, period_ns, start_ns);
+    bool previous_overran = false;
     while (!done(t)) {
         const int64_t wake_ns = rt_schedule_wait(&t->sched);
         const int64_t begin_ns = rt_now_ns();
@@ -208,12 +209,15 @@ static void run_free(sewt_target_t *t)
         drain_commands(t);
         sewt_target_step(t);
         const int64_t finish_ns = rt_now_ns();
+        const uint64_t overruns_before = t->sched.overruns;
         rt_schedule_step_done(&t->sched, finish_ns);
         rt_series_add(&t->tet, finish_ns - begin_ns);
         rt_series_add(&t->wake_latency, begin_ns - wake_ns);
-        if (t->last_start_ns != 0 && t->sched.consecutive_overruns == 0u) {
+        /* jitter of regular periods only: after an overrun the gap is a skip, counted apart */
+        if (t->last_start_ns != 0 && !previous_overran) {
             rt_series_add(&t->period_error, begin_ns - t->last_start_ns - period_ns);
         }
+        previous_overran = t->sched.overruns != overruns_before;
         t->last_start_ns = begin_ns;
         report_state_change(t);
     }

@@ -250,7 +250,8 @@ void sewt_target_command(sewt_target_t *t, const cmd_t *cmd)
         break;
     case CMD_INJECT_SLOW:
         if (t->opt.allow_inject) {
-            t->slow_step_ns = (int64_t)(cmd->value * 1e3);
+            /* at most 1 s per step: a test hook, not a way to hang the target */
+            t->slow_step_ns = (int64_t)((cmd->value < 1e6 ? cmd->value : 1e6) * 1e3);
             t->slow_steps_left = cmd->count;
         }
         break;
