@@ -53,7 +53,7 @@ class Mismatch:
     def describe(self) -> str:
         return (
             f"block {self.block}, {self.profile}, step {self.step}, signal {self.signal}: "
-            f"C {_hex(self.c_value)} vs CasADi {_hex(self.casadi_value)}"
+            f"C {hex_bits(self.c_value)} vs CasADi {hex_bits(self.casadi_value)}"
         )
 
 
@@ -73,7 +73,7 @@ class Report:
         return f"NOT bit-exact: {head}, {m.count} mismatches; first in {m.describe()}"
 
 
-def _hex(value: float) -> str:
+def hex_bits(value: float) -> str:
     bits = np.array([value], dtype=np.float64).view(np.uint64)[0]
     return f"0x{int(bits):016x} ({float(value)!r})"
 

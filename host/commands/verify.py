@@ -8,14 +8,18 @@ import shlex
 import shutil
 import sys
 
-from sewt.codegen.build import build_runner
+import numpy as np
+
+from sewt.codegen.build import build_runner, default_cc
 from sewt.codegen.chain import build_definitions
 from sewt.codegen.library import ModelLibrary
 from sewt.codegen.pipeline import ensure_generated
 from sewt.codegen.runner import RunnerLibrary
-from sewt.codegen.verify import verify
+from sewt.codegen.verify import hex_bits, verify
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir, add_config, config_of, layout_of
+
+DEFAULT_STEPS = 100_000
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -28,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_config(p)
     add_build_dir(p)
-    p.add_argument("--steps", type=int, default=100_000, metavar="N",
+    p.add_argument("--steps", type=int, metavar="N",
                    help="random chained-model steps, on top of the scenarios (default 100000)")
     p.add_argument("--seed", type=int, default=1, metavar="S", help="random seed (default 1)")
     p.add_argument("--cc", metavar="CC",
@@ -36,6 +40,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "flags, e.g. aarch64-linux-gnu-gcc, instead of the host shared library")
     p.add_argument("--runner", metavar="CMD",
                    help="command that runs the --cc executable, e.g. qemu-aarch64")
+    p.add_argument("--lockstep", action="store_true",
+                   help="run the built sewt-target in lockstep over the scenario inputs, fed "
+                   "through the UDP CAN transport, and compare its pulse widths with the "
+                   "shared library's (then --steps limits the steps per scenario)")
     p.add_argument("--quiet", action="store_true", help="print only the result line")
     p.set_defaults(func=run)
 
@@ -56,11 +64,49 @@ def _library(args: argparse.Namespace) -> ModelLibrary | RunnerLibrary:
     return RunnerLibrary(exe, defs, runner)
 
 
+def _lockstep(args: argparse.Namespace, say) -> int:
+    """Target executable vs shared library, at the PWM side: pulse widths, bit for bit."""
+    from sewt.codegen.build_target import build_target
+    from sewt.codegen.profiles import scenario_profile
+    from sewt.host.target_lockstep import run_lockstep
+
+    if args.cc is not None:
+        raise UserError("--lockstep runs the host build; it does not take --cc")
+    layout, cfg = layout_of(args), config_of(args)
+    lib = ModelLibrary.ensure(cfg, layout)
+    build_target(layout.gen, layout.root, default_cc())
+    model, pwm = lib.instance("model"), lib.instance("pwm_map")
+    steps = 0
+    for scenario in (1, 2, 3):
+        u = scenario_profile(lib.defs, scenario).inputs
+        if args.steps is not None:
+            u = u[: args.steps]
+        say(f"lockstep: scenario {scenario}, {len(u)} steps through sewt-target")
+        got = run_lockstep(layout.root, u, cfg)
+        model.reset()
+        pwm.reset()
+        want = pwm.run(model.run(u)[:, :4])
+        diff = got.view(np.uint64) != want.view(np.uint64)
+        if diff.any():
+            k, ch = (int(v) for v in np.argwhere(diff)[0])
+            print(f"NOT bit-exact: 1 blocks, {steps + k} steps, 4 signals, {int(diff.sum())} "
+                  f"mismatches; first in sewt-target, scenario {scenario}, step {k}, signal "
+                  f"flap{ch + 1}_pulse_ns: target {hex_bits(got[k, ch])} vs library "
+                  f"{hex_bits(want[k, ch])}")
+            return 1
+        steps += len(u)
+    print(f"bit-exact: 1 blocks, {steps} steps, 4 signals, 0 mismatches")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
-    if args.steps < 0:
+    if args.steps is not None and args.steps < 0:
         raise UserError("--steps must be >= 0")
-    lib = _library(args)
     say = (lambda _m: None) if args.quiet else (lambda m: print(f"  {m}", file=sys.stderr))
-    report = verify(lib, args.steps, args.seed, progress=say)
+    if args.lockstep:
+        return _lockstep(args, say)
+    lib = _library(args)
+    steps = DEFAULT_STEPS if args.steps is None else args.steps
+    report = verify(lib, steps, args.seed, progress=say)
     print(report.line())
     return 0 if report.mismatch is None else 1
