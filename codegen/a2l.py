@@ -173,7 +173,9 @@ def _layout(die: Any, offset: int, depth: int = 0) -> Member:
     die = _strip(die)
     if die is None or depth > 8:
         return Member(offset, 0, None)
-    size = int(die.attributes["DW_AT_byte_size"].value) if "DW_AT_byte_size" in die.attributes else 0
+    size = (
+        int(die.attributes["DW_AT_byte_size"].value) if "DW_AT_byte_size" in die.attributes else 0
+    )
     if die.tag == "DW_TAG_base_type":
         return Member(offset, size, (size, _encoding(die)))
     node = Member(offset, size, None)
@@ -283,7 +285,9 @@ def _extra_items(image: Image, extra: Extra) -> list[Item]:
         if leaf.base not in _BASE_TYPES:
             raise UserError(f"{image.path}: '{name}': unsupported type {leaf.base}")
         datatype, lo, hi = _BASE_TYPES[leaf.base]
-        items.append(Item(name, "measurement", "runtime", a, datatype, extra.unit, extra.doc, lo, hi))
+        items.append(
+            Item(name, "measurement", "runtime", a, datatype, extra.unit, extra.doc, lo, hi)
+        )
     return items
 
 
@@ -337,8 +341,16 @@ def _quote(text: str) -> str:
     return text.replace("\\", "\\\\").replace('"', '\\"')
 
 
-def compu_name(unit: str) -> str:
-    return "CM_" + _ident(unit or "none")
+def compu_names(units: Sequence[str]) -> dict[str, str]:
+    """One COMPU_METHOD per unit; distinct units never share a name ("N*m" vs "N/m")."""
+    names: dict[str, str] = {}
+    for unit in sorted(set(units)):
+        base = "CM_" + _ident(unit or "none")
+        name, k = base, 1
+        while name in names.values():
+            name, k = f"{base}_{k}", k + 1
+        names[unit] = name
+    return names
 
 
 def render_a2l(
@@ -347,7 +359,7 @@ def render_a2l(
     endpoint: XcpEndpoint,
     project: str = "sewt",
 ) -> str:
-    units = sorted({it.unit for it in items})
+    cm = compu_names([it.unit for it in items])
     groups: dict[str, list[str]] = {}
     for it in items:
         groups.setdefault(it.group, []).append(it.name)
@@ -358,7 +370,7 @@ def render_a2l(
         "definition_sha256": manifest.get("definition_sha256", ""),
         "params_sha256": manifest.get("params_sha256", ""),
         "ep": endpoint,
-        "compu": [{"name": compu_name(u), "unit": _quote(u)} for u in units],
+        "compu": [{"name": name, "unit": _quote(u)} for u, name in cm.items()],
         "groups": groups,
         "items": [
             {
@@ -368,7 +380,7 @@ def render_a2l(
                 "address": f"0x{it.address:X}",
                 "datatype": it.datatype,
                 "record_layout": f"RL_{it.datatype}",
-                "compu": compu_name(it.unit),
+                "compu": cm[it.unit],
                 "unit": _quote(it.unit),
                 "lo": a2l_number(it.lo) if it.datatype.startswith("FLOAT") else str(int(it.lo)),
                 "hi": a2l_number(it.hi) if it.datatype.startswith("FLOAT") else str(int(it.hi)),
@@ -406,7 +418,10 @@ def render_xcp_bounds(manifest: Mapping[str, Any], out_dir: Path) -> list[Path]:
     env = _environment()
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
-    for template, target in (("xcp_bounds.h.j2", "sewt_xcp_bounds.h"), ("xcp_bounds.c.j2", "sewt_xcp_bounds.c")):
+    for template, target in (
+        ("xcp_bounds.h.j2", "sewt_xcp_bounds.h"),
+        ("xcp_bounds.c.j2", "sewt_xcp_bounds.c"),
+    ):
         text = env.get_template(template).render(
             template=template,
             version=__version__,
@@ -460,3 +475,33 @@ def compile_executable(
     if res.returncode != 0:
         raise UserError(f"linking {out} failed:\n{res.stderr.strip()}")
     return out
+
+
+def xcp_sources() -> list[Path]:
+    """The slave's C files (target_c/xcp)."""
+    from sewt.paths import TARGET_C
+
+    return sorted((TARGET_C / "xcp").glob("*.c"))
+
+
+def build_xcp_program(main: Path, gen_dir: Path, out_dir: Path, cc: str | None = None) -> Path:
+    """`main` linked with the generated model, the bounds table and the XCP slave, non-PIE.
+
+    The bounds table is rendered from gen_dir's manifest into out_dir first. Returns the
+    executable out_dir/<main stem>."""
+    import json
+
+    from sewt.paths import TARGET_C
+
+    manifest = json.loads((gen_dir / "manifest.json").read_text())
+    bounds = [p for p in render_xcp_bounds(manifest, out_dir) if p.suffix == ".c"]
+    sources = [
+        main,
+        gen_dir / "sewt_model.c",
+        gen_dir / "sewt_model_casadi.c",
+        *bounds,
+        *xcp_sources(),
+    ]
+    return compile_executable(
+        sources, [gen_dir, TARGET_C / "xcp", out_dir], out_dir / main.stem, cc
+    )

@@ -242,7 +242,7 @@ class XcpClient:
         try:
             with self._lock:
                 self.master.disconnect()
-        except Exception:  # noqa: BLE001 - the link may be gone already; closing must not fail
+        except Exception:  # the link may be gone already; closing must not fail
             pass
         finally:
             self.master.close()

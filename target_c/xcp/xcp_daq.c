@@ -294,11 +294,12 @@ static void cmd_get_daq_resolution_info(xcp_slave_t *x)
     xcp_send_res(x, 8u);
 }
 
-/* Cycle time as XCP (cycle, unit) with unit n = 10^n ns, smallest unit that fits a byte. */
+/* Cycle time as XCP (cycle, unit), unit n = 10^n ns: exact where it can be (1 ms is 1 x
+ * unit 6, as the A2L EVENT says), rounded down only when it does not fit a byte. */
 static void encode_cycle(uint32_t cycle_ns, uint8_t *cycle, uint8_t *unit)
 {
     uint8_t u = 0u;
-    while (cycle_ns > 255u && u < 9u) {
+    while (u < 9u && cycle_ns > 0u && (cycle_ns > 255u || cycle_ns % 10u == 0u)) {
         cycle_ns /= 10u;
         u++;
     }

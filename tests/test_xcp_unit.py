@@ -1,0 +1,512 @@
+"""The XCP slave core in lockstep (tests/c/xcp_harness.c): no sockets, no clock.
+
+Every command goes in as a real XCP-on-Ethernet datagram (LEN CTR packet) and every answer
+is the slave's packet, so these tests pin the protocol bytes, the calibration rules
+(lock, bounds, double buffering) and the parser's robustness, deterministically.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import json
+import math
+import random
+import struct
+import subprocess
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sewt.codegen.a2l import build_xcp_program
+from sewt.codegen.config import Config
+from sewt.codegen.library import ModelLibrary
+from sewt.codegen.pipeline import Layout
+
+HARNESS_C = Path(__file__).parent / "c" / "xcp_harness.c"
+SECRET = bytes(range(1, 33))
+ERR_CMD_SYNCH, ERR_CMD_UNKNOWN, ERR_CMD_SYNTAX = 0x00, 0x20, 0x21
+ERR_OUT_OF_RANGE, ERR_WRITE_PROTECTED, ERR_ACCESS_DENIED = 0x22, 0x23, 0x24
+ERR_ACCESS_LOCKED, ERR_MODE_NOT_VALID, ERR_SEQUENCE, ERR_DAQ_CONFIG = 0x25, 0x27, 0x29, 0x2A
+
+
+def frame(packet: bytes, ctr: int = 0) -> bytes:
+    return struct.pack("<HH", len(packet), ctr) + packet
+
+
+class Harness:
+    def __init__(self, exe: Path, secret: bytes = SECRET) -> None:
+        self.proc = subprocess.Popen(
+            [str(exe), secret.hex()],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        self.regions: dict[str, tuple[int, int]] = {}
+        for line in self._until_dot():
+            _, name, addr, size = line.split()
+            self.regions[name] = (int(addr), int(size))
+
+    def _until_dot(self) -> list[str]:
+        assert self.proc.stdout is not None
+        out = []
+        while True:
+            line = self.proc.stdout.readline()
+            if line == "":
+                raise RuntimeError(f"harness died (exit {self.proc.poll()})")
+            if line.strip() == ".":
+                return out
+            out.append(line.strip())
+
+    def cmd(self, text: str) -> list[str]:
+        assert self.proc.stdin is not None
+        self.proc.stdin.write(text + "\n")
+        self.proc.stdin.flush()
+        return self._until_dot()
+
+    def datagram(self, data: bytes) -> list[bytes]:
+        return [bytes.fromhex(r[2:]) for r in self.cmd(f"D {data.hex()}") if r.startswith("R")]
+
+    def xcp(self, packet: bytes) -> bytes | None:
+        """One command, its one response (None if the slave stayed silent)."""
+        res = self.datagram(frame(packet))
+        assert len(res) <= 1
+        return res[0] if res else None
+
+    def stats(self) -> dict[str, int]:
+        (line,) = self.cmd("S")
+        return {k: int(v) for k, v in (kv.split("=") for kv in line.split()[1:])}
+
+    def commit(self) -> int:
+        (line,) = self.cmd("C")
+        return int(line.split()[1])
+
+    # -- helpers in XCP terms ----------------------------------------------------------------
+
+    def connect(self) -> bytes:
+        res = self.xcp(b"\xff\x00")
+        assert res is not None
+        return res
+
+    def unlock(self, secret: bytes = SECRET) -> bytes | None:
+        seed_res = self.xcp(b"\xf8\x00\x01")
+        assert seed_res is not None and seed_res[0] == 0xFF and seed_res[1] == 32
+        key = hmac.new(secret, seed_res[2:34], hashlib.sha256).digest()
+        return self.xcp(bytes([0xF7, len(key)]) + key)
+
+    def upload(self, addr: int, size: int) -> bytes | None:
+        return self.xcp(bytes([0xF4, size, 0, 0]) + struct.pack("<I", addr))
+
+    def download(self, addr: int, data: bytes) -> bytes | None:
+        return self.xcp(bytes([0xED, len(data), 0, 0]) + struct.pack("<I", addr) + data)
+
+    def read_double(self, region: str, index: int) -> float:
+        res = self.upload(self.regions[region][0] + 8 * index, 8)
+        assert res is not None and res[0] == 0xFF
+        return float(struct.unpack("<d", res[1:9])[0])
+
+    def close(self) -> None:
+        assert self.proc.stdin is not None
+        self.proc.stdin.write("Q\n")
+        self.proc.stdin.close()
+        self.proc.wait(timeout=10)
+
+
+def err(code: int) -> bytes:
+    return bytes([0xFE, code])
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[dict]]:
+    layout = Layout(tmp_path_factory.mktemp("xcp_unit_build"))
+    ModelLibrary.ensure(Config(), layout)
+    exe = build_xcp_program(HARNESS_C, layout.gen, tmp_path_factory.mktemp("xcp_unit"))
+    manifest = json.loads((layout.gen / "manifest.json").read_text())
+    return exe, list(manifest["blocks"]["model"]["params"])
+
+
+@pytest.fixture
+def h(built: tuple[Path, list[dict]]) -> Iterator[Harness]:
+    harness = Harness(built[0])
+    yield harness
+    harness.close()
+
+
+@pytest.fixture
+def params(built: tuple[Path, list[dict]]) -> list[dict]:
+    return built[1]
+
+
+# ---- HMAC-SHA256 against Python's hmac --------------------------------------------------------
+
+
+@pytest.mark.parametrize("key_len", [0, 1, 32, 63, 64, 65, 200])
+@pytest.mark.parametrize("msg_len", [0, 1, 32, 55, 56, 63, 64, 65, 119, 1000])
+def test_hmac_sha256_matches_python(h: Harness, key_len: int, msg_len: int) -> None:
+    rng = random.Random(key_len * 7919 + msg_len)
+    key = bytes(rng.randrange(256) for _ in range(key_len))
+    msg = bytes(rng.randrange(256) for _ in range(msg_len))
+    (line,) = h.cmd(f"H {key.hex() or '-'} {msg.hex() or '-'}")
+    assert line == "H " + hmac.new(key, msg, hashlib.sha256).hexdigest()
+
+
+# ---- session ----------------------------------------------------------------------------------
+
+
+def test_connect_response_declares_resources_and_sizes(h: Harness) -> None:
+    res = h.connect()
+    assert res[0] == 0xFF
+    assert res[1] == 0x05  # CAL/PAG and DAQ
+    assert res[2] & 0x01 == 0  # Intel byte order
+    assert res[3] == 252 and struct.unpack("<H", res[4:6])[0] == 1024
+    status = h.xcp(b"\xfd")
+    assert status is not None and status[2] == 0x01  # CAL/PAG locked at start
+
+
+def test_disconnected_slave_is_silent_and_counts(h: Harness) -> None:
+    assert h.xcp(b"\xfd") is None
+    assert h.upload(h.regions["signals"][0], 8) is None
+    assert h.stats()["rx_unconnected"] == 2
+
+
+def test_synch_answers_err_cmd_synch(h: Harness) -> None:
+    h.connect()
+    assert h.xcp(b"\xfc") == err(ERR_CMD_SYNCH)
+
+
+# ---- memory access ----------------------------------------------------------------------------
+
+
+def test_upload_reads_registered_memory(h: Harness) -> None:
+    h.connect()
+    assert [h.read_double("signals", i) for i in range(4)] == [1.5, -2.25, 3.0, 4.0]
+    addr = h.regions["signals"][0]
+    assert h.xcp(b"\xf6\x00\x00\x00" + struct.pack("<I", addr + 8)) == b"\xff"  # SET_MTA
+    res = h.xcp(b"\xf5\x10")  # UPLOAD 16 from the MTA, which then moves on
+    assert res is not None and struct.unpack("<dd", res[1:]) == (-2.25, 3.0)
+    res = h.xcp(b"\xf5\x08")
+    assert res is not None and struct.unpack("<d", res[1:])[0] == 4.0
+
+
+@pytest.mark.parametrize(
+    "where",
+    ["below", "straddle_end", "gap", "wrap", "null", "size_zero", "too_big", "ext1"],
+)
+def test_upload_outside_regions_is_denied(h: Harness, where: str) -> None:
+    h.connect()
+    base, size = h.regions["signals"]
+    cases = {
+        "below": (base - 8, 8, 0, ERR_ACCESS_DENIED),
+        "straddle_end": (base + size - 4, 8, 0, ERR_ACCESS_DENIED),
+        "gap": (0x1000, 4, 0, ERR_ACCESS_DENIED),
+        "wrap": (0xFFFFFFFC, 8, 0, ERR_ACCESS_DENIED),
+        "null": (0, 1, 0, ERR_ACCESS_DENIED),
+        "size_zero": (base, 0, 0, ERR_OUT_OF_RANGE),
+        "too_big": (base, 252, 0, ERR_OUT_OF_RANGE),
+        "ext1": (base, 8, 1, ERR_OUT_OF_RANGE),
+    }
+    addr, n, ext, code = cases[where]
+    assert h.xcp(bytes([0xF4, n, 0, ext]) + struct.pack("<I", addr)) == err(code)
+
+
+# ---- calibration ------------------------------------------------------------------------------
+
+
+def test_write_without_unlock_is_rejected(h: Harness, params: list[dict]) -> None:
+    h.connect()
+    shadow = h.regions["shadow"][0]
+    before = h.read_double("active", 0)
+    assert h.download(shadow, struct.pack("<d", 0.01)) == err(ERR_ACCESS_LOCKED)
+    assert h.commit() == 0
+    assert h.read_double("active", 0) == before == params[0]["value"]
+    assert h.stats()["writes_rejected"] == 1
+
+
+def test_unlocked_write_takes_effect_only_at_the_step_boundary(
+    h: Harness, params: list[dict]
+) -> None:
+    h.connect()
+    assert h.unlock() == b"\xff\x00"  # protection status: nothing locked
+    k = next(i for i, p in enumerate(params) if p["name"] == "k_rate_1_s")
+    shadow = h.regions["shadow"][0] + 8 * k
+    assert h.download(shadow, struct.pack("<d", 8.25)) == b"\xff"
+    assert h.read_double("shadow", k) == 8.25  # UPLOAD of the characteristic: pending value
+    assert h.read_double("active", k) == params[k]["value"]  # the model still sees the old
+    assert h.commit() == 1
+    assert h.read_double("active", k) == 8.25
+    assert h.commit() == 0  # nothing new: no copy
+
+
+def test_multi_parameter_write_is_all_or_nothing(h: Harness, params: list[dict]) -> None:
+    h.connect()
+    h.unlock()
+    z = next(i for i, p in enumerate(params) if p["name"] == "zeta")
+    good = struct.pack("<d", 1.0)
+    bad = struct.pack("<d", params[z + 1]["hi"] * 2 + 1)
+    assert h.download(h.regions["shadow"][0] + 8 * z, good + bad) == err(ERR_OUT_OF_RANGE)
+    assert h.commit() == 0
+    assert h.read_double("shadow", z) == params[z]["value"]
+
+
+@pytest.mark.parametrize("value", ["above", "below", "nan", "inf"])
+def test_out_of_bounds_value_is_rejected(h: Harness, params: list[dict], value: str) -> None:
+    h.connect()
+    h.unlock()
+    i = next(i for i, p in enumerate(params) if p["name"] == "flap_limit_rad")
+    lo, hi = params[i]["lo"], params[i]["hi"]
+    v = {"above": math.nextafter(hi, math.inf), "below": math.nextafter(lo, -math.inf)}.get(
+        value, math.nan if value == "nan" else math.inf
+    )
+    assert h.download(h.regions["shadow"][0] + 8 * i, struct.pack("<d", v)) == err(ERR_OUT_OF_RANGE)
+    assert h.commit() == 0
+    # the bounds themselves are inside
+    assert h.download(h.regions["shadow"][0] + 8 * i, struct.pack("<d", hi)) == b"\xff"
+
+
+@pytest.mark.parametrize("case", ["partial_double", "misaligned", "measurement", "past_end"])
+def test_writes_outside_whole_parameters_are_refused(h: Harness, case: str) -> None:
+    h.connect()
+    h.unlock()
+    shadow, size = h.regions["shadow"]
+    addr, data, code = {
+        "partial_double": (shadow, b"\x00" * 4, ERR_ACCESS_DENIED),
+        "misaligned": (shadow + 4, b"\x00" * 8, ERR_ACCESS_DENIED),
+        "measurement": (h.regions["signals"][0], struct.pack("<d", 1.0), ERR_ACCESS_DENIED),
+        "past_end": (shadow + size - 8, b"\x00" * 16, ERR_ACCESS_DENIED),
+    }[case]
+    assert h.download(addr, data) == err(code)
+    assert h.commit() == 0
+
+
+def test_wrong_key_keeps_calibration_locked_and_ends_the_session(h: Harness) -> None:
+    h.connect()
+    assert h.unlock(secret=b"not the deployed secret") == err(ERR_ACCESS_LOCKED)
+    assert h.xcp(b"\xfd") is None  # disconnected: silent
+    h.connect()
+    status = h.xcp(b"\xfd")
+    assert status is not None and status[2] == 0x01
+    assert h.download(h.regions["shadow"][0], struct.pack("<d", 0.01)) == err(ERR_ACCESS_LOCKED)
+    assert h.stats()["unlock_failures"] == 1
+
+
+def test_seed_is_single_use_and_unlock_needs_one(h: Harness) -> None:
+    h.connect()
+    assert h.xcp(b"\xf7\x20" + b"\x00" * 32) == err(ERR_SEQUENCE)
+    seed_res = h.xcp(b"\xf8\x00\x01")
+    assert seed_res is not None
+    key = hmac.new(SECRET, seed_res[2:34], hashlib.sha256).digest()
+    assert h.xcp(bytes([0xF7, 32]) + key) == b"\xff\x00"
+    assert h.xcp(bytes([0xF7, 32]) + key) == err(ERR_SEQUENCE)  # replay: no seed outstanding
+    assert h.xcp(b"\xf8\x00\x01") == b"\xff\x00"  # unlocked: seed length 0
+
+
+def test_key_in_two_unlock_parts(h: Harness) -> None:
+    h.connect()
+    seed_res = h.xcp(b"\xf8\x00\x01")
+    assert seed_res is not None
+    key = hmac.new(SECRET, seed_res[2:34], hashlib.sha256).digest()
+    assert h.xcp(bytes([0xF7, 32]) + key[:20]) == b"\xff\x01"
+    assert h.xcp(bytes([0xF7, 12]) + key[20:]) == b"\xff\x00"
+
+
+# ---- malformed input --------------------------------------------------------------------------
+
+
+def test_malformed_datagrams_are_counted_and_ignored(h: Harness) -> None:
+    h.connect()
+    cases = [
+        b"\x01",  # shorter than a header
+        b"\x01\x00\x00",
+        b"\x00\x00\x00\x00",  # LEN 0
+        b"\x10\x00\x00\x00\xfd",  # LEN past the datagram's end
+        b"\xff\xff\x00\x00" + b"\xfd" * 8,
+    ]
+    for data in cases:
+        assert h.datagram(data) == []
+    assert h.stats()["rx_malformed"] == len(cases)
+    assert h.xcp(b"\xfd") is not None  # still serving
+
+
+def test_framing_errors_after_a_good_packet(h: Harness) -> None:
+    h.connect()
+    # a good GET_STATUS, then garbage: the first is answered, the rest dropped and counted
+    res = h.datagram(frame(b"\xfd") + b"\x09\x00\x00\x00\xfd")
+    assert len(res) == 1 and res[0][0] == 0xFF
+    res = h.datagram(frame(b"\xfd") + b"\x01\x00")  # stray bytes after the last message
+    assert len(res) == 1
+    assert h.stats()["rx_malformed"] == 2
+
+
+def test_two_packets_in_one_datagram_are_both_answered(h: Harness) -> None:
+    h.connect()
+    res = h.datagram(frame(b"\xfd", 1) + frame(b"\xfb", 2))
+    assert [r[0] for r in res] == [0xFF, 0xFF] and len(res[1]) == 8
+
+
+@pytest.mark.parametrize(
+    "packet,code",
+    [
+        (b"\x00", ERR_CMD_UNKNOWN),
+        (b"\xc0\x01", ERR_CMD_UNKNOWN),
+        (b"\xf1", ERR_CMD_UNKNOWN),  # USER_CMD: not implemented
+        (b"\xf6\x00\x00", ERR_CMD_SYNTAX),  # SET_MTA without an address
+        (b"\xf8", ERR_CMD_SYNTAX),  # GET_SEED without mode/resource
+        (b"\xed\x08\x00\x00\x00\x00\x00\x00\x00", ERR_CMD_SYNTAX),  # 8 announced, 1 there
+        (b"\xf0\x08\x00", ERR_CMD_SYNTAX),  # DOWNLOAD: 8 announced, 1 there
+        (b"\xfd" * 253, ERR_CMD_SYNTAX),  # longer than MAX_CTO
+    ],
+)
+def test_bad_commands_get_the_proper_error(h: Harness, packet: bytes, code: int) -> None:
+    h.connect()
+    assert h.xcp(packet) == err(code)
+    s = h.stats()
+    assert s["cmd_unknown"] + s["cmd_syntax"] == 1
+
+
+@settings(
+    max_examples=300,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(st.lists(st.binary(min_size=0, max_size=300), min_size=1, max_size=8))
+def test_random_datagrams_never_break_the_slave(
+    built: tuple[Path, list[dict]], datagrams: list[bytes]
+) -> None:
+    """After anything at all, unlocked, the slave still answers and every active parameter
+    is still inside its bounds (garbage must never reach the model)."""
+    h = Harness(built[0])  # a fresh slave per example
+    try:
+        h.connect()
+        h.unlock()
+        for data in datagrams:
+            h.datagram(data)
+            h.datagram(frame(data[:252]))  # the same bytes as a well-framed packet
+            h.commit()
+        h.connect()
+        assert h.xcp(b"\xfd") is not None
+        for i, p in enumerate(built[1]):
+            assert p["lo"] <= h.read_double("active", i) <= p["hi"], p["name"]
+    finally:
+        h.close()
+
+
+def test_random_writes_never_leave_bounds(h: Harness, params: list[dict]) -> None:
+    rng = random.Random(5)
+    h.connect()
+    h.unlock()
+    shadow = h.regions["shadow"][0]
+    for _ in range(400):
+        i = rng.randrange(len(params))
+        n = rng.choice([1, 1, 2, 3])
+        vals = [
+            rng.choice([rng.uniform(-1e13, 1e13), rng.uniform(-2, 2), math.nan]) for _ in "x" * n
+        ]
+        h.download(shadow + 8 * i, struct.pack(f"<{n}d", *vals))
+        h.commit()
+    for i, p in enumerate(params):
+        assert p["lo"] <= h.read_double("active", i) <= p["hi"], p["name"]
+    assert h.stats()["writes_accepted"] > 0 and h.stats()["writes_rejected"] > 0
+
+
+# ---- DAQ --------------------------------------------------------------------------------------
+
+
+def _daq_setup(h: Harness, entries: list[tuple[int, int]]) -> None:
+    assert h.xcp(b"\xd6") == b"\xff"  # FREE_DAQ
+    assert h.xcp(b"\xd5\x00" + struct.pack("<H", 1)) == b"\xff"  # ALLOC_DAQ 1
+    assert h.xcp(b"\xd4\x00" + struct.pack("<H", 0) + b"\x01") == b"\xff"  # ALLOC_ODT 0, 1
+    assert h.xcp(b"\xd3\x00" + struct.pack("<H", 0) + bytes([0, len(entries)])) == b"\xff"
+    assert h.xcp(b"\xe2\x00" + struct.pack("<H", 0) + b"\x00\x00") == b"\xff"  # SET_DAQ_PTR
+    for addr, size in entries:
+        assert h.xcp(bytes([0xE1, 0xFF, size, 0]) + struct.pack("<I", addr)) == b"\xff"
+    mode = b"\xe0\x10" + struct.pack("<HH", 0, 0) + b"\x01\x00"  # timestamps, event 0
+    assert h.xcp(mode) == b"\xff"
+
+
+def test_daq_list_samples_on_the_event_with_timestamp(h: Harness) -> None:
+    h.connect()
+    sig, cnt = h.regions["signals"][0], h.regions["counter"][0]
+    _daq_setup(h, [(cnt, 4), (sig + 8, 8), (sig, 16)])
+    assert h.xcp(b"\xde\x02" + struct.pack("<H", 0)) == b"\xff\x00"  # select, FIRST_PID 0
+    assert h.xcp(b"\xdd\x01") == b"\xff"  # START_STOP_SYNCH start selected
+    status = h.xcp(b"\xfd")
+    assert status is not None and status[1] & 0x40  # DAQ running
+    dtos = [bytes.fromhex(r[2:]) for r in h.cmd("E 123456789") if r.startswith("R")]
+    assert len(dtos) == 1
+    pid, ts = dtos[0][0], struct.unpack("<I", dtos[0][1:5])[0]
+    assert pid == 0 and ts == 123456  # microseconds
+    assert struct.unpack("<Iddd", dtos[0][5:]) == (7, -2.25, 1.5, -2.25)
+    assert h.xcp(b"\xdd\x00") == b"\xff"  # stop all
+    assert [r for r in h.cmd("E 2000000") if r.startswith("R")] == []
+
+
+def test_daq_allocation_order_is_enforced(h: Harness) -> None:
+    h.connect()
+    assert h.xcp(b"\xd6") == b"\xff"
+    assert h.xcp(b"\xd4\x00\x00\x00\x01") == err(ERR_SEQUENCE)  # ALLOC_ODT before ALLOC_DAQ
+    assert h.xcp(b"\xd5\x00\x09\x00") == bytes([0xFE, 0x30])  # more lists than exist
+    assert h.xcp(b"\xd5\x00\x01\x00") == b"\xff"
+    assert h.xcp(b"\xd3\x00\x00\x00\x00\x01") == err(ERR_SEQUENCE)  # entries before ODTs
+    assert h.xcp(b"\xd4\x00\x00\x00\x41") == bytes([0xFE, 0x30])  # > 64 ODTs
+    assert h.xcp(b"\xd4\x00\x01\x00\x01") == err(ERR_OUT_OF_RANGE)  # no list 1
+    assert h.xcp(b"\xd4\x00\x00\x00\x01") == b"\xff"
+    assert h.xcp(b"\xd5\x00\x01\x00") == err(ERR_SEQUENCE)  # ALLOC_DAQ after ODTs
+
+
+def test_write_daq_checks_addresses_and_modes(h: Harness) -> None:
+    h.connect()
+    assert h.xcp(b"\xd6") == b"\xff"
+    assert h.xcp(b"\xe1\xff\x04\x00" + struct.pack("<I", h.regions["counter"][0])) == err(
+        ERR_SEQUENCE
+    )  # no DAQ pointer yet
+    assert h.xcp(b"\xd5\x00\x01\x00") == b"\xff"
+    assert h.xcp(b"\xd4\x00\x00\x00\x01") == b"\xff"
+    assert h.xcp(b"\xd3\x00\x00\x00\x00\x01") == b"\xff"
+    assert h.xcp(b"\xe2\x00\x00\x00\x00\x00") == b"\xff"
+    assert h.xcp(b"\xe1\xff\x04\x00" + struct.pack("<I", 0x1000)) == err(ERR_ACCESS_DENIED)
+    assert h.xcp(b"\xe1\x03\x04\x00" + struct.pack("<I", h.regions["counter"][0])) == err(
+        ERR_OUT_OF_RANGE
+    )  # bit entries are not supported
+    assert h.xcp(b"\xe1\xff\x04\x00" + struct.pack("<I", h.regions["counter"][0])) == b"\xff"
+    assert h.xcp(b"\xe1\xff\x04\x00" + struct.pack("<I", h.regions["counter"][0])) == err(
+        ERR_OUT_OF_RANGE
+    )  # past the ODT's last entry
+    stim = b"\xe0\x02" + struct.pack("<HH", 0, 0) + b"\x01\x00"
+    assert h.xcp(stim) == err(ERR_MODE_NOT_VALID)
+    assert h.xcp(b"\xe0\x10" + struct.pack("<HH", 0, 5) + b"\x01\x00") == err(ERR_OUT_OF_RANGE)
+
+
+def test_odt_larger_than_a_dto_is_refused_at_start(h: Harness) -> None:
+    h.connect()
+    active, size = h.regions["active"]  # 248 bytes; 5 of them exceed MAX_DTO = 1024
+    _daq_setup(h, [(active, size)] * 5)
+    assert h.xcp(b"\xde\x01\x00\x00") == err(ERR_DAQ_CONFIG)
+
+
+def test_daq_info_commands(h: Harness) -> None:
+    h.connect()
+    proc = h.xcp(b"\xda")
+    assert proc is not None and proc[1] & 0x11 == 0x11  # dynamic, timestamps
+    res = h.xcp(b"\xd9")
+    assert res is not None and res[5] == 0x3C  # 4-byte fixed timestamp, 1 us
+    ev = h.xcp(b"\xd7\x00\x00\x00")
+    assert ev is not None and (ev[4], ev[5]) == (1, 6)  # 1 x 1 ms
+    clock = h.xcp(b"\xdc")
+    assert clock is not None and len(clock) == 8
+
+
+# ---- link supervision -------------------------------------------------------------------------
+
+
+def test_link_loss_latches_and_disconnects(h: Harness) -> None:
+    assert h.cmd("T 1000000000") == ["L 0"]  # not connected: nothing to lose
+    h.connect()  # at t = 0
+    assert h.cmd("T 100000000") == ["L 0"]  # exactly the 100 ms timeout: not yet
+    assert h.cmd("T 100000001") == ["L 1"]
+    assert h.xcp(b"\xfd") is None  # the session ended
+    assert h.cmd("T 200000000") == ["L 1"]  # latched
+    h.connect()
+    assert h.cmd("T 0") == ["L 0"]  # cleared by the next CONNECT
