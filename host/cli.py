@@ -15,7 +15,7 @@ from sewt import __version__
 from sewt.errors import UserError
 
 # Order is the order of `sewt --help`: the user's workflow.
-VERBS = ["demo", "design", "generate", "build", "verify", "sil", "dbc"]
+VERBS = ["demo", "design", "generate", "build", "verify", "sil", "dbc", "vwt"]
 
 
 def parser() -> argparse.ArgumentParser:

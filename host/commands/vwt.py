@@ -1,0 +1,56 @@
+"""sewt vwt: the virtual wind tunnel process (stand-in wing, DAQ over UDP CAN, PWM over UDP)."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+
+from sewt.host.commands._common import add_config, config_of
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "vwt", help="run the virtual wind tunnel: the stand-in wing at 3 kHz",
+        description="Play the tunnel for a target: the wing plant at 3 kHz sends the DAQ CAN "
+        "frames over UDP (cannelloni format) to the target and follows the target's UDP PWM. "
+        "Start sewt-target with --pwm udp:127.0.0.1:PWM_PORT. Control port commands: "
+        "'gust on', 'gust off', 'gust hz X', 'gust amp X', 'status', 'quit'.",
+    )
+    add_config(p)
+    p.add_argument("--wing", metavar="FILE", help="wing model: .toml, .mat or .npz "
+                   "(default: the shipped stand-in wing)")
+    p.add_argument("--can", default="127.0.0.1:20000", metavar="HOST:PORT",
+                   help="the target's CAN UDP port (default 127.0.0.1:20000)")
+    p.add_argument("--pwm-port", type=int, default=20010, metavar="PORT",
+                   help="UDP port the target sends PWM to (default 20010)")
+    p.add_argument("--control-port", type=int, default=20011, metavar="PORT",
+                   help="UDP control port (default 20011)")
+    p.add_argument("--gust-hz", type=float, default=8.5, help="gust frequency (default 8.5 Hz)")
+    p.add_argument("--gust-amp", type=float, metavar="M_S",
+                   help="gust amplitude in m/s (default: the wing model's)")
+    p.add_argument("--gust-on", action="store_true", help="start with the gust on")
+    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sewt.host.vwt import Gust, VirtualWindTunnel
+    from sewt.host.wing import load_wing
+
+    wing = load_wing(args.wing)
+    amp = wing.gust_amplitude_m_s if args.gust_amp is None else args.gust_amp
+    vwt = VirtualWindTunnel(wing, config_of(args), args.can, args.pwm_port, args.control_port,
+                            Gust(args.gust_hz, amp, args.gust_on))
+    signal.signal(signal.SIGTERM, lambda *_: setattr(vwt, "running", False))
+    print(f"vwt ready: DAQ to {args.can} at 3000 Hz, PWM on 127.0.0.1:{vwt.pwm_port}, "
+          f"control on 127.0.0.1:{vwt.control_port}", flush=True)
+    try:
+        vwt.run(args.duration)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        vwt.close()
+    print(f"vwt stopped: {vwt.status()}", flush=True)
+    return 0 if vwt.counters.samples else 1
+
+
