@@ -10,6 +10,10 @@
 #include "can_frame.h"
 #include "cannelloni.h"
 
+/* At most this many datagrams (UDP) or frames (SocketCAN) per poll: 3 kHz DAQ brings ~6
+ * per step; the bound keeps a flood from stretching the step. */
+#define CAN_HAL_MAX_DATAGRAMS_PER_POLL (256u)
+
 typedef enum { CAN_HAL_NONE = 0, CAN_HAL_UDP, CAN_HAL_SOCKETCAN } can_hal_kind_t;
 
 typedef struct {

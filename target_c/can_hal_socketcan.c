@@ -44,7 +44,7 @@ int can_hal_socketcan_open(can_hal_t *h, const char *ifname, char *err, size_t e
 int can_hal_socketcan_poll(can_hal_t *h, can_frame_sink_t sink, void *ctx)
 {
     int delivered = 0;
-    for (;;) {
+    for (uint32_t i = 0u; i < CAN_HAL_MAX_DATAGRAMS_PER_POLL; ++i) {
         struct can_frame raw;
         const ssize_t n = read(h->fd, &raw, sizeof raw);
         if (n < 0) {

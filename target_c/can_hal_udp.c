@@ -10,7 +10,8 @@ int can_hal_udp_poll(can_hal_t *h, can_frame_sink_t sink, void *ctx)
     /* static: one datagram buffer for the process, no stack spike in the 1 kHz task */
     static uint8_t datagram[65536];
     int delivered = 0;
-    for (;;) {
+    /* bounded: a flooded port must not stretch the step; the rest waits for the next one */
+    for (uint32_t i = 0u; i < CAN_HAL_MAX_DATAGRAMS_PER_POLL; ++i) {
         const ssize_t n = recv(h->fd, datagram, sizeof datagram, 0);
         if (n < 0) {
             if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {

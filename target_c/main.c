@@ -183,7 +183,8 @@ static void handle_command(sewt_target_t *t, const cmd_t *cmd)
 static void drain_commands(sewt_target_t *t)
 {
     cmd_t cmd;
-    while (cmd_port_next(&t->cmd, &cmd, 0)) {
+    /* bounded, like the CAN input: a command flood cannot stretch the step */
+    for (uint32_t i = 0u; i < 32u && cmd_port_next(&t->cmd, &cmd, 0); ++i) {
         if (cmd.kind == CMD_TICK) {
             t->ticks_ignored++; /* free run: the clock drives the steps */
         } else {

@@ -117,3 +117,28 @@ def test_statistics_are_printed_at_exit(running: TargetProcess) -> None:
                  "wake latency [us]: n=", "period jitter [us]: n="):
         assert line in out, out
     assert read_pulses(Path(running.pwm[6:])) == NEUTRAL
+
+
+def test_warns_and_runs_when_real_time_is_refused(exe: Path, tmp_path: Path) -> None:
+    """Without CAP_SYS_NICE / CAP_IPC_LOCK (dropped here if we are root) it still runs."""
+    import os
+    import shutil
+    import subprocess
+
+    from sewt.host.target_lockstep import free_udp_port
+
+    prefix: list[str] = []
+    if os.geteuid() == 0:
+        if not (shutil.which("setpriv") and shutil.which("prlimit")):
+            pytest.skip("running as root without setpriv/prlimit to drop the privileges")
+        prefix = ["setpriv", "--inh-caps=-all", "--bounding-set=-all", "--",
+                  "prlimit", "--memlock=0:0", "--rtprio=0:0", "--"]
+    root = make_sysfs_tree(tmp_path / "pwm")
+    res = subprocess.run([*prefix, str(exe), "--pwm", f"sysfs:{root}",
+                          "--can", f"udp:127.0.0.1:{free_udp_port()}",
+                          "--cmd", f"127.0.0.1:{free_udp_port()}", "--steps", "50"],
+                         capture_output=True, text=True, timeout=30)
+    assert res.returncode == 0, res.stderr
+    assert "sewt-target: warning: not real-time:" in res.stderr
+    assert "SCHED_FIFO 80 refused" in res.stderr
+    assert "50 steps" in res.stdout
