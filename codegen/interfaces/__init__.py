@@ -6,7 +6,7 @@ generates the C decoders and tables next to the generated model.
 """
 
 from sewt.codegen.interfaces.can_daq import CanDaq, CanMessage, CanSignal, bus_load
-from sewt.codegen.interfaces.defs import InterfaceDefs, build_interfaces
+from sewt.codegen.interfaces.defs import InterfaceDefs, build_interfaces, interfaces_sha256
 from sewt.codegen.interfaces.pwm import PwmChannel
 from sewt.codegen.interfaces.render import render_interfaces
 
@@ -18,5 +18,6 @@ __all__ = [
     "PwmChannel",
     "build_interfaces",
     "bus_load",
+    "interfaces_sha256",
     "render_interfaces",
 ]
