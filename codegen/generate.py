@@ -141,16 +141,25 @@ def _block_context(blk: Block, defs_sha: str, ts_s: float) -> dict[str, Any]:
     }
 
 
-def _casadi_sources(blk: Block, out_dir: Path) -> list[str]:
+REAL_TYPES = {"double": 8, "float": 4}
+
+
+def _casadi_sources(blk: Block, out_dir: Path, real: str) -> list[str]:
     stem = f"{blk.c_name}_casadi"
-    cg = ca.CodeGenerator(f"{stem}.c", CASADI_OPTIONS)
+    cg = ca.CodeGenerator(f"{stem}.c", {**CASADI_OPTIONS, "casadi_real": real})
     cg.add(blk.function)
     cg.generate(str(out_dir) + "/")
     return [f"{stem}.c", f"{stem}.h"]
 
 
-def generate(defs: Definitions, out_dir: Path) -> Generated:
-    """Write the whole tree into `out_dir` (replaced), return the manifest."""
+def generate(defs: Definitions, out_dir: Path, real: str = "double") -> Generated:
+    """Write the whole tree into `out_dir` (replaced), return the manifest.
+
+    `real="float"` is for MCUs without a double FPU: the same code in single precision.
+    Only the double build is claimed bit-exact; a float build is verified with tolerances.
+    """
+    if real not in REAL_TYPES:
+        raise ValueError(f"real type must be one of {sorted(REAL_TYPES)}, got {real!r}")
     if out_dir.exists():
         shutil.rmtree(out_dir)
     out_dir.mkdir(parents=True)
@@ -168,14 +177,15 @@ def generate(defs: Definitions, out_dir: Path) -> Generated:
     render(
         "types.h.j2",
         "sewt_types.h",
-        real_size=8,
+        real=real,
+        real_size=REAL_TYPES[real],
         ts_s=c_double(ts_s),
         definition_sha256=defs_sha,
         params_sha256=params_sha256(defs.model),
     )
     contexts = []
     for blk in defs.all_blocks():
-        for name in _casadi_sources(blk, out_dir):
+        for name in _casadi_sources(blk, out_dir, real):
             files[name] = f"CasADi {ca.__version__} CodeGenerator"
         ctx = _block_context(blk, defs_sha, ts_s)
         contexts.append(ctx)
@@ -193,7 +203,7 @@ def generate(defs: Definitions, out_dir: Path) -> Generated:
     for path in render_interfaces(defs, defs.config, out_dir):
         files[path.name] = "sewt.codegen.interfaces (templates can_/pwm_/target_*.j2)"
 
-    manifest = _manifest(defs, defs_sha, out_dir, files)
+    manifest = {**_manifest(defs, defs_sha, out_dir, files), "real": real}
     (out_dir / MANIFEST).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
     return Generated(out_dir, manifest)
 

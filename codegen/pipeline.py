@@ -42,15 +42,18 @@ class Pipeline:
     rebuilt: bool
 
 
-def ensure_generated(defs: Definitions, gen_dir: Path) -> tuple[Generated, bool]:
+def ensure_generated(
+    defs: Definitions, gen_dir: Path, real: str = "double"
+) -> tuple[Generated, bool]:
     manifest = read_manifest(gen_dir)
     if (
         manifest is not None
         and manifest.get("definition_sha256") == definition_sha256(defs)
         and manifest.get("generator_sha256") == generator_sha256()
+        and manifest.get("real") == real
     ):
         return Generated(gen_dir, manifest), False
-    return generate(defs, gen_dir), True
+    return generate(defs, gen_dir, real), True
 
 
 def ensure_built(

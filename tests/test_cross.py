@@ -52,3 +52,14 @@ def test_cli_cross_verify_prints_the_contract_line(default_layout) -> None:
     assert res.returncode == 0, res.stderr
     assert re.fullmatch(r"bit-exact: 10 blocks, \d+ steps, \d+ signals, 0 mismatches\n",
                         res.stdout)
+
+
+def test_float_build_is_within_the_stated_tolerance(default_lib, tmp_path) -> None:
+    from sewt.codegen.verify_float import FLOAT_TOLERANCE, verify_float
+
+    report = verify_float(default_lib.defs, tmp_path, "cc", [])
+    assert report.steps == 65000 and report.signals == len(default_lib.defs.model.outputs)
+    assert report.worst_fraction > 0  # single precision does differ: the check is real
+    assert report.worst_fraction <= FLOAT_TOLERANCE, report.line()
+    header = (tmp_path / "gen" / "sewt_types.h").read_text()
+    assert "typedef float sewt_real_t;" in header and "#define SEWT_REAL_SIZE 4" in header

@@ -44,6 +44,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="run the built sewt-target in lockstep over the scenario inputs, fed "
                    "through the UDP CAN transport, and compare its pulse widths with the "
                    "shared library's (then --steps limits the steps per scenario)")
+    p.add_argument("--real", choices=["double", "float"], default="double",
+                   help="float: verify a single-precision build against the double model "
+                   "with a stated tolerance (not a bit-exact claim)")
     p.add_argument("--quiet", action="store_true", help="print only the result line")
     p.set_defaults(func=run)
 
@@ -99,12 +102,26 @@ def _lockstep(args: argparse.Namespace, say) -> int:
     return 0
 
 
+def _float(args: argparse.Namespace) -> int:
+    from sewt.codegen.verify_float import verify_float
+
+    runner = shlex.split(args.runner) if args.runner else []
+    cc = args.cc or default_cc()
+    tag = re.sub(r"[^A-Za-z0-9_.-]", "_", cc)
+    report = verify_float(build_definitions(config_of(args)),
+                          layout_of(args).root / "float" / tag, cc, runner)
+    print(report.line())
+    return 0 if report.ok else 1
+
+
 def run(args: argparse.Namespace) -> int:
     if args.steps is not None and args.steps < 0:
         raise UserError("--steps must be >= 0")
     say = (lambda _m: None) if args.quiet else (lambda m: print(f"  {m}", file=sys.stderr))
     if args.lockstep:
         return _lockstep(args, say)
+    if args.real == "float":
+        return _float(args)
     lib = _library(args)
     steps = DEFAULT_STEPS if args.steps is None else args.steps
     report = verify(lib, steps, args.seed, progress=say)
