@@ -46,6 +46,15 @@ class XcpClientError(RuntimeError):
     """A request the client refuses before it reaches the target (unknown name, limits)."""
 
 
+class XcpTargetError(RuntimeError):
+    """The target answered with an XCP error packet (e.g. ERR_ACCESS_LOCKED)."""
+
+    def __init__(self, code: int, name: str, service: str) -> None:
+        super().__init__(f"{service}: {name} (0x{code:02X})")
+        self.code = code
+        self.name = name
+
+
 # ---- A2L -----------------------------------------------------------------------------------
 
 _TOKEN = re.compile(r'"((?:[^"\\]|\\.)*)"|(/\*.*?\*/)|(//[^\n]*)|(\S+)', re.S)
@@ -202,6 +211,10 @@ class DaqResult:
         k = self.names.index(name)
         return [r[k] for r in self.rows]
 
+    def sample(self, i: int) -> dict[str, float]:
+        """Sample i by name (pyxcp may reorder the list's entries to pack its ODTs)."""
+        return dict(zip(self.names, self.rows[i], strict=True))
+
 
 class XcpClient:
     """pyxcp Master on the A2L's UDP endpoint. Use as a context manager."""
@@ -221,7 +234,9 @@ class XcpClient:
             "Transport": {
                 "Eth": {"host": host or a2l.host, "port": a2l.port, "protocol": "UDP"},
             },
-            "General": {},
+            # pyxcp's error handler retries and finally raises SystemExit; an XCP error is
+            # an answer this client passes on as XcpTargetError.
+            "General": {"disable_error_handling": True},
         }
         if secret is not None:
             config["General"]["seed_n_key_function"] = seed_n_key(secret)
@@ -249,23 +264,30 @@ class XcpClient:
 
     # -- session -----------------------------------------------------------------------------
 
-    def status(self) -> Any:
+    def _call(self, service: str, fn: Callable[..., Any], *args: Any) -> Any:
+        from pyxcp.types import XcpResponseError
+
         with self._lock:
-            return self.master.getStatus()
+            try:
+                return fn(*args)
+            except XcpResponseError as exc:
+                code = exc.get_error_code()
+                raise XcpTargetError(int(code), getattr(code, "name", str(code)), service) from None
+
+    def status(self) -> Any:
+        return self._call("GET_STATUS", self.master.getStatus)
 
     def calibration_locked(self) -> bool:
         return bool(self.status().resourceProtectionStatus.calpag)
 
     def unlock(self) -> None:
         """GET_SEED / UNLOCK for CAL/PAG with the seed & key function."""
-        with self._lock:
-            self.master.cond_unlock("calpag")
+        self._call("UNLOCK", self.master.cond_unlock, "calpag")
 
     # -- memory ------------------------------------------------------------------------------
 
     def read_raw(self, address: int, size: int) -> bytes:
-        with self._lock:
-            return bytes(self.master.shortUpload(size, address, 0))
+        return bytes(self._call("SHORT_UPLOAD", self.master.shortUpload, size, address, 0))
 
     def read(self, name: str) -> float:
         sig = self.a2l[name]
@@ -283,9 +305,8 @@ class XcpClient:
     def write_unchecked(self, name: str, value: float) -> None:
         """Send the write even if the A2L limits say no (the target must refuse it)."""
         sig = self.a2l[name]
-        with self._lock:
-            self.master.setMta(sig.address, 0)
-            self.master.download(sig.pack(value))
+        self._call("SET_MTA", self.master.setMta, sig.address, 0)
+        self._call("DOWNLOAD", self.master.download, sig.pack(value))
 
     # -- DAQ ---------------------------------------------------------------------------------
 
@@ -295,11 +316,12 @@ class XcpClient:
         seconds: float,
         event: str | None = None,
         keepalive_s: float = 0.1,
+        during: Callable[[], None] | None = None,
     ) -> DaqResult:
         """One DAQ list of `names` on the event (default: the A2L's first), for `seconds`.
 
         GET_STATUS goes out every `keepalive_s` meanwhile, so the target's link supervision
-        sees a live master during a long measurement."""
+        sees a live master during a long measurement. `during` runs once, half-way."""
         from pyxcp.daq_stim import DaqList
 
         event_name = event or next(iter(self.a2l.events))
@@ -320,10 +342,14 @@ class XcpClient:
                 self.master.transport.policy = policy
             policy.setup()
             policy.start()
-        end = time.monotonic() + seconds
+        start = time.monotonic()
+        end = start + seconds
         while time.monotonic() < end:
             time.sleep(min(keepalive_s, max(0.0, end - time.monotonic())))
             self.status()
+            if during is not None and time.monotonic() >= start + seconds / 2:
+                during()
+                during = None
         with self._lock:
             policy.stop()
         time.sleep(0.05)  # let the listener drain what is already on the socket
@@ -336,7 +362,10 @@ def _collector(daq_lists: list[Any]) -> Any:
 
     class Collector(DaqOnlinePolicy):  # type: ignore[misc]
         def __init__(self, lists: list[Any]) -> None:
-            super().__init__(lists)
+            # an explicit logger: without one pyxcp looks up its global application, which
+            # parses sys.argv
+            super().__init__(lists, logger=logging.getLogger("sewt.xcp.daq"))
+            self.pid_off = False  # pyxcp 0.29 sets this only on its application path (CAN only)
             self.rows: list[list[float]] = []
             self.timestamps: list[int] = []
 

@@ -32,6 +32,7 @@ uint32_t sewt_xcp_commit_step;                /* step at which the last commit t
 uint32_t sewt_xcp_link_faults;                /* supervisor stand-in: latched link losses */
 uint32_t sewt_xcp_tet_ns;                     /* task execution time of the last step */
 uint32_t sewt_xcp_tet_max_ns;
+uint64_t sewt_xcp_tet_sum_ns;                 /* mean TET over an interval: d(sum)/d(steps) */
 xcp_slave_t sewt_xcp_slave;
 
 static xcp_udp_t g_udp;
@@ -113,6 +114,7 @@ static int setup(uint16_t port, const uint8_t *secret, size_t secret_size, uint3
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_link_faults, sizeof(uint32_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_tet_ns, sizeof(uint32_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_tet_max_ns, sizeof(uint32_t)) != 0 ||
+        xcp_add_region(&sewt_xcp_slave, &sewt_xcp_tet_sum_ns, sizeof(uint64_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_slave.stats, sizeof sewt_xcp_slave.stats) != 0 ||
         xcp_add_cal_segment(&sewt_xcp_slave, &sewt_xcp_model.p, &sewt_xcp_params_shadow,
                             sizeof sewt_xcp_params_shadow, sewt_xcp_param_bounds,
@@ -145,6 +147,7 @@ static void step(uint64_t now_ns)
     xcp_event(&sewt_xcp_slave, 0u, now_ns);
     t1 = xcp_udp_now_ns();
     sewt_xcp_tet_ns = (uint32_t)(t1 - now_ns);
+    sewt_xcp_tet_sum_ns += sewt_xcp_tet_ns;
     if (sewt_xcp_tet_ns > sewt_xcp_tet_max_ns) {
         sewt_xcp_tet_max_ns = sewt_xcp_tet_ns;
     }
