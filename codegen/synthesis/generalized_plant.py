@@ -71,14 +71,17 @@ def build(wing: WingModel, w: wt.Weights, pade_order: int = 1) -> GeneralizedPla
     ]
     w_in = wt.w_unc(w.unc_in_dc, w.unc_in_cross_rad_s, w.unc_in_hf)
     w_out = wt.w_unc(w.unc_out_dc, w.unc_out_cross_rad_s, w.unc_out_hf)
-    noise = [w.noise_mx_nm] + [w.noise_acc_m_s2] * 4
+    noise = [w.noise_mx_nm]
     for i in range(4):
         blocks.append(_named(w_in, [wi[i]], [f"wiw{i}"], f"Wi{i}"))
         blocks.append(ct.summing_junction(inputs=[ua[i], f"wiw{i}"], output=ut[i], name=f"si{i}"))
     for j in range(5):
         blocks.append(_named(w_out, [wo[j]], [f"wow{j}"], f"Wo{j}"))
         blocks.append(ct.summing_junction(inputs=[yv[j], f"wow{j}"], output=yt[j], name=f"so{j}"))
-        blocks.append(_static(np.array([[noise[j]]]), [nn[j]], [f"nw{j}"], f"Wn{j}"))
+        if j == 0:
+            blocks.append(_static(np.array([[noise[j]]]), [nn[j]], [f"nw{j}"], f"Wn{j}"))
+        else:
+            blocks.append(_named(wt.w_noise_acc(w), [nn[j]], [f"nw{j}"], f"Wn{j}"))
         blocks.append(ct.summing_junction(inputs=[yt[j], f"nw{j}"], output=ym[j], name=f"sn{j}"))
     w_names = [*wi, *wo, "rhat", "dhat", *nn]
     z_names = [*ua, *yv, "ze", "zu0", "zu1", "zu2", "zp0", "zp1"]

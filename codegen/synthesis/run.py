@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import control as ct
@@ -17,9 +18,18 @@ from sewt.codegen.synthesis import generalized_plant as gp
 from sewt.codegen.synthesis.lti import SS, tustin
 from sewt.codegen.synthesis.weights import Weights
 from sewt.host.wing.model import WingModel
+from sewt.paths import ROOT
 
 METHOD_HINF = "hinf"
 METHOD_DK = "dk"
+
+
+def _shown_path(source: str) -> str:
+    """Paths inside the sewt tree are written relative to it (no machine paths in designs)."""
+    try:
+        return Path(source).resolve().relative_to(ROOT).as_posix()
+    except ValueError:
+        return source
 
 
 @dataclass
@@ -128,7 +138,7 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
         "disk_margins_flap_inputs": margins,
         **alloc,
         "plant_sha256": wing.digest(),
-        "plant_source": wing.source,
+        "plant_source": _shown_path(wing.source),
         "plant_delay_s": wing.delay_s,
         "allocation_matrix": gp.B_ALLOC.tolist(),
         "weights": w.as_dict(),

@@ -21,7 +21,13 @@ class Weights:
     r_max_nm: float = 15.0          # largest commanded roll moment (scenario 1 peak ≈ 13 N·m)
     gust_m_s: float = 0.5           # harmonic gust amplitude the GLA is sized for
     noise_mx_nm: float = 0.05       # balance noise (10 counts)
-    noise_acc_m_s2: float = 0.2     # accelerometer noise
+    # accelerometer noise, sized up so that the tracking direction (expensive at the mode)
+    # does not lean on the accelerations: inner flaps stay out of GLA even open loop
+    noise_acc_m_s2: float = 1.0
+    # …and larger still towards DC (bias, drift; a clamped wing has no static acceleration),
+    # so that no flap follows a slow acceleration signal
+    noise_acc_dc_m_s2: float = 20.0
+    noise_acc_corner_rad_s: float = 1.0
     # W_ref: second-order ideal tracking response, roll-off in the 5–10 rad/s band (§5.2)
     ref_omega_rad_s: float = 10.0
     ref_zeta: float = 0.7
@@ -97,3 +103,9 @@ def w_unc(dc: float, cross: float, hf: float) -> SS:
     """(τ s + r0)/((τ/r∞) s + 1) with τ = 1/ω_cross: |W| ≈ 1 near ω_cross."""
     tau = 1.0 / cross
     return tf_ss([tau, dc], [tau / hf, 1.0])
+
+
+def w_noise_acc(w: Weights) -> SS:
+    """n_hf (s + ω_c n_dc/n_hf)/(s + ω_c): n_dc at DC, n_hf above ≈ ω_c n_dc/n_hf."""
+    oc, hf, dc = w.noise_acc_corner_rad_s, w.noise_acc_m_s2, w.noise_acc_dc_m_s2
+    return tf_ss([hf, oc * dc], [1.0, oc])

@@ -59,8 +59,9 @@ def scenario2(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
 
 
 def gla_windows(sc: Scenario) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Steady windows: gust fully up and controller off; controller on after a 2 s settle."""
-    return (2.0, sc.t_switch_s), (sc.t_switch_s + 2.0, sc.duration_s)
+    """Steady windows: gust fully up and controller off; controller on after a 4 s settle
+    (the slow tracking modes excited by the switch-on have died out)."""
+    return (2.0, sc.t_switch_s), (sc.t_switch_s + 4.0, sc.duration_s)
 
 
 def scenario3(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:

@@ -47,8 +47,8 @@ def full_stick(rate_deg_s: float = 15.0, t_on: float = 1.0, t_release: float = 1
 
 # (start s, end s, stick °/s): right, hold, left through zero, hold, right, back to zero
 _ALTERNATING = [
-    (1.0, 3.0, 15.0), (4.0, 8.0, -15.0), (9.0, 10.0, 0.0), (10.0, 12.0, 10.0),
-    (13.0, 15.0, 15.0), (16.5, 19.0, -15.0), (20.0, 21.0, 7.0),
+    (1.0, 2.8, 15.0), (4.0, 7.6, -15.0), (10.0, 12.0, 10.0),
+    (13.0, 15.0, 15.0), (16.5, 19.0, -15.0), (20.0, 22.0, 7.25),
 ]
 
 
@@ -75,7 +75,7 @@ def alternating(duration: float = 25.0, slew_deg_s2: float = 60.0) -> Scenario:
 
 
 def harmonic_gust(amplitude_m_s: float, frequency_hz: float = 8.5, t_switch: float = 6.0,
-                  duration: float = 12.0, ramp_s: float = 1.0) -> Scenario:
+                  duration: float = 14.0, ramp_s: float = 1.0) -> Scenario:
     """Figs. 13–14: harmonic gust near the first bending mode, stick zero; the integrated
     controller (tracking and GLA) is switched on at t_switch. The gust generator runs up
     over `ramp_s` (raised cosine), so that the uncontrolled aircraft does not drift in roll
