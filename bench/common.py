@@ -9,17 +9,21 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sewt.codegen.build import CASADI_EXTRA, PINNED_CFLAGS, default_cc  # noqa: E402
+from sewt.codegen.build import PINNED_CFLAGS, default_cc  # noqa: E402
 
 BENCH_BUILD = ROOT / "build" / "bench"
 
 
 def compile_harness(source: Path, gen_dir: Path, exe: Path, cc: str | None = None) -> Path:
-    """Harness + every generated .c, pinned flags (the ones the target is built with)."""
+    """Harness, pinned flags, linked with the objects `sewt build` already compiled (a large
+    controller takes minutes to compile: do it once)."""
     cc = cc or default_cc()
     exe.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [cc, *PINNED_CFLAGS, *CASADI_EXTRA, f"-I{gen_dir}", str(source),
-           *map(str, sorted(gen_dir.glob("sewt_*.c"))), "-o", str(exe), "-lm"]
+    objects = sorted((gen_dir.parent / "lib" / "obj").glob("sewt_*.o"))
+    if not objects:
+        raise FileNotFoundError(f"{gen_dir.parent / 'lib' / 'obj'}: run sewt build first")
+    cmd = [cc, *PINNED_CFLAGS, f"-I{gen_dir}", str(source), *map(str, objects),
+           "-o", str(exe), "-lm"]
     subprocess.run(cmd, check=True)
     return exe
 
