@@ -1,4 +1,5 @@
-"""sewt sil SCENARIO [--json] [--plots DIR] [--trace FILE] [--config FILE] [--wing FILE]"""
+"""sewt sil SCENARIO [--json] [--plots DIR] [--trace FILE] [--config FILE] [--wing FILE]
+[--build-dir DIR]"""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from sewt.host.commands._common import add_config, config_of
+from sewt.host.commands._common import add_build_dir, add_config, config_of
 from sewt.host.sil import session
 from sewt.host.wing.model import load_wing
 
@@ -24,6 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("scenario", type=int, choices=[1, 2, 3], help="scenario number")
     add_config(p)
+    add_build_dir(p)
     p.add_argument("--wing", metavar="FILE",
                    help="wing model: a .toml parameter file, or a .mat/.npz state space "
                    "(default: the shipped stand-in wing)")
@@ -36,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     cfg = config_of(args)
     wing = load_wing(args.wing)
-    res = session.run(cfg, args.scenario, wing)
+    res = session.run(cfg, args.scenario, wing, build_root=args.build_dir)
     written = session.write_outputs(res, cfg, args.plots, args.trace)
     if args.json:
         doc = {"scenario": args.scenario, "title": res.scenario.title,

@@ -72,7 +72,7 @@ class _Pwm:
         return (pulse_ns - self.neutral) / self.gain
 
 
-def _instances(cfg: Config, build_root: Path | None = None) -> tuple[object, object]:
+def library_instances(cfg: Config, build_root: Path | None = None) -> tuple[object, object]:
     """The model and pwm_map from the generated library, built in a folder of its own per
     configuration (build/sil/<hash>), so runs of different configurations never swap a
     library under each other."""
@@ -87,7 +87,7 @@ def _instances(cfg: Config, build_root: Path | None = None) -> tuple[object, obj
 
 def run(cfg: Config, wing: WingModel, sc: Scenario, instances: tuple[object, object] | None = None,
         ) -> Trace:
-    model, pwm_map = instances or _instances(cfg)
+    model, pwm_map = instances or library_instances(cfg)
     model.reset()  # type: ignore[attr-defined]
     ts = cfg.timing.ts_s
     n = round(sc.duration_s / ts)
