@@ -18,6 +18,7 @@ import hashlib
 import hmac
 import logging
 import re
+import socket
 import struct
 import threading
 import time
@@ -243,6 +244,7 @@ class XcpClient:
         self._app = create_application_from_config(config, log_level=logging.WARNING)
         self._app.transport.timeout = timeout_s
         self.master = Master("eth", config=self._app)
+        _enlarge_receive_buffer(self.master.transport.sock)
         self._lock = threading.Lock()
 
     def __enter__(self) -> XcpClient:
@@ -355,6 +357,22 @@ class XcpClient:
         time.sleep(0.05)  # let the listener drain what is already on the socket
         header = [h[0] for h in daq_list.headers]
         return DaqResult(header, policy.timestamps, policy.rows)
+
+
+RECEIVE_BUFFER_BYTES = 4 << 20
+
+
+def _enlarge_receive_buffer(sock: socket.socket) -> None:
+    """Room for ~1.5 s of 1 kHz DAQ: a Python master can stall (GC, a busy machine) and
+    UDP drops whatever does not fit. SO_RCVBUFFORCE (root) passes net.core.rmem_max."""
+    for opt in (getattr(socket, "SO_RCVBUFFORCE", None), socket.SO_RCVBUF):
+        if opt is None:
+            continue
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, opt, RECEIVE_BUFFER_BYTES)
+            return
+        except OSError:
+            continue
 
 
 def _collector(daq_lists: list[Any]) -> Any:

@@ -32,7 +32,6 @@ from sewt.codegen.a2l import (
     collect_items,
     render_a2l,
 )
-from sewt.codegen.config import Config
 from sewt.codegen.library import ModelLibrary
 from sewt.codegen.pipeline import Layout
 from sewt.host.xcp_client import A2l, XcpClient, XcpClientError, XcpTargetError, key_from_seed
@@ -64,9 +63,10 @@ class Built:
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory: pytest.TempPathFactory) -> Built:
-    layout = Layout(tmp_path_factory.mktemp("xcp_build"))
-    ModelLibrary.ensure(Config(), layout)
+def built(
+    default_lib: ModelLibrary, default_layout: Layout, tmp_path_factory: pytest.TempPathFactory
+) -> Built:
+    layout = default_layout  # generated once per session (tests/conftest.py)
     exe = build_xcp_program(SLAVE_C, layout.gen, tmp_path_factory.mktemp("xcp_slave"))
     manifest = json.loads((layout.gen / "manifest.json").read_text())
     return Built(exe, manifest, collect_items(manifest, Image(exe), SYMBOLS))

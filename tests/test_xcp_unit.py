@@ -22,7 +22,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from sewt.codegen.a2l import build_xcp_program
-from sewt.codegen.config import Config
 from sewt.codegen.library import ModelLibrary
 from sewt.codegen.pipeline import Layout
 
@@ -120,9 +119,10 @@ def err(code: int) -> bytes:
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[dict]]:
-    layout = Layout(tmp_path_factory.mktemp("xcp_unit_build"))
-    ModelLibrary.ensure(Config(), layout)
+def built(
+    default_lib: ModelLibrary, default_layout: Layout, tmp_path_factory: pytest.TempPathFactory
+) -> tuple[Path, list[dict]]:
+    layout = default_layout  # generated once per session (tests/conftest.py)
     exe = build_xcp_program(HARNESS_C, layout.gen, tmp_path_factory.mktemp("xcp_unit"))
     manifest = json.loads((layout.gen / "manifest.json").read_text())
     return exe, list(manifest["blocks"]["model"]["params"])

@@ -1,0 +1,165 @@
+"""A2L generation: addresses from the ELF symbol table, checked against DWARF and nm;
+limits, units and types from the manifest; the bounds table the slave enforces."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from sewt.codegen.a2l import (
+    Extra,
+    Image,
+    SymbolMap,
+    XcpEndpoint,
+    build_xcp_program,
+    collect_items,
+    render_a2l,
+    render_xcp_bounds,
+)
+from sewt.codegen.library import ModelLibrary
+from sewt.codegen.pipeline import Layout
+from sewt.errors import UserError
+from sewt.host.xcp_client import A2l
+
+SLAVE_C = Path(__file__).parent / "c" / "xcp_test_slave.c"
+SYMBOLS = SymbolMap(
+    inputs="sewt_xcp_in",
+    outputs="sewt_xcp_out",
+    states="sewt_xcp_model.x",
+    params="sewt_xcp_params_shadow",
+    params_active="sewt_xcp_model.p",
+    extras=(Extra("step_counter", "sewt_xcp_step_counter"), Extra("xcp", "sewt_xcp_slave.stats")),
+)
+
+
+@pytest.fixture(scope="module")
+def built(
+    default_lib: ModelLibrary, default_layout: Layout, tmp_path_factory: pytest.TempPathFactory
+) -> tuple[Path, dict]:
+    layout = default_layout  # generated once per session (tests/conftest.py)
+    exe = build_xcp_program(SLAVE_C, layout.gen, tmp_path_factory.mktemp("a2l_slave"))
+    return exe, json.loads((layout.gen / "manifest.json").read_text())
+
+
+def nm_symbols(exe: Path) -> dict[str, int]:
+    out = subprocess.run(["nm", str(exe)], capture_output=True, text=True, check=True).stdout
+    return {p[2]: int(p[0], 16) for p in (ln.split() for ln in out.splitlines()) if len(p) == 3}
+
+
+@pytest.mark.skipif(shutil.which("nm") is None, reason="binutils nm not installed")
+def test_addresses_agree_with_nm(built: tuple[Path, dict]) -> None:
+    exe, manifest = built
+    syms = nm_symbols(exe)
+    a2l = A2l.parse(
+        render_a2l(manifest, collect_items(manifest, Image(exe), SYMBOLS), XcpEndpoint())
+    )
+    model = manifest["blocks"]["model"]
+    for group, symbol in (("inputs", "sewt_xcp_in"), ("outputs", "sewt_xcp_out")):
+        for i, s in enumerate(model[group]):
+            assert a2l[s["name"]].address == syms[symbol] + 8 * i, s["name"]
+    for i, p in enumerate(model["params"]):
+        assert a2l[p["name"]].address == syms["sewt_xcp_params_shadow"] + 8 * i
+        assert a2l[p["name"]].kind == "CHARACTERISTIC"
+    # states and active parameters are members of sewt_model_t: x first, p right after it
+    n_x = len(model["states"])
+    assert a2l[model["states"][0]["name"]].address == syms["sewt_xcp_model"]
+    assert a2l[model["params"][0]["name"] + "_active"].address == syms["sewt_xcp_model"] + 8 * n_x
+    assert a2l["step_counter"].address == syms["sewt_xcp_step_counter"]
+    assert a2l["step_counter"].datatype == "ULONG"
+
+
+def test_a2l_describes_every_signal_with_type_unit_and_limits(built: tuple[Path, dict]) -> None:
+    exe, manifest = built
+    text = render_a2l(
+        manifest,
+        collect_items(manifest, Image(exe), SYMBOLS),
+        XcpEndpoint(host="10.0.0.2", port=5601),
+    )
+    a2l = A2l.parse(text)
+    model = manifest["blocks"]["model"]
+    for group in ("inputs", "outputs", "states"):
+        for s in model[group]:
+            sig = a2l[s["name"]]
+            assert (sig.kind, sig.datatype, sig.unit) == ("MEASUREMENT", "FLOAT64_IEEE", s["unit"])
+    for p in model["params"]:
+        sig = a2l[p["name"]]
+        assert (sig.datatype, sig.unit) == ("FLOAT64_IEEE", p["unit"])
+        assert (sig.lo, sig.hi) == (p["lo"], p["hi"])  # exact: printed with 17 digits
+    assert (a2l.host, a2l.port) == ("10.0.0.2", 5601)
+    assert a2l.events == {"step_1kHz": 0}
+    assert text.count("/begin") == text.count("/end")
+    assert "IF_DATA XCP" in text and "XCP_ON_UDP_IP" in text and "TIMESTAMP_SUPPORTED" in text
+
+
+def test_a2l_is_deterministic(built: tuple[Path, dict]) -> None:
+    exe, manifest = built
+    texts = {
+        render_a2l(manifest, collect_items(manifest, Image(exe), SYMBOLS), XcpEndpoint())
+        for _ in range(2)
+    }
+    assert len(texts) == 1
+
+
+def test_layout_mismatch_with_the_manifest_is_an_error(built: tuple[Path, dict]) -> None:
+    exe, manifest = built
+    swapped = json.loads(json.dumps(manifest))
+    params = swapped["blocks"]["model"]["params"]
+    params[0], params[1] = params[1], params[0]
+    with pytest.raises(UserError, match="not a double at offset 0"):
+        collect_items(swapped, Image(exe), SYMBOLS)
+    fewer = json.loads(json.dumps(manifest))
+    fewer["blocks"]["model"]["outputs"].pop()
+    with pytest.raises(UserError, match="bytes, the manifest says"):
+        collect_items(fewer, Image(exe), SYMBOLS)
+
+
+def test_unknown_symbol_and_member_are_errors(built: tuple[Path, dict]) -> None:
+    exe, manifest = built
+    with pytest.raises(UserError, match="no data symbol 'sewt_nothing'"):
+        collect_items(manifest, Image(exe), replace(SYMBOLS, inputs="sewt_nothing"))
+    with pytest.raises(UserError, match="no member 'q'"):
+        collect_items(manifest, Image(exe), replace(SYMBOLS, states="sewt_xcp_model.q"))
+
+
+@pytest.mark.skipif(shutil.which("strip") is None, reason="binutils strip not installed")
+def test_without_dwarf_member_paths_are_refused(built: tuple[Path, dict], tmp_path: Path) -> None:
+    exe, manifest = built
+    stripped = tmp_path / "slave_nodebug"
+    subprocess.run(["strip", "--strip-debug", "-o", str(stripped), str(exe)], check=True)
+    image = Image(stripped)
+    assert image.layouts == {}
+    with pytest.raises(UserError, match="needs DWARF"):
+        collect_items(manifest, image, SYMBOLS)
+    # top-level structs still work: their size is checked against the manifest instead
+    flat = SymbolMap("sewt_xcp_in", "sewt_xcp_out", "sewt_xcp_in", "sewt_xcp_params_shadow")
+    with pytest.raises(UserError, match="bytes, not"):  # inputs used as states: wrong size
+        collect_items(manifest, image, flat)
+
+
+def test_pie_executable_is_refused(tmp_path: Path) -> None:
+    src = tmp_path / "pie.c"
+    src.write_text("double x[4];\nint main(void) { return (int)x[0]; }\n")
+    exe = tmp_path / "pie"
+    subprocess.run(["cc", "-fPIE", "-pie", str(src), "-o", str(exe)], check=True)
+    with pytest.raises(UserError, match="non-PIE"):
+        Image(exe)
+
+
+def test_bounds_table_is_the_manifest(built: tuple[Path, dict], tmp_path: Path) -> None:
+    _, manifest = built
+    (_, c_file) = render_xcp_bounds(manifest, tmp_path)
+    rows = re.findall(
+        r'\{"(\w+)", \(uint32_t\)offsetof\(sewt_model_params_t, (\w+)\), (\S+), (\S+)\},',
+        c_file.read_text(),
+    )
+    params = manifest["blocks"]["model"]["params"]
+    assert [r[0] for r in rows] == [p["name"] for p in params]
+    assert all(r[0] == r[1] for r in rows)
+    for (_, _, lo, hi), p in zip(rows, params, strict=True):
+        assert (float(lo), float(hi)) == (p["lo"], p["hi"])
