@@ -1,0 +1,135 @@
+"""SIL: the generated library against the stand-in wing, the paper's three scenarios."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sewt.codegen.config import Config
+from sewt.codegen.library import BlockInstance
+from sewt.host.cli import main
+from sewt.host.sil import runner, session
+from sewt.host.wing import load_wing
+
+CONTRACT = {
+    1: ["phi_max_deg", "phi_overshoot_deg", "phi_final_deg", "rate_rms_error_deg_s",
+        "flap_max_deg", "inner_outer_ratio"],
+    2: ["phi_max_abs_deg", "rate_rms_error_deg_s", "flap_max_deg"],
+    3: ["gla_rms_reduction", "gla_flap_max_deg", "inner_flap_gla_max_deg"],
+}
+
+
+@pytest.fixture(scope="module")
+def cfg() -> Config:
+    return Config()
+
+
+@pytest.fixture(scope="module")
+def instances(cfg: Config, tmp_path_factory: pytest.TempPathFactory):
+    return runner.library_instances(cfg, tmp_path_factory.mktemp("silbuild"))
+
+
+@pytest.fixture(scope="module")
+def results(cfg: Config, instances) -> dict[int, session.SilResult]:
+    wing = load_wing()
+    return {n: session.run(cfg, n, wing, instances) for n in (1, 2, 3)}
+
+
+def test_runs_the_generated_library(instances) -> None:
+    model, pwm = instances
+    assert isinstance(model, BlockInstance) and isinstance(pwm, BlockInstance)
+    assert model.inputs[3:] == ["balance_mx_raw", "acc1_raw", "acc2_raw", "acc3_raw", "acc4_raw"]
+
+
+def test_scenario1_full_stick_and_release(results: dict[int, session.SilResult]) -> None:
+    m = results[1].metrics
+    assert m["phi_max_deg"] >= 59.5  # reaches the 60° bank limit ...
+    assert m["phi_overshoot_deg"] <= 1.0  # ... without overshooting it by more than 1°
+    assert m["phi_final_deg"] == pytest.approx(35.0, abs=0.5)  # released: back to RCAH limit
+    assert m["flap_max_deg"] <= 15.0
+    assert 1.6 <= m["inner_outer_ratio"] <= 2.4
+    assert results[1].accepted
+
+
+def test_scenario1_flaps_deflect_up_to_roll_right(results: dict[int, session.SilResult]) -> None:
+    tr = results[1].trace
+    start = (tr.t_s >= 1.0) & (tr.t_s < 1.5)
+    assert np.all(tr["flap1_cmd_rad"][start] <= 0.0)  # paper §6: flaps up on the right wing
+    assert tr["mx_wt_nm"][start].max() > 5.0  # and the balance sees a right-roll moment
+
+
+def test_scenario2_stays_in_rcah(results: dict[int, session.SilResult]) -> None:
+    m = results[2].metrics
+    assert m["phi_max_abs_deg"] <= 35.0
+    assert 0.0 < m["rate_rms_error_deg_s"] < 5.0
+    assert m["flap_max_deg"] <= 15.0
+    assert results[2].trace["attitude_weight"].max() == 0.0  # never left rate command
+
+
+def test_scenario3_gust_load_alleviation(results: dict[int, session.SilResult]) -> None:
+    m = results[3].metrics
+    assert m["gla_rms_reduction"] >= 0.66
+    assert m["gla_flap_max_deg"] <= 8.0
+    assert m["inner_flap_gla_max_deg"] <= 0.05 * m["gla_flap_max_deg"]
+    assert m["mx_gust_rms_off_nm"] > 5.0  # the gust load is clearly visible open loop
+
+
+def test_daq_is_3khz_mean_of_quantised_counts(cfg: Config) -> None:
+    daq = runner._Daq(cfg)
+    counts = daq.counts(np.array([0.0124, -0.0126, 1e6, -1e6, 0.0025]))
+    assert list(counts) == [2.0, -3.0, 32767.0, -32768.0, 1.0]  # 0.005 per count, clamped
+
+
+def test_pwm_quantises_and_updates_at_560_hz(results: dict[int, session.SilResult],
+                                             cfg: Config) -> None:
+    tr = results[1].trace
+    applied = tr.flap_applied_rad[:, 0]
+    gain = cfg.pwm.gain_ns_per_rad[0] * cfg.pwm.direction[0]
+    pulses = applied * gain + cfg.pwm.neutral_ns[0]
+    assert np.allclose(pulses, np.round(pulses), atol=1e-6)  # whole nanoseconds
+    one_second = (tr.t_s >= 1.0) & (tr.t_s < 2.0)
+    changes = np.count_nonzero(np.diff(applied[one_second]))
+    assert 400 < changes <= cfg.pwm.frequency_hz + 1  # at most one new pulse per PWM period
+    # the wing follows the command, behind by at most one PWM period (+ one step)
+    cmd = tr["flap1_cmd_rad"]
+    lag = math.ceil(1e3 / cfg.pwm.frequency_hz) + 1
+    err = [min(abs(applied[k] - cmd[k - j]) for j in range(lag + 1)) for k in range(1000, 2000)]
+    assert max(err) < 1e-5
+
+
+def test_cli_json_trace_and_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    trace_file, plots = tmp_path / "t3.csv", tmp_path / "plots"
+    rc = main(["sil", "3", "--json", "--trace", str(trace_file), "--plots", str(plots),
+               "--build-dir", str(tmp_path / "build")])
+    out = capsys.readouterr().out
+    doc = json.loads(out)  # exactly one JSON object on stdout
+    assert rc == 0 and doc["accepted"] is True and doc["scenario"] == 3
+    assert set(CONTRACT[3]) <= set(doc)
+    with trace_file.open() as fh:
+        rows = list(csv.reader(fh))
+    header = rows[0]
+    for name in ["time_s", "stick_roll_rate_deg_s", "phi_cmd_deg", "phi_ref_deg", "phi_deg",
+                 "p_ref_deg_s", "p_deg_s", "pdot_cmd_deg_s2", "mx_cmd_wt_nm", "mx_wt_nm",
+                 "flap1_cmd_deg", "flap4_cmd_deg", "gust_m_s", "gla_enable_1"]:
+        assert name in header
+    assert len(rows) - 1 == 14_000  # 14 s at 1 kHz
+    assert float(rows[2][0]) - float(rows[1][0]) == pytest.approx(0.001)
+    pngs = sorted(p.name for p in plots.iterdir())
+    assert pngs == ["sil_scenario3_fig13.png", "sil_scenario3_fig14.png"]
+    assert all((plots / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
+
+
+def test_json_contract_keys(results: dict[int, session.SilResult]) -> None:
+    for n, keys in CONTRACT.items():
+        assert all(isinstance(results[n].metrics[k], float) for k in keys)
+
+
+def test_unknown_scenario_is_a_user_error(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["sil", "4"])
+    assert "invalid choice" in capsys.readouterr().err
