@@ -124,10 +124,13 @@ class Image:
                     " -no-pie so A2L addresses are absolute"
                 )
             self.symbols: dict[str, tuple[int, int]] = {}
+            self.ambiguous: set[str] = set()  # two file-static variables of the same name
             for sec in elf.iter_sections():
                 if isinstance(sec, SymbolTableSection):
                     for sym in sec.iter_symbols():
                         if sym["st_info"]["type"] == "STT_OBJECT" and sym.name:
+                            if sym.name in self.symbols:
+                                self.ambiguous.add(sym.name)
                             self.symbols[sym.name] = (int(sym["st_value"]), int(sym["st_size"]))
             self.layouts: dict[str, Member] = (
                 _dwarf_variables(elf, set(self.symbols)) if elf.has_dwarf_info() else {}
@@ -136,6 +139,8 @@ class Image:
     def resolve(self, path: str) -> tuple[int, Member | None]:
         """Absolute address of `symbol.member...` and its DWARF layout (None without -g)."""
         sym, *members = path.split(".")
+        if sym in self.ambiguous:
+            raise UserError(f"{self.path}: '{sym}' names more than one variable; rename one")
         if sym not in self.symbols:
             raise UserError(f"{self.path}: no data symbol '{sym}' (is it static or optimised out?)")
         addr = self.symbols[sym][0]
@@ -505,3 +510,39 @@ def build_xcp_program(main: Path, gen_dir: Path, out_dir: Path, cc: str | None =
     return compile_executable(
         sources, [gen_dir, TARGET_C / "xcp", out_dir], out_dir / main.stem, cc
     )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`python -m sewt.codegen.a2l --elf EXE --gen build/gen --symbols map.json --out X.a2l`.
+
+    map.json holds the SymbolMap fields, e.g. {"inputs": "target.in", "outputs":
+    "target.out", "states": "target.model.x", "params": "target.params_shadow",
+    "params_active": "target.model.p", "extras": [{"name": "tet_ns", "path": "..."}]}."""
+    import argparse
+    import json
+
+    ap = argparse.ArgumentParser(prog="python -m sewt.codegen.a2l", description=main.__doc__)
+    ap.add_argument("--elf", type=Path, required=True)
+    ap.add_argument("--gen", type=Path, required=True, help="generated code with manifest.json")
+    ap.add_argument("--symbols", type=Path, required=True)
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--host", default="127.0.0.1")
+    ap.add_argument("--port", type=int, default=5555)
+    args = ap.parse_args(argv)
+    manifest = json.loads((args.gen / "manifest.json").read_text())
+    raw = json.loads(args.symbols.read_text())
+    extras = tuple(Extra(**e) for e in raw.pop("extras", []))
+    symbols = SymbolMap(**raw, extras=extras)
+    try:
+        items = generate_a2l(
+            manifest, args.elf, symbols, args.out, XcpEndpoint(host=args.host, port=args.port)
+        )
+    except UserError as exc:
+        print(f"error: {exc}")
+        return 1
+    print(f"{args.out}: {len(items)} measurements and characteristics")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -163,3 +163,31 @@ def test_bounds_table_is_the_manifest(built: tuple[Path, dict], tmp_path: Path) 
     assert all(r[0] == r[1] for r in rows)
     for (_, _, lo, hi), p in zip(rows, params, strict=True):
         assert (float(lo), float(hi)) == (p["lo"], p["hi"])
+
+
+def test_command_line_writes_the_a2l(built: tuple[Path, dict], tmp_path: Path) -> None:
+    from sewt.codegen.a2l import main
+
+    exe, manifest = built
+    gen = tmp_path / "gen"
+    gen.mkdir()
+    (gen / "manifest.json").write_text(json.dumps(manifest))
+    symbols = tmp_path / "map.json"
+    symbols.write_text(
+        json.dumps(
+            {
+                "inputs": "sewt_xcp_in",
+                "outputs": "sewt_xcp_out",
+                "states": "sewt_xcp_model.x",
+                "params": "sewt_xcp_params_shadow",
+                "extras": [{"name": "tet_ns", "path": "sewt_xcp_tet_ns", "unit": "ns"}],
+            }
+        )
+    )
+    out = tmp_path / "t.a2l"
+    argv = ["--elf", str(exe), "--gen", str(gen), "--symbols", str(symbols), "--out", str(out)]
+    assert main([*argv, "--port", "6000"]) == 0
+    a2l = A2l.load(out)
+    assert a2l.port == 6000 and a2l["tet_ns"].unit == "ns"
+    symbols.write_text(json.dumps({"inputs": "nope", "outputs": "", "states": "", "params": ""}))
+    assert main(argv) == 1
