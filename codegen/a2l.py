@@ -452,8 +452,11 @@ def compile_executable(
     include_dirs: Sequence[Path],
     out: Path,
     cc: str | None = None,
+    extra_flags: Sequence[str] = (),
 ) -> Path:
-    """Compile and link `sources` with the pinned flags into a non-PIE executable."""
+    """Compile and link `sources` with the pinned flags into a non-PIE executable.
+
+    `extra_flags` go to every compile and the link (tests: sanitizers)."""
     import subprocess
     from concurrent.futures import ThreadPoolExecutor
 
@@ -467,7 +470,8 @@ def compile_executable(
     def one(src: Path) -> Path:
         extra = CASADI_EXTRA if src.stem.endswith("_casadi") else []
         obj = obj_dir / f"{src.parent.name}_{src.stem}.o"
-        cmd = [cc, *PINNED_CFLAGS, *extra, *POSIX_FLAGS, "-g", "-fno-pie", *incs, "-c", str(src)]
+        cmd = [cc, *PINNED_CFLAGS, *extra, *POSIX_FLAGS, "-g", "-fno-pie", *extra_flags, *incs]
+        cmd += ["-c", str(src)]
         res = subprocess.run([*cmd, "-o", str(obj)], capture_output=True, text=True, check=False)
         if res.returncode != 0:
             raise UserError(f"{src}: compilation failed:\n{res.stderr.strip()}")
@@ -475,7 +479,7 @@ def compile_executable(
 
     with ThreadPoolExecutor(max_workers=2) as pool:
         objects = list(pool.map(one, sources))
-    link = [cc, *NOPIE_FLAGS, "-o", str(out), *map(str, objects), "-lm"]
+    link = [cc, *NOPIE_FLAGS, *extra_flags, "-o", str(out), *map(str, objects), "-lm"]
     res = subprocess.run(link, capture_output=True, text=True, check=False)
     if res.returncode != 0:
         raise UserError(f"linking {out} failed:\n{res.stderr.strip()}")
@@ -489,7 +493,13 @@ def xcp_sources() -> list[Path]:
     return sorted((TARGET_C / "xcp").glob("*.c"))
 
 
-def build_xcp_program(main: Path, gen_dir: Path, out_dir: Path, cc: str | None = None) -> Path:
+def build_xcp_program(
+    main: Path,
+    gen_dir: Path,
+    out_dir: Path,
+    cc: str | None = None,
+    extra_flags: Sequence[str] = (),
+) -> Path:
     """`main` linked with the generated model, the bounds table and the XCP slave, non-PIE.
 
     The bounds table is rendered from gen_dir's manifest into out_dir first. Returns the
@@ -507,9 +517,8 @@ def build_xcp_program(main: Path, gen_dir: Path, out_dir: Path, cc: str | None =
         *bounds,
         *xcp_sources(),
     ]
-    return compile_executable(
-        sources, [gen_dir, TARGET_C / "xcp", out_dir], out_dir / main.stem, cc
-    )
+    incs = [gen_dir, TARGET_C / "xcp", out_dir]
+    return compile_executable(sources, incs, out_dir / main.stem, cc, extra_flags)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -12,6 +12,7 @@ import hmac
 import json
 import math
 import random
+import shutil
 import struct
 import subprocess
 from collections.abc import Iterator
@@ -510,3 +511,99 @@ def test_link_loss_latches_and_disconnects(h: Harness) -> None:
     assert h.cmd("T 200000000") == ["L 1"]  # latched
     h.connect()
     assert h.cmd("T 0") == ["L 0"]  # cleared by the next CONNECT
+
+
+# ---- the C itself -----------------------------------------------------------------------------
+
+
+def _mutations(rng: random.Random, n: int) -> Iterator[bytes]:
+    """Valid commands with random bytes changed, lengths cut or grown: near-misses reach
+    deeper into the parser than pure noise."""
+    valid = [
+        b"\xff\x00", b"\xfd", b"\xfb", b"\xf8\x00\x01", b"\xf7\x20" + bytes(32),
+        b"\xf6\x00\x00\x00\x00\x10\x40\x00", b"\xf5\x08", b"\xf4\x08\x00\x00\x00\x10\x40\x00",
+        b"\xf0\x08" + bytes(8), b"\xed\x08\x00\x00\x00\x10\x40\x00" + bytes(8), b"\xd6",
+        b"\xd5\x00\x02\x00", b"\xd4\x00\x00\x00\x03", b"\xd3\x00\x00\x00\x00\x05",
+        b"\xe2\x00\x00\x00\x00\x00", b"\xe1\xff\x08\x00\x00\x10\x40\x00",
+        b"\xe0\x10\x00\x00\x00\x00\x01\x00", b"\xde\x01\x00\x00", b"\xdd\x01", b"\xdc",
+        b"\xda", b"\xd9", b"\xd7\x00\x00\x00",
+    ]  # fmt: skip
+    for _ in range(n):
+        p = bytearray(rng.choice(valid))
+        for _ in range(rng.randrange(3)):
+            p[rng.randrange(len(p))] = rng.randrange(256)
+        if rng.random() < 0.2:
+            p = p[: rng.randrange(len(p) + 1)]
+        if rng.random() < 0.1:
+            p += bytes(rng.randrange(256) for _ in range(rng.randrange(300)))
+        ln = len(p) if rng.random() < 0.9 else rng.randrange(65536)
+        yield struct.pack("<HH", ln & 0xFFFF, 0) + bytes(p)
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+def test_sanitized_slave_survives_mutated_commands(
+    default_lib: ModelLibrary, default_layout: Layout, tmp_path: Path
+) -> None:
+    """AddressSanitizer + UBSan build of the harness, 20,000 near-miss datagrams, events and
+    commits in between: no report, no crash, and still answering."""
+    exe = build_xcp_program(
+        HARNESS_C,
+        default_layout.gen,
+        tmp_path,
+        extra_flags=["-fsanitize=address,undefined", "-fno-sanitize-recover=all"],
+    )
+    rng = random.Random(20261212)
+    lines = ["D " + frame(b"\xff\x00").hex()]
+    for i, dgram in enumerate(_mutations(rng, 20000)):
+        lines.append("D " + dgram.hex())
+        if i % 50 == 0:
+            lines += [f"E {i * 1000000}", "C", "D " + frame(b"\xff\x00").hex()]
+    lines += ["D " + frame(b"\xff\x00").hex(), "D " + frame(b"\xfd").hex(), "S", "Q"]
+    res = subprocess.run(
+        [str(exe), SECRET.hex()],
+        input="\n".join(lines) + "\n",
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "runtime error" not in res.stderr and "Sanitizer" not in res.stderr
+    out = res.stdout.strip().splitlines()
+    stats = out[-2]
+    assert stats.startswith("S ") and "connected=1" in stats
+    assert out[-4].startswith("R ff")  # GET_STATUS answered after all of it
+    # unlocked: near-miss writes around the calibration shadow, committed as they come
+    h = Harness(exe)
+    try:
+        h.connect()
+        h.unlock()
+        shadow, size = h.regions["shadow"]
+        for _ in range(3000):
+            addr = shadow + rng.randrange(-16, size + 16)
+            data = bytes(rng.randrange(256) for _ in range(rng.choice([1, 4, 8, 8, 16, 24])))
+            h.download(addr, data)
+            h.commit()
+        assert h.stats()["writes_accepted"] > 0
+    finally:
+        h.close()
+    assert h.proc.returncode == 0
+
+
+@pytest.mark.parametrize(
+    "cc,flags",
+    [
+        ("cc", ["-Wconversion", "-Wshadow", "-Wstrict-prototypes"]),
+        ("clang", ["-Wconversion", "-Wno-sign-conversion"]),
+        ("aarch64-linux-gnu-gcc", []),
+    ],
+)
+def test_slave_compiles_clean(cc: str, flags: list[str], tmp_path: Path) -> None:
+    from sewt.codegen.a2l import POSIX_FLAGS, xcp_sources
+    from sewt.codegen.build import PINNED_CFLAGS
+
+    if shutil.which(cc) is None:
+        pytest.skip(f"{cc} not installed")
+    for src in xcp_sources():
+        cmd = [cc, *PINNED_CFLAGS, *POSIX_FLAGS, *flags, "-c", str(src)]
+        res = subprocess.run([*cmd, "-o", str(tmp_path / "o.o")], capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr
