@@ -69,6 +69,7 @@ class TargetProcess:
     pwm: str
     lockstep: bool = True
     extra_args: list[str] = field(default_factory=list)
+    wrapper: list[str] = field(default_factory=list)  # e.g. ["qemu-aarch64"] for a cross build
     can_port: int = field(default_factory=free_udp_port)
     cmd_port: int = field(default_factory=free_udp_port)
     proc: subprocess.Popen[str] | None = None
@@ -85,7 +86,8 @@ class TargetProcess:
 
     def start(self) -> None:
         args = [
-            str(self.exe), "--can", f"udp:127.0.0.1:{self.can_port}", "--pwm", self.pwm,
+            *self.wrapper, str(self.exe), "--can", f"udp:127.0.0.1:{self.can_port}",
+            "--pwm", self.pwm,
             "--cmd", f"127.0.0.1:{self.cmd_port}", *(["--lockstep"] if self.lockstep else []),
             *self.extra_args,
         ]
@@ -182,7 +184,11 @@ def raw_row(row: np.ndarray, daq: CanDaq) -> dict[str, int]:
 
 
 def run_lockstep(
-    build_dir: Path, inputs: np.ndarray, cfg: Config | None = None, pwm_root: Path | None = None
+    build_dir: Path,
+    inputs: np.ndarray,
+    cfg: Config | None = None,
+    pwm_root: Path | None = None,
+    wrapper: list[str] | None = None,
 ) -> np.ndarray:
     """Run `build_dir/sewt-target` in lockstep over `inputs` (n × 8 raw model inputs, in
     MODEL_INPUTS order); return the (n × 4) pulse widths in ns it wrote.
@@ -190,6 +196,7 @@ def run_lockstep(
     The target is armed before the first step, so its supervisor passes the model's flap
     commands through from step 0 whenever the controller is enabled; any other state than
     ARMED/ACTIVE during the run is an error (it would not be the model's output).
+    `wrapper` runs the executable through e.g. `qemu-aarch64` (a cross-built target).
     """
     import tempfile
 
@@ -204,7 +211,7 @@ def run_lockstep(
         root = pwm_root or Path(tmp)
         make_sysfs_tree(root)
         out = np.zeros((inputs.shape[0], 4))
-        with TargetProcess(exe, f"sysfs:{root}", lockstep=True) as t:
+        with TargetProcess(exe, f"sysfs:{root}", lockstep=True, wrapper=list(wrapper or [])) as t:
             idx = {name: i for i, name in enumerate(_INPUT_NAMES)}
             for k, row in enumerate(inputs):
                 t.set_operator(row[idx["stick_roll_rate_rad_s"]], row[idx["ctrl_enable"]],

@@ -4,6 +4,7 @@ fed the same inputs — bit for bit, every step."""
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -41,3 +42,24 @@ def test_lockstep_pulses_equal_the_library_bit_for_bit(
     diff = np.flatnonzero((got != ref).any(axis=1))
     assert diff.size == 0, f"first mismatch at step {diff[0]}: {got[diff[0]]} != {ref[diff[0]]}"
     assert got.view(np.int64).tolist() == ref.view(np.int64).tolist()  # bit patterns
+
+
+AARCH64_CC, QEMU, SYSROOT = "aarch64-linux-gnu-gcc", "qemu-aarch64", "/usr/aarch64-linux-gnu"
+
+
+@pytest.mark.skipif(
+    shutil.which(AARCH64_CC) is None or shutil.which(QEMU) is None
+    or not Path(SYSROOT).is_dir(),
+    reason="needs Debian gcc-aarch64-linux-gnu and qemu-user (.ci/run installs them)",
+)
+def test_aarch64_target_under_qemu_is_bit_exact(default_lib: ModelLibrary,
+                                                default_layout: Layout, tmp_path: Path) -> None:
+    """The same executable for an ARM target (where GCC contracts FMA unless told not to),
+    run under qemu-user, still writes the library's pulses bit for bit."""
+    exe = build_target(default_layout.gen, tmp_path, AARCH64_CC)
+    assert exe.read_bytes()[18] == 183  # ELF e_machine EM_AARCH64
+    inputs = scenario_profile(default_lib.defs, 3).inputs[4000:9000]  # controller switches on
+    ref = library_pulses(default_lib, inputs)
+    got = run_lockstep(tmp_path, inputs, wrapper=[QEMU, "-L", SYSROOT])
+    assert np.unique(ref, axis=0).shape[0] > 100
+    assert got.view(np.int64).tolist() == ref.view(np.int64).tolist()
