@@ -40,6 +40,16 @@ def rs_mu(g: GeneralizedPlant, k: SS, omega: np.ndarray = OMEGA) -> tuple[float,
     return float(mu[i]), float(omega[i]), True
 
 
+def rp_mu(g: GeneralizedPlant, k: SS, omega: np.ndarray = OMEGA) -> tuple[float, float]:
+    """(peak robust-performance μ upper bound, its frequency): uncertainty of Eq. 9 and the
+    Table 1 objectives together. Above 1 means the weighted objectives are not all met for
+    every plant in the uncertainty set (nominal performance is γ)."""
+    cl = lft_lower(g.p, k, g.nmeas, g.ncon)
+    mu = robust.rp_bound_curve(cl, g.n_unc, omega)
+    i = int(np.argmax(mu))
+    return float(mu[i]), float(omega[i])
+
+
 def discrete_loop(wing: WingModel, kd: SS, compute_delay_samples: int = 1,
                   gla: bool = True) -> tuple[bool, float]:
     """The 1 kHz loop: wing ZOH at kd.dt, flap delay in whole samples, one extra sample for

@@ -48,3 +48,26 @@ def mu_bound_curve(cl: SS, n_unc: int, omega: np.ndarray) -> np.ndarray:
     """μ upper bound of the w_Δ → z_Δ block of `cl` at each frequency."""
     g = cl.freqresp(omega)[:, :n_unc, :n_unc]
     return np.array([mu_upper(m)[0] for m in g])
+
+
+def rp_upper(m: np.ndarray, n_unc: int) -> float:
+    """Robust-performance μ upper bound: Δ = diag(δ_1 … δ_n_unc, Δ_perf) with Δ_perf one full
+    complex block closing all performance channels; D = diag(d_1 … d_n, I)."""
+    nz, nw = m.shape
+
+    def sigma(logd: np.ndarray) -> float:
+        left = np.ones(nz)
+        right = np.ones(nw)
+        left[:n_unc] = np.exp(logd)
+        right[:n_unc] = np.exp(-logd)
+        return float(np.linalg.svd(left[:, None] * m * right[None, :], compute_uv=False)[0])
+
+    x0 = np.zeros(n_unc)
+    res = minimize(sigma, x0, method="Nelder-Mead",
+                   options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 4000, "adaptive": True})
+    return float(min(res.fun, sigma(x0)))
+
+
+def rp_bound_curve(cl: SS, n_unc: int, omega: np.ndarray) -> np.ndarray:
+    """Robust-performance μ upper bound of the whole closed loop at each frequency."""
+    return np.array([rp_upper(m, n_unc) for m in cl.freqresp(omega)])

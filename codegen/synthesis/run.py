@@ -113,6 +113,8 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
     margins = analysis.disk_margins(wing, kc)
     alloc = analysis.allocation(wing, kc)
     mu_disc, mu_w_disc, _ = analysis.rs_mu(g, analysis.inverse_tustin(kd_v), mu_grid)
+    rp_grid = mu_grid[:: max(1, len(mu_grid) // 80)]
+    mu_rp, mu_rp_w = analysis.rp_mu(g, analysis.inverse_tustin(kd_v), rp_grid)
 
     summary: dict[str, Any] = {
         "method": ("H-infinity (SLICOT SB10FD, own gamma bisection) on the Fig. 10 plant; "
@@ -128,6 +130,11 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
         "mu_rs_upper_bound_discrete": mu_disc,
         "mu_rs_peak_frequency_rad_s": mu_w_disc,
         "robustly_stable": bool(mu_disc < 1.0),
+        "mu_rp_upper_bound": mu_rp,
+        "mu_rp_peak_frequency_rad_s": mu_rp_w,
+        "robust_performance": bool(mu_rp < 1.0),
+        "mu_grid": {"from_rad_s": float(mu_grid[0]), "to_rad_s": float(mu_grid[-1]),
+                    "points": len(mu_grid), "rp_points": len(rp_grid)},
         "order_full": kv.n,
         "order_reduced": kr.n,
         "hankel_singular_values": hsv,

@@ -13,7 +13,8 @@ from sewt.host.wing.model import load_wing
 
 _SHOWN = [
     "gamma", "gamma_recomputed_reduced", "mu_rs_upper_bound_full_order",
-    "mu_rs_upper_bound_discrete", "robustly_stable", "order_full", "order_reduced",
+    "mu_rs_upper_bound_discrete", "robustly_stable", "mu_rp_upper_bound", "order_full",
+    "order_reduced",
     "discrete_loop_stable", "discrete_loop_stable_gla_off", "track_inner_over_outer",
     "gla_inner_over_outer", "synthesis_time_s",
 ]
@@ -33,7 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="FILE", type=Path, default=Path("robust_inner_loop.json"),
                    help="design file to write (default ./robust_inner_loop.json)")
     p.add_argument("--method", choices=[METHOD_HINF, METHOD_DK], default=METHOD_HINF,
-                   help="hinf: H∞ + μ-bound check (default); dk: D-K iteration, constant D")
+                   help="hinf: H∞ + μ-bound check (default); dk: EXPERIMENTAL D-K iteration "
+                   "with constant D scales (not dependable yet: see docs/synthesis.md)")
     p.add_argument("--name", default="robust", help="design name written into the file")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
