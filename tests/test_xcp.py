@@ -50,6 +50,7 @@ SYMBOLS = SymbolMap(
         Extra("tet_ns", "sewt_xcp_tet_ns", "ns", "task execution time"),
         Extra("tet_max_ns", "sewt_xcp_tet_max_ns", "ns", "maximum task execution time"),
         Extra("tet_sum_ns", "sewt_xcp_tet_sum_ns", "ns", "sum of task execution times"),
+        Extra("event_sum_ns", "sewt_xcp_event_sum_ns", "ns", "time in xcp_event, summed"),
         Extra("xcp", "sewt_xcp_slave.stats", "1", "XCP slave counters"),
     ),
 )
@@ -249,17 +250,22 @@ def test_tet_with_and_without_a_daq_stream(slave: Slave, built: Built) -> None:
         *(s["name"] for k in ("inputs", "outputs", "states") for s in model[k]),
     ]
 
-    def mean_tet(xcp: XcpClient, run: Callable[[], object]) -> float:
-        s0, n0 = xcp.read("tet_sum_ns"), xcp.read("step_counter")
+    def mean_tet(xcp: XcpClient, run: Callable[[], object]) -> tuple[float, float]:
+        s0, e0, n0 = (xcp.read(n) for n in ("tet_sum_ns", "event_sum_ns", "step_counter"))
         run()
-        s1, n1 = xcp.read("tet_sum_ns"), xcp.read("step_counter")
+        s1, e1, n1 = (xcp.read(n) for n in ("tet_sum_ns", "event_sum_ns", "step_counter"))
         assert n1 > n0
-        return (s1 - s0) / (n1 - n0)
+        return (s1 - s0) / (n1 - n0), (e1 - e0) / (n1 - n0)
 
     with slave.client() as xcp:
-        idle = mean_tet(xcp, lambda: time.sleep(1.0))
-        daq = mean_tet(xcp, lambda: xcp.daq(names, seconds=1.0))
-    print(f"TET mean: {idle:.0f} ns without DAQ, {daq:.0f} ns with {len(names)} signals at 1 kHz")
+        idle, _ = mean_tet(xcp, lambda: time.sleep(1.0))
+        daq, event = mean_tet(xcp, lambda: xcp.daq(names, seconds=1.0))
+        clock = [xcp.master.getDaqClock().timestamp for _ in range(2)]
+    assert clock[1] >= clock[0]  # GET_DAQ_CLOCK counts microseconds forward
+    print(
+        f"TET mean: {idle:.0f} ns without DAQ, {daq:.0f} ns with {len(names)} signals at 1 kHz"
+        f" ({event:.0f} ns of it in xcp_event)"
+    )
 
 
 # ---- robustness -------------------------------------------------------------------------------

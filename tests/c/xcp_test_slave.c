@@ -33,6 +33,7 @@ uint32_t sewt_xcp_link_faults;                /* supervisor stand-in: latched li
 uint32_t sewt_xcp_tet_ns;                     /* task execution time of the last step */
 uint32_t sewt_xcp_tet_max_ns;
 uint64_t sewt_xcp_tet_sum_ns;                 /* mean TET over an interval: d(sum)/d(steps) */
+uint64_t sewt_xcp_event_sum_ns;               /* of which in xcp_event (DAQ sampling + send) */
 xcp_slave_t sewt_xcp_slave;
 
 static xcp_udp_t g_udp;
@@ -106,7 +107,7 @@ static int setup(uint16_t port, const uint8_t *secret, size_t secret_size, uint3
     cfg.secret_size = secret_size;
     cfg.link_timeout_ms = timeout_ms;
     if (xcp_initialize(&sewt_xcp_slave, &cfg) != 0 ||
-        xcp_add_region(&sewt_xcp_slave, &sewt_xcp_model, sizeof sewt_xcp_model) != 0 ||
+        sewt_xcp_attach_model(&sewt_xcp_slave, &sewt_xcp_model, &sewt_xcp_params_shadow) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_in, sizeof sewt_xcp_in) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_out, sizeof sewt_xcp_out) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_step_counter, sizeof(uint32_t)) != 0 ||
@@ -115,10 +116,8 @@ static int setup(uint16_t port, const uint8_t *secret, size_t secret_size, uint3
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_tet_ns, sizeof(uint32_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_tet_max_ns, sizeof(uint32_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_tet_sum_ns, sizeof(uint64_t)) != 0 ||
+        xcp_add_region(&sewt_xcp_slave, &sewt_xcp_event_sum_ns, sizeof(uint64_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_slave.stats, sizeof sewt_xcp_slave.stats) != 0 ||
-        xcp_add_cal_segment(&sewt_xcp_slave, &sewt_xcp_model.p, &sewt_xcp_params_shadow,
-                            sizeof sewt_xcp_params_shadow, sewt_xcp_param_bounds,
-                            SEWT_XCP_N_PARAM_BOUNDS) != 0 ||
         xcp_add_event(&sewt_xcp_slave, "step_1kHz", (uint32_t)STEP_NS) != 0) {
         fprintf(stderr, "xcp setup failed (PIE build? addresses must fit 32 bits)\n");
         return -1;
@@ -132,7 +131,7 @@ static int setup(uint16_t port, const uint8_t *secret, size_t secret_size, uint3
 static void step(uint64_t now_ns)
 {
     const int was_lost = xcp_link_lost(&sewt_xcp_slave);
-    uint64_t t1;
+    uint64_t t0, t1;
     xcp_udp_poll(&g_udp, &sewt_xcp_slave, now_ns);
     if (!was_lost && xcp_link_lost(&sewt_xcp_slave)) {
         sewt_xcp_link_faults++;
@@ -144,8 +143,10 @@ static void step(uint64_t now_ns)
     }
     sewt_model_step(&sewt_xcp_model, &sewt_xcp_in, &sewt_xcp_out);
     sewt_xcp_step_counter++;
+    t0 = xcp_udp_now_ns();
     xcp_event(&sewt_xcp_slave, 0u, now_ns);
     t1 = xcp_udp_now_ns();
+    sewt_xcp_event_sum_ns += t1 - t0;
     sewt_xcp_tet_ns = (uint32_t)(t1 - now_ns);
     sewt_xcp_tet_sum_ns += sewt_xcp_tet_ns;
     if (sewt_xcp_tet_ns > sewt_xcp_tet_max_ns) {
