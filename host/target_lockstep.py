@@ -156,6 +156,30 @@ class TargetProcess:
         self.command(f"gla {float(gla).hex()}")
 
 
+PWM_UDP_MAGIC = 0x53505731  # 'SPW1'
+
+
+@dataclass(frozen=True)
+class PwmDatagram:
+    """One `--pwm udp:HOST:PORT` datagram: the four duty cycles of one step."""
+
+    step: int
+    period_ns: int
+    duty_ns: tuple[int, int, int, int]
+
+
+def parse_pwm_datagram(data: bytes) -> PwmDatagram:
+    """Decode `magic u32 | step u32 | period_ns u32 | duty_ns u32 x 4`, big-endian."""
+    import struct
+
+    if len(data) != 28:
+        raise ValueError(f"PWM datagram must be 28 bytes, got {len(data)}")
+    magic, step, period, d1, d2, d3, d4 = struct.unpack(">7I", data)
+    if magic != PWM_UDP_MAGIC:
+        raise ValueError(f"not a sewt PWM datagram (magic 0x{magic:08x})")
+    return PwmDatagram(step, period, (d1, d2, d3, d4))
+
+
 def daq_frames(daq: CanDaq, raw: dict[str, int]) -> list[can.Message]:
     """One frame per DAQ message carrying the raw counts given per channel, via cantools."""
     from sewt.codegen.interfaces.dbc import to_cantools

@@ -28,6 +28,7 @@ from sewt.host.target_lockstep import (
     daq_frames,
     free_udp_port,
     make_sysfs_tree,
+    parse_pwm_datagram,
     read_pulses,
 )
 from sewt.paths import TARGET_C
@@ -322,3 +323,6 @@ def test_udp_pwm_output(target_exe: Path, daq: CanDaq) -> None:
         for msg in (first, second):
             magic, _seq, period, *duty = struct.unpack(">7I", msg)
             assert (magic, period, duty) == (0x53505731, 1785714, NEUTRAL)
+            d = parse_pwm_datagram(msg)
+            assert (d.period_ns, list(d.duty_ns)) == (1785714, NEUTRAL)
+        assert parse_pwm_datagram(second).step == parse_pwm_datagram(first).step + 1
