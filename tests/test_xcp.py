@@ -68,7 +68,9 @@ def built(
     default_lib: ModelLibrary, default_layout: Layout, tmp_path_factory: pytest.TempPathFactory
 ) -> Built:
     layout = default_layout  # generated once per session (tests/conftest.py)
-    exe = build_xcp_program(SLAVE_C, layout.gen, tmp_path_factory.mktemp("xcp_slave"))
+    exe = build_xcp_program(
+        SLAVE_C, layout.gen, tmp_path_factory.mktemp("xcp_slave"), extra_flags=["-pthread"]
+    )
     manifest = json.loads((layout.gen / "manifest.json").read_text())
     return Built(exe, manifest, collect_items(manifest, Image(exe), SYMBOLS))
 
@@ -76,7 +78,9 @@ def built(
 class Slave:
     """The slave process; its stdout lines are collected by a thread."""
 
-    def __init__(self, built: Built, tmp: Path, link_timeout_ms: int = 2000) -> None:
+    def __init__(
+        self, built: Built, tmp: Path, link_timeout_ms: int = 2000, tx_thread: bool = False
+    ) -> None:
         self.secret = secrets.token_bytes(32)
         key_file = tmp / "xcp.key"
         key_file.write_text(self.secret.hex() + "\n")
@@ -84,11 +88,13 @@ class Slave:
             [
                 *(str(built.exe), "--secret-file", str(key_file), "--port", "0"),
                 *("--link-timeout-ms", str(link_timeout_ms)),
+                *("--tx-thread", "1" if tx_thread else "0"),
             ],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
         )
+        self.mode = "deferred" if tx_thread else "inline"
         self.lines: queue.Queue[str] = queue.Queue()
         ready = self._readline(timeout=20.0)
         assert ready.startswith("READY port="), ready
@@ -134,6 +140,15 @@ class Slave:
 @pytest.fixture
 def slave(built: Built, tmp_path: Path) -> Iterator[Slave]:
     s = Slave(built, tmp_path)
+    yield s
+    s.stop()
+
+
+@pytest.fixture(params=["inline", "deferred"])
+def any_slave(built: Built, tmp_path: Path, request: pytest.FixtureRequest) -> Iterator[Slave]:
+    """The slave sending from the step (inline) or through its sender thread (deferred)."""
+    s = Slave(built, tmp_path, tx_thread=request.param == "deferred")
+    s.mode = str(request.param)
     yield s
     s.stop()
 
@@ -222,7 +237,8 @@ def test_seed_and_key_is_hmac_sha256_of_the_deployed_secret() -> None:
 # ---- DAQ --------------------------------------------------------------------------------------
 
 
-def test_daq_at_1khz_loses_no_sample(slave: Slave, built: Built) -> None:
+def test_daq_at_1khz_loses_no_sample(any_slave: Slave, built: Built) -> None:
+    slave = any_slave
     model = built.manifest["blocks"]["model"]
     names = [
         "step_counter",
@@ -239,10 +255,14 @@ def test_daq_at_1khz_loses_no_sample(slave: Slave, built: Built) -> None:
     assert dropped == 0
     ts = res.timestamps_ns
     assert all(b > a for a, b in itertools.pairwise(ts))  # timestamps move forward
-    print(f"DAQ: {len(steps)} samples x {len(names)} signals, 0 lost; TET max {tet_max:.0f} ns")
+    print(
+        f"DAQ ({slave.mode}): {len(steps)} samples x {len(names)} signals, 0 lost;"
+        f" TET max {tet_max:.0f} ns"
+    )
 
 
-def test_tet_with_and_without_a_daq_stream(slave: Slave, built: Built) -> None:
+def test_tet_with_and_without_a_daq_stream(any_slave: Slave, built: Built) -> None:
+    slave = any_slave
     """Measured, not asserted (shared VM): the mean step time with and without DAQ."""
     model = built.manifest["blocks"]["model"]
     names = [
@@ -263,8 +283,8 @@ def test_tet_with_and_without_a_daq_stream(slave: Slave, built: Built) -> None:
         clock = [xcp.master.getDaqClock().timestamp for _ in range(2)]
     assert clock[1] >= clock[0]  # GET_DAQ_CLOCK counts microseconds forward
     print(
-        f"TET mean: {idle:.0f} ns without DAQ, {daq:.0f} ns with {len(names)} signals at 1 kHz"
-        f" ({event:.0f} ns of it in xcp_event)"
+        f"TET mean ({slave.mode}): {idle:.0f} ns without DAQ, {daq:.0f} ns with"
+        f" {len(names)} signals at 1 kHz ({event:.0f} ns of it in xcp_event)"
     )
 
 

@@ -45,12 +45,62 @@ int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t
     return n;
 }
 
+/* Producer side of the deferred ring (real-time thread). The release store of tx_head
+ * publishes the slot's contents to the consumer; the acquire load of tx_tail makes sure the
+ * consumer is done with a slot before it is reused. */
+static int enqueue(xcp_udp_t *u, const uint8_t *packet, uint16_t size)
+{
+    const uint32_t head = u->tx_head;
+    const uint32_t tail = __atomic_load_n(&u->tx_tail, __ATOMIC_ACQUIRE);
+    xcp_udp_slot_t *slot;
+    if (head - tail >= XCP_UDP_TX_SLOTS) {
+        u->tx_ring_full++;
+        return -1;
+    }
+    slot = &u->ring[head % XCP_UDP_TX_SLOTS];
+    slot->to = u->peer;
+    slot->size = (uint16_t)(XCP_UDP_HEADER + size);
+    put_u16(&slot->frame[0], size);
+    put_u16(&slot->frame[2], u->ctr++);
+    memcpy(&slot->frame[XCP_UDP_HEADER], packet, size);
+    __atomic_store_n(&u->tx_head, head + 1u, __ATOMIC_RELEASE);
+    return 0;
+}
+
+int xcp_udp_flush(xcp_udp_t *u)
+{
+    uint32_t tail = u->tx_tail;
+    const uint32_t head = __atomic_load_n(&u->tx_head, __ATOMIC_ACQUIRE);
+    int n = 0;
+    while (tail != head) {
+        const xcp_udp_slot_t *slot = &u->ring[tail % XCP_UDP_TX_SLOTS];
+        const ssize_t sent = sendto(u->fd, slot->frame, slot->size, 0,
+                                    (const struct sockaddr *)&slot->to, sizeof slot->to);
+        if (sent != (ssize_t)slot->size) {
+            u->tx_send_errors++;
+        } else {
+            n++;
+        }
+        tail++;
+        __atomic_store_n(&u->tx_tail, tail, __ATOMIC_RELEASE);
+    }
+    return n;
+}
+
+void xcp_udp_set_deferred(xcp_udp_t *u, int deferred)
+{
+    u->deferred = deferred ? 1u : 0u;
+}
+
 static int udp_send(void *ctx, const uint8_t *packet, uint16_t size)
 {
     xcp_udp_t *u = (xcp_udp_t *)ctx;
     ssize_t sent;
     if (!u->have_peer || size > XCP_MAX_DTO) {
         return -1;
+    }
+    if (u->deferred) {
+        return enqueue(u, packet, size);
     }
     put_u16(&u->tx[0], size);
     put_u16(&u->tx[2], u->ctr++);

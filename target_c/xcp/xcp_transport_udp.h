@@ -19,6 +19,14 @@
 #define XCP_UDP_HEADER 4u
 #define XCP_UDP_MAX_DATAGRAM 1500u
 #define XCP_UDP_MAX_DATAGRAMS_PER_POLL 8u
+#define XCP_UDP_TX_SLOTS 64u /* deferred mode: frames queued between two flushes */
+
+/* One queued frame, with the peer it was addressed to when queued. */
+typedef struct {
+    struct sockaddr_in to;
+    uint16_t size;
+    uint8_t frame[XCP_UDP_HEADER + XCP_MAX_DTO];
+} xcp_udp_slot_t;
 
 typedef struct {
     int fd;
@@ -28,6 +36,14 @@ typedef struct {
     uint16_t ctr;
     uint8_t rx[XCP_UDP_MAX_DATAGRAM];
     uint8_t tx[XCP_UDP_HEADER + XCP_MAX_DTO];
+    /* Deferred sending: a single-producer (real-time thread) single-consumer (flush)
+     * ring, so the kernel's send path can run outside the step. */
+    uint8_t deferred;
+    uint32_t tx_head; /* written by the producer only */
+    uint32_t tx_tail; /* written by the consumer only */
+    uint32_t tx_ring_full;  /* frames dropped because the ring was full (producer) */
+    uint32_t tx_send_errors; /* sendto failures (consumer) */
+    xcp_udp_slot_t ring[XCP_UDP_TX_SLOTS];
 } xcp_udp_t;
 
 /* Bind a non-blocking UDP socket to addr:port ("127.0.0.1", "0.0.0.0", ...).
@@ -40,6 +56,17 @@ uint16_t xcp_udp_port(const xcp_udp_t *u);
 
 /* Fill the transport's callbacks into a slave configuration (send, random, clock). */
 void xcp_udp_configure(xcp_udp_t *u, xcp_config_t *cfg);
+
+/* Deferred mode (call before the first poll): every packet the slave sends is queued
+ * instead of sent, and xcp_udp_flush() sends them. Flush from a lower-priority thread (or
+ * late in the step): on loopback, sendto runs the receiver's side of the stack too and took
+ * ~25 us per 520-byte DTO here, which the step then does not pay. Without this call the
+ * slave sends inline, from the real-time thread. */
+void xcp_udp_set_deferred(xcp_udp_t *u, int deferred);
+
+/* Send what is queued; safe to call from one other thread concurrently with the real-time
+ * thread's poll/event. Returns the number of frames sent. */
+int xcp_udp_flush(xcp_udp_t *u);
 
 /* Serve the link: read pending datagrams (bounded), hand their packets to the slave,
  * then run the slave's link supervision. Never blocks. */

@@ -5,7 +5,8 @@
  *   DAQ event. The globals below are what the A2L describes; their names are the symbol
  *   map the tests pass to the A2L generator.
  *
- * usage: xcp_test_slave --secret-file PATH [--port N] [--link-timeout-ms T]
+ * usage: xcp_test_slave --secret-file PATH [--port N] [--link-timeout-ms T] [--tx-thread 1]
+ * --tx-thread 1 sends through the transport's deferred ring, flushed by a second thread.
  * Prints "READY port=N" once bound, "LINK_LOST step=N" when the link supervision trips,
  * and exits on SIGINT/SIGTERM. Inputs are constant: balance_mx_raw = 1000 counts. */
 #include "sewt_model.h"
@@ -14,6 +15,7 @@
 #include "xcp_transport_udp.h"
 
 #include <errno.h>
+#include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -38,6 +40,18 @@ xcp_slave_t sewt_xcp_slave;
 
 static xcp_udp_t g_udp;
 static volatile sig_atomic_t g_stop;
+
+/* The deferred sender: flushes the ring every 200 us, outside the real-time step. */
+static void *tx_thread(void *arg)
+{
+    const struct timespec pause = {0, 200000L};
+    (void)arg;
+    while (!g_stop) {
+        (void)xcp_udp_flush(&g_udp);
+        nanosleep(&pause, NULL);
+    }
+    return NULL;
+}
 
 static void on_signal(int sig)
 {
@@ -170,13 +184,15 @@ static void run(void)
 int main(int argc, char **argv)
 {
     const char *secret_file = NULL;
-    long port = 0, timeout_ms = 500;
+    long port = 0, timeout_ms = 500, tx = 0;
+    pthread_t sender;
     uint8_t secret[XCP_SECRET_MAX];
     size_t secret_size = 0u;
     for (int i = 1; i + 1 < argc; i += 2) {
         if (strcmp(argv[i], "--secret-file") == 0) secret_file = argv[i + 1];
         else if (strcmp(argv[i], "--port") == 0) port = strtol(argv[i + 1], NULL, 10);
         else if (strcmp(argv[i], "--link-timeout-ms") == 0) timeout_ms = strtol(argv[i + 1], NULL, 10);
+        else if (strcmp(argv[i], "--tx-thread") == 0) tx = strtol(argv[i + 1], NULL, 10);
     }
     if (secret_file == NULL || read_secret(secret_file, secret, sizeof secret, &secret_size) ||
         port < 0 || port > 65535 || timeout_ms < 0) {
@@ -188,7 +204,15 @@ int main(int argc, char **argv)
     if (setup((uint16_t)port, secret, secret_size, (uint32_t)timeout_ms) != 0) {
         return 1;
     }
+    xcp_udp_set_deferred(&g_udp, tx != 0);
+    if (tx != 0 && pthread_create(&sender, NULL, tx_thread, NULL) != 0) {
+        fprintf(stderr, "cannot start the sender thread\n");
+        return 1;
+    }
     run();
+    if (tx != 0) {
+        pthread_join(sender, NULL);
+    }
     xcp_terminate(&sewt_xcp_slave);
     xcp_udp_terminate(&g_udp);
     sewt_model_terminate(&sewt_xcp_model);
