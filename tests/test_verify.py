@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import platform
 import re
+import shutil
 import subprocess
 import sys
 
@@ -47,9 +48,7 @@ def test_contracted_fma_build_is_caught(default_lib, default_layout, tmp_path) -
 
 def test_a_changed_constant_in_the_c_is_caught(default_lib, default_layout, tmp_path) -> None:
     gen = tmp_path / "gen"
-    gen.mkdir()
-    for f in default_layout.gen.iterdir():
-        (gen / f.name).write_bytes(f.read_bytes())
+    shutil.copytree(default_layout.gen, gen)
     glue = gen / "sewt_reference_model.c"
     text = glue.read_text()
     assert "0.80000000000000004, /* zeta */" in text
