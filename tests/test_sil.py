@@ -79,6 +79,15 @@ def test_scenario3_gust_load_alleviation(results: dict[int, session.SilResult]) 
     assert m["mx_gust_rms_off_nm"] > 5.0  # the gust load is clearly visible open loop
 
 
+@pytest.mark.parametrize("flap_gain", [0.8, 1.2])
+def test_acceptance_holds_for_a_perturbed_wing(cfg: Config, instances, flap_gain: float) -> None:
+    """Time-domain robustness: ±20 % servo gain and twice the flap delay (4 ms)."""
+    wing = load_wing().perturbed(flap_gain=flap_gain, delay_s=0.004)
+    for n in (1, 3):
+        res = session.run(cfg, n, wing, instances)
+        assert res.accepted, (n, res.metrics)
+
+
 def test_daq_is_3khz_mean_of_quantised_counts(cfg: Config) -> None:
     daq = runner._Daq(cfg)
     counts = daq.counts(np.array([0.0124, -0.0126, 1e6, -1e6, 0.0025]))

@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import hashlib
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -29,6 +31,20 @@ from sewt.paths import DEFAULT_BUILD
 DAQ_HZ = 3000
 SUBSTEPS = 3
 CHANNELS = ["balance_mx", "acc1", "acc2", "acc3", "acc4"]
+
+
+class SteppingBlock(Protocol):
+    """What the SIL needs of a generated block instance (codegen.library.BlockInstance)."""
+
+    inputs: list[str]
+    outputs: list[str]
+
+    def step(self, u: Sequence[float] | np.ndarray) -> np.ndarray: ...
+
+    def reset(self) -> None: ...
+
+
+Instances = tuple[SteppingBlock, SteppingBlock]  # (model, pwm_map)
 
 
 @dataclass
@@ -72,7 +88,7 @@ class _Pwm:
         return (pulse_ns - self.neutral) / self.gain
 
 
-def library_instances(cfg: Config, build_root: Path | None = None) -> tuple[object, object]:
+def library_instances(cfg: Config, build_root: Path | None = None) -> Instances:
     """The model and pwm_map from the generated library, built in a folder of its own per
     configuration (build/sil/<hash>), so runs of different configurations never swap a
     library under each other."""
@@ -85,15 +101,15 @@ def library_instances(cfg: Config, build_root: Path | None = None) -> tuple[obje
     return lib.instance("model"), lib.instance("pwm_map")
 
 
-def run(cfg: Config, wing: WingModel, sc: Scenario, instances: tuple[object, object] | None = None,
+def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None = None,
         ) -> Trace:
     model, pwm_map = instances or library_instances(cfg)
-    model.reset()  # type: ignore[attr-defined]
+    model.reset()
     ts = cfg.timing.ts_s
     n = round(sc.duration_s / ts)
     plant = WingPlant(wing, ts / SUBSTEPS)
     daq, pwm = _Daq(cfg), _Pwm(cfg)
-    outputs: list[str] = list(model.outputs)  # type: ignore[attr-defined]
+    outputs: list[str] = list(model.outputs)
     y_all = np.zeros((n, len(outputs)))
     t = np.arange(n) * ts
     stick = np.array([sc.stick(x) for x in t])
@@ -103,16 +119,16 @@ def run(cfg: Config, wing: WingModel, sc: Scenario, instances: tuple[object, obj
     applied = np.zeros((n, 4))
     m_wr = np.zeros((n, 2))
     samples = np.tile(daq.counts(np.zeros(5)), (SUBSTEPS, 1))
-    pending = np.asarray(pwm_map.step(np.zeros(4)))  # type: ignore[attr-defined]
+    pending = np.asarray(pwm_map.step(np.zeros(4)))
     latched = pending.copy()
     next_edge = 0.0
     u = np.zeros(8)
     for k in range(n):
         u[0], u[1], u[2] = stick[k], ctrl[k], gla[k]
         u[3:] = samples.mean(axis=0)
-        y = model.step(u)  # type: ignore[attr-defined]
+        y = model.step(u)
         y_all[k] = y
-        pending = np.asarray(pwm_map.step(y[:4]))  # type: ignore[attr-defined]
+        pending = np.asarray(pwm_map.step(y[:4]))
         applied[k] = pwm.angle(latched)
         for j in range(SUBSTEPS):
             tj = t[k] + j * ts / SUBSTEPS

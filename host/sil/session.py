@@ -20,7 +20,7 @@ class SilResult:
 
 
 def run(cfg: Config, number: int, wing: WingModel | None = None,
-        instances: tuple[object, object] | None = None,
+        instances: runner.Instances | None = None,
         build_root: Path | None = None) -> SilResult:
     wing = wing or load_wing()
     sc = scenarios.get(number, wing.gust_amplitude_m_s)

@@ -94,6 +94,17 @@ class WingModel:
         d[:, :4] *= pd[0, 0]
         return a, b, c, d
 
+    def perturbed(self, flap_gain: float = 1.0, delay_s: float | None = None) -> WingModel:
+        """The same wing with every flap input scaled by `flap_gain` (servo gain / flap
+        effectiveness error) and another transport delay: for robustness checks."""
+        b = self.b.copy()
+        b[:, :4] *= flap_gain
+        return WingModel(self.a, b, self.c, self.d,
+                         self.delay_s if delay_s is None else delay_s,
+                         f"{self.source} (flap gain {flap_gain:g}, delay "
+                         f"{(self.delay_s if delay_s is None else delay_s) * 1e3:g} ms)",
+                         list(self.states), self.params)
+
     def discretize(self, dt_s: float) -> tuple[np.ndarray, ...]:
         """Exact zero-order-hold discretisation (delay not included)."""
         ad, bd, cd, dd, _ = cont2discrete((self.a, self.b, self.c, self.d), dt_s, "zoh")
