@@ -13,6 +13,7 @@ from __future__ import annotations
 import socket
 import subprocess
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
@@ -81,7 +82,12 @@ class TargetProcess:
         self.start()
         return self
 
-    def __exit__(self, *exc: type[BaseException] | BaseException | TracebackType | None) -> None:
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
         self.stop()
 
     def start(self) -> None:
@@ -271,9 +277,8 @@ def read_pulses(root: Path, chip: int = 0) -> list[int]:
             for i in range(4)]
 
 
-def wait_for(predicate: object, timeout_s: float = 5.0, poll_s: float = 0.01) -> bool:
+def wait_for(predicate: Callable[[], bool], timeout_s: float = 5.0, poll_s: float = 0.01) -> bool:
     """Poll a callable until it returns true (free-run tests); no timing is asserted."""
-    assert callable(predicate)
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
         if predicate():

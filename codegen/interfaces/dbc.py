@@ -74,6 +74,8 @@ def import_dbc(
         raise UserError(f"{path}: DBC file not found") from None
     except Exception as exc:  # cantools raises many types for a bad file
         raise UserError(f"{path}: cannot read DBC: {exc}") from None
+    if not isinstance(db, Database):
+        raise UserError(f"{path}: not a CAN database")
     mapping = dict(mapping or {})
     for ch in mapping:
         if ch not in CHANNEL_NAMES:
@@ -82,9 +84,10 @@ def import_dbc(
     found: dict[str, tuple[Message, Signal]] = {}
     for msg in db.messages:
         for sig in msg.signals:
-            ch = _channel_of(sig.name, mapping)
-            if ch is None:
+            matched = _channel_of(sig.name, mapping)
+            if matched is None:
                 continue
+            ch = matched
             if ch in found:
                 first = f"{found[ch][0].name}.{found[ch][1].name}"
                 raise UserError(f"{path}: DAQ channel {ch} matches both {first} "
