@@ -19,6 +19,7 @@ from pathlib import Path
 from types import TracebackType
 
 import can
+import cantools
 import numpy as np
 
 from sewt.codegen.chain import MODEL_INPUTS
@@ -186,11 +187,14 @@ def parse_pwm_datagram(data: bytes) -> PwmDatagram:
     return PwmDatagram(step, period, (d1, d2, d3, d4))
 
 
-def daq_frames(daq: CanDaq, raw: dict[str, int]) -> list[can.Message]:
-    """One frame per DAQ message carrying the raw counts given per channel, via cantools."""
+def daq_frames(
+    daq: CanDaq, raw: dict[str, int], db: cantools.database.Database | None = None
+) -> list[can.Message]:
+    """One frame per DAQ message carrying the raw counts given per channel, encoded by
+    cantools from the exported definitions (`db`: pass `to_cantools(daq)` when looping)."""
     from sewt.codegen.interfaces.dbc import to_cantools
 
-    db = to_cantools(daq)
+    db = db or to_cantools(daq)
     out = []
     for m in daq.messages:
         msg = db.get_message_by_name(m.name)
@@ -236,6 +240,8 @@ def run_lockstep(
     inputs = np.asarray(inputs, dtype=float)
     if inputs.ndim != 2 or inputs.shape[1] != len(_INPUT_NAMES):
         raise UserError(f"lockstep inputs must be (n, {len(_INPUT_NAMES)}), got {inputs.shape}")
+    from sewt.codegen.interfaces.dbc import to_cantools
+
     daq = build_interfaces(cfg or Config()).can
     with tempfile.TemporaryDirectory(prefix="sewt-lockstep-") as tmp:
         root = pwm_root or Path(tmp)
@@ -243,10 +249,16 @@ def run_lockstep(
         out = np.zeros((inputs.shape[0], 4))
         with TargetProcess(exe, f"sysfs:{root}", lockstep=True, wrapper=list(wrapper or [])) as t:
             idx = {name: i for i, name in enumerate(_INPUT_NAMES)}
+            db = to_cantools(daq)
+            sent: dict[str, float] = {}
             for k, row in enumerate(inputs):
-                t.set_operator(row[idx["stick_roll_rate_rad_s"]], row[idx["ctrl_enable"]],
-                               row[idx["gla_enable"]])
-                t.send_frames(daq_frames(daq, raw_row(row, daq)))
+                for word, name in (("stick", "stick_roll_rate_rad_s"), ("ctrl", "ctrl_enable"),
+                                   ("gla", "gla_enable")):
+                    value = float(row[idx[name]])
+                    if word not in sent or sent[word].hex() != value.hex():
+                        t.command(f"{word} {value.hex()}")  # the target holds the last value
+                        sent[word] = value
+                t.send_frames(daq_frames(daq, raw_row(row, daq), db))
                 if k == 0:
                     t.command("arm")
                 r = t.tick()
