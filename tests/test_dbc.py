@@ -181,6 +181,8 @@ def test_cli_export_prints_bus_load_and_import_errors_are_one_line(
                            "--out", str(tmp_path / "imp"))
     assert code == 0, err
     assert (tmp_path / "imp" / "can_layout.json").is_file()
+    code, out, err = _sewt(capsys, "dbc", "export", str(tmp_path / "no" / "such" / "dir.dbc"))
+    assert code == 2 and "cannot write DBC" in err and err.count("\n") == 1
     code, out, err = _sewt(capsys, "dbc", "import", str(tmp_path / "missing.dbc"))
     assert code == 2 and err.count("\n") == 1
     assert "missing.dbc: DBC file not found" in err

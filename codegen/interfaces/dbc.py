@@ -61,7 +61,10 @@ def to_cantools(daq: CanDaq) -> Database:
 
 
 def export_dbc(daq: CanDaq, path: Path) -> None:
-    path.write_text(to_cantools(daq).as_dbc_string(), encoding="utf-8")
+    try:
+        path.write_text(to_cantools(daq).as_dbc_string(), encoding="utf-8")
+    except OSError as exc:
+        raise UserError(f"{path}: cannot write DBC: {exc.strerror}") from None
 
 
 def import_dbc(

@@ -61,12 +61,15 @@ def _mapping(items: list[str]) -> dict[str, str]:
 
 def run_import(args: argparse.Namespace) -> int:
     layout, toml = import_dbc(args.file, _mapping(args.map), args.bitrate)
-    args.out.mkdir(parents=True, exist_ok=True)
     layout_path = args.out / "can_layout.json"
-    layout_path.write_text(json.dumps(layout, indent=2) + "\n", encoding="utf-8")
     toml_path = args.out / "daq.toml"
-    toml_path.write_text(toml.replace("LAYOUT_PATH", str(layout_path.resolve())) + "\n",
-                         encoding="utf-8")
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+        layout_path.write_text(json.dumps(layout, indent=2) + "\n", encoding="utf-8")
+        toml_path.write_text(toml.replace("LAYOUT_PATH", str(layout_path.resolve())) + "\n",
+                             encoding="utf-8")
+    except OSError as exc:
+        raise UserError(f"{args.out}: cannot write the imported layout: {exc.strerror}") from None
     # validate what was written exactly as a build would read it
     from sewt.codegen.config import load_config
 
