@@ -15,7 +15,11 @@ clang "${flags[@]}" "$root/fuzz/fuzz_cannelloni.c" "$root/target_c/cannelloni.c"
 for t in "$root"/fuzz/fuzz_xcp*.c; do
     [ -e "$t" ] || continue
     name=$(basename "$t" .c)
-    clang "${flags[@]}" -I"$root/target_c/xcp" "$t" "$root"/target_c/xcp/*.c \
-        -o "$out/$name" 2>/dev/null || echo "skipped $name (xcp sources not ready)" >&2
+    clang "${flags[@]}" -fno-pie -no-pie -I"$root/target_c/xcp" "$t" "$root"/target_c/xcp/*.c \
+        -o "$out/$name"
 done
+# Seeds: fixed ones from fuzz/seeds, and XCP sessions addressed at the built binary.
+mkdir -p "$out/seeds"
+cp -r "$root/fuzz/seeds/." "$out/seeds/"
+python3 "$root/fuzz/make_seeds.py" "$out/fuzz_xcp" "$out/seeds/xcp"
 echo "$out"
