@@ -138,6 +138,8 @@ def test_warns_and_runs_when_real_time_is_refused(exe: Path, tmp_path: Path) -> 
                           "--can", f"udp:127.0.0.1:{free_udp_port()}",
                           "--cmd", f"127.0.0.1:{free_udp_port()}", "--steps", "50"],
                          capture_output=True, text=True, timeout=30)
+    if prefix and res.returncode != 0 and res.stderr.startswith(("setpriv", "prlimit")):
+        pytest.skip(f"cannot drop privileges here: {res.stderr.strip()[:200]}")
     assert res.returncode == 0, res.stderr
     assert "sewt-target: warning: not real-time:" in res.stderr
     assert "SCHED_FIFO 80 refused" in res.stderr
