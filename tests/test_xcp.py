@@ -11,6 +11,7 @@ import itertools
 import json
 import queue
 import secrets
+import select
 import socket
 import struct
 import subprocess
@@ -47,6 +48,7 @@ SYMBOLS = SymbolMap(
         Extra("step_counter", "sewt_xcp_step_counter", "1", "steps since start"),
         Extra("commit_step", "sewt_xcp_commit_step", "1", "first step using the last commit"),
         Extra("link_faults", "sewt_xcp_link_faults", "1", "latched host link losses"),
+        Extra("overruns", "sewt_xcp_overruns", "1", "periods skipped after late wake-ups"),
         Extra("tet_ns", "sewt_xcp_tet_ns", "ns", "task execution time"),
         Extra("tet_max_ns", "sewt_xcp_tet_max_ns", "ns", "maximum task execution time"),
         Extra("tet_sum_ns", "sewt_xcp_tet_sum_ns", "ns", "sum of task execution times"),
@@ -107,9 +109,12 @@ class Slave:
 
     def _readline(self, timeout: float) -> str:
         assert self.proc.stdout is not None
-        line = self.proc.stdout.readline()  # READY comes at once or the process failed
+        ready, _, _ = select.select([self.proc.stdout], [], [], timeout)
+        line = self.proc.stdout.readline() if ready else ""
         if not line:
-            raise RuntimeError(f"slave died: {self.proc.stderr.read() if self.proc.stderr else ''}")
+            self.proc.kill()
+            _, err = self.proc.communicate()
+            raise RuntimeError(f"slave did not start: {err.strip()}")
         return line.strip()
 
     def _pump(self) -> None:
@@ -248,16 +253,17 @@ def test_daq_at_1khz_loses_no_sample(any_slave: Slave, built: Built) -> None:
         res = xcp.daq(names, seconds=3.0)
         dropped = xcp.read("xcp.dto_dropped")
         tet_max = xcp.read("tet_max_ns")
+        overruns = xcp.read("overruns")
     steps = res.column("step_counter")
     assert len(steps) > 0
     gaps = [b - a for a, b in itertools.pairwise(steps) if b - a != 1]
-    assert gaps == [], f"{len(gaps)} gaps in {len(steps)} samples"
+    assert gaps == [], f"{len(gaps)} gaps in {len(steps)} samples ({dropped} DTOs dropped)"
     assert dropped == 0
     ts = res.timestamps_ns
     assert all(b > a for a, b in itertools.pairwise(ts))  # timestamps move forward
     print(
         f"DAQ ({slave.mode}): {len(steps)} samples x {len(names)} signals, 0 lost;"
-        f" TET max {tet_max:.0f} ns"
+        f" TET max {tet_max:.0f} ns, {overruns:.0f} periods skipped"
     )
 
 

@@ -19,7 +19,9 @@
 #define XCP_UDP_HEADER 4u
 #define XCP_UDP_MAX_DATAGRAM 1500u
 #define XCP_UDP_MAX_DATAGRAMS_PER_POLL 8u
-#define XCP_UDP_TX_SLOTS 64u /* deferred mode: frames queued between two flushes */
+/* Deferred mode: frames queued between two flushes. 256 ms of 1 kHz DTOs: the sender
+ * thread may be starved for a while (a loaded machine) without losing samples. */
+#define XCP_UDP_TX_SLOTS 256u
 
 /* One queued frame, with the peer it was addressed to when queued. */
 typedef struct {

@@ -32,6 +32,7 @@ sewt_model_out_t sewt_xcp_out;
 uint32_t sewt_xcp_step_counter;               /* DAQ sample counter */
 uint32_t sewt_xcp_commit_step;                /* step at which the last commit took effect */
 uint32_t sewt_xcp_link_faults;                /* supervisor stand-in: latched link losses */
+uint32_t sewt_xcp_overruns;                   /* periods skipped after a late wake-up */
 uint32_t sewt_xcp_tet_ns;                     /* task execution time of the last step */
 uint32_t sewt_xcp_tet_max_ns;
 uint64_t sewt_xcp_tet_sum_ns;                 /* mean TET over an interval: d(sum)/d(steps) */
@@ -127,6 +128,7 @@ static int setup(uint16_t port, const uint8_t *secret, size_t secret_size, uint3
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_step_counter, sizeof(uint32_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_commit_step, sizeof(uint32_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_link_faults, sizeof(uint32_t)) != 0 ||
+        xcp_add_region(&sewt_xcp_slave, &sewt_xcp_overruns, sizeof(uint32_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_tet_ns, sizeof(uint32_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_tet_max_ns, sizeof(uint32_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_tet_sum_ns, sizeof(uint64_t)) != 0 ||
@@ -168,16 +170,29 @@ static void step(uint64_t now_ns)
     }
 }
 
+static uint64_t ns_of(const struct timespec *t)
+{
+    return (uint64_t)t->tv_sec * 1000000000u + (uint64_t)t->tv_nsec;
+}
+
+/* Absolute deadlines; after a late wake-up the missed periods are skipped (and counted),
+ * never run back to back, as the target runtime does. */
 static void run(void)
 {
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
     while (!g_stop) {
+        uint64_t now;
         timespec_add_ns(&next, STEP_NS);
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL) == EINTR) {
             if (g_stop) return;
         }
-        step(xcp_udp_now_ns());
+        now = xcp_udp_now_ns();
+        while (now > ns_of(&next) + (uint64_t)STEP_NS) {
+            timespec_add_ns(&next, STEP_NS);
+            sewt_xcp_overruns++;
+        }
+        step(now);
     }
 }
 
