@@ -1,4 +1,4 @@
-"""sewt design [--config FILE] [--out FILE] [--wing FILE] [--method hinf|dk]"""
+"""sewt design [--config FILE] [--out FILE] [--wing FILE] [--name NAME] [--json]"""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from sewt.codegen.synthesis.run import METHOD_DK, METHOD_HINF, synthesize
+from sewt.codegen.synthesis.run import METHOD_HINF, synthesize
 from sewt.host.commands._common import add_config, config_of
 from sewt.host.wing.model import load_wing
 
@@ -33,9 +33,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--wing", metavar="FILE", help="wing model (.toml, .mat, .npz)")
     p.add_argument("--out", metavar="FILE", type=Path, default=Path("robust_inner_loop.json"),
                    help="design file to write (default ./robust_inner_loop.json)")
-    p.add_argument("--method", choices=[METHOD_HINF, METHOD_DK], default=METHOD_HINF,
-                   help="hinf: H∞ + μ-bound check (default); dk: EXPERIMENTAL D-K iteration "
-                   "with constant D scales (not dependable yet: see docs/synthesis.md)")
     p.add_argument("--name", default="robust", help="design name written into the file")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
@@ -45,8 +42,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = config_of(args)
     wing = load_wing(args.wing)
     print(f"sewt design: wing {wing.source} ({wing.n_states} states, delay "
-          f"{wing.delay_s * 1e3:g} ms), method {args.method}", file=sys.stderr)
-    rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=args.method, name=args.name)
+          f"{wing.delay_s * 1e3:g} ms), H-infinity + mu bound", file=sys.stderr)
+    rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=METHOD_HINF, name=args.name)
     rep.design.save(args.out)
     s = rep.summary
     if args.json:
