@@ -65,8 +65,11 @@ def generator_sha256() -> str:
 
 
 def definition_sha256(defs: Definitions) -> str:
-    """Hash of what the code computes: every block's CasADi function, signals and defaults."""
-    h = hashlib.sha256()
+    """Hash of what the generated tree is made from: every block's CasADi function, signals
+    and defaults, and the interface definitions (CAN layout file content included)."""
+    from sewt.codegen.interfaces.defs import interfaces_sha256
+
+    h = hashlib.sha256(interfaces_sha256(defs.config).encode())
     for blk in defs.all_blocks():
         h.update(json.dumps(block_manifest(blk), sort_keys=True).encode())
         h.update(blk.function.serialize().encode())

@@ -36,3 +36,24 @@ def test_compiler_is_selectable_and_a_missing_one_is_a_user_error(tmp_path) -> N
     assert pipe.built.info["cc"] == "gcc"
     with pytest.raises(UserError, match="compiler 'no-such-cc' not found"):
         ensure_built(Config(), Layout(tmp_path / "x"), cc="no-such-cc")
+
+
+def test_a_changed_can_layout_file_regenerates(tmp_path) -> None:
+    """The config only names the layout file: its content must count for staleness too."""
+    import subprocess
+    import sys
+
+    subprocess.run([sys.executable, "-m", "sewt.host.cli", "dbc", "export", "daq.dbc"],
+                   cwd=tmp_path, check=True, capture_output=True)
+    subprocess.run([sys.executable, "-m", "sewt.host.cli", "dbc", "import", "daq.dbc",
+                    "--out", "."], cwd=tmp_path, check=True, capture_output=True)
+    layout_file = tmp_path / "can_layout.json"
+    cfg = Config.model_validate({"daq": {"can_layout": str(layout_file)}})
+    layout = Layout(tmp_path / "build")
+    assert ensure_built(cfg, layout).regenerated
+    assert not ensure_built(cfg, layout).regenerated
+    layout_file.write_text(layout_file.read_text().replace('"frame_id": 256', '"frame_id": 288'))
+    again = ensure_built(cfg, layout)
+    assert again.regenerated and again.rebuilt
+    assert "0x120" in (layout.gen / "sewt_can_daq.h").read_text().lower() or "288" in (
+        layout.gen / "sewt_can_daq.h").read_text()
