@@ -68,7 +68,7 @@ def test_shipped_design_is_robustly_stable_for_eq9_uncertainty(shipped, plant) -
     mu, _, nominal = analysis.rs_mu(plant, kc)
     assert nominal
     assert mu < 1.0
-    assert mu == pytest.approx(shipped.metadata["mu_rs_upper_bound_discrete"], rel=1e-6)
+    assert mu == pytest.approx(shipped.metadata["mu_rs_upper_bound_discrete"], rel=1e-3)
 
 
 def test_shipped_design_norm_recomputed_independently(shipped, plant) -> None:

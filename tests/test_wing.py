@@ -158,6 +158,14 @@ def test_parameter_file_errors(tmp_path: Path) -> None:
         load_wing(tmp_path / "wing.json")
 
 
-def test_digest_tracks_the_model(wing: WingModel) -> None:
+def test_digest_tracks_the_model(wing: WingModel, tmp_path: Path) -> None:
     other = WingModel(wing.a, wing.b, wing.c, wing.d, wing.delay_s * 1.5, "x")
     assert wing.digest() == load_wing().digest() != other.digest()
+    assert wing.perturbed(0.9).digest() != wing.digest() != wing.perturbed(1.0, 0.003).digest()
+    text = Path(wing.source).read_text().replace("cl_delta_per_rad = 1.65",
+                                                 "cl_delta_per_rad = 1.6")
+    changed = tmp_path / "w.toml"
+    changed.write_text(text)
+    assert load_wing(changed).digest() != wing.digest()
+    changed.write_text(Path(wing.source).read_text() + "\n# only a comment\n")
+    assert load_wing(changed).digest() == wing.digest()  # the parameters, not the bytes

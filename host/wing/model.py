@@ -25,6 +25,8 @@ INPUTS = ["flap1_cmd_rad", "flap2_cmd_rad", "flap3_cmd_rad", "flap4_cmd_rad", "g
 MEASURED = ["mx_wt_nm", "acc1_m_s2", "acc2_m_s2", "acc3_m_s2", "acc4_m_s2"]
 PERFORMANCE = ["m_wr_x_nm", "m_wr_y_nm"]
 OUTPUTS = MEASURED + PERFORMANCE
+# bump when strip_model.py changes what a parameter file means
+STRIP_MODEL_VERSION = "sewt-strip-wing/1"
 
 
 @dataclass
@@ -39,6 +41,7 @@ class WingModel:
     params: WingParams | None = None
     inputs: list[str] = field(default_factory=lambda: list(INPUTS))
     outputs: list[str] = field(default_factory=lambda: list(OUTPUTS))
+    variant: str = ""  # set by perturbed(): part of the digest
 
     @property
     def n_states(self) -> int:
@@ -49,8 +52,15 @@ class WingModel:
         return self.params.gust.harmonic_amplitude_m_s if self.params else 0.5
 
     def digest(self) -> str:
-        """sha256 over the matrices and the delay: the 'plant hash' of a design file."""
+        """The 'plant hash' of a design file. For a wing built from a parameter file: sha256
+        of the model version and the parameters (machine-independent: the matrices may
+        differ in the last bit between BLAS builds); for a user's state space: sha256 of the
+        matrices and the delay as loaded."""
         h = hashlib.sha256()
+        if self.params is not None:
+            h.update(f"{STRIP_MODEL_VERSION}\n{self.params.model_dump_json()}\n".encode())
+            h.update(f"{self.variant}\n{self.delay_s!r}".encode())
+            return h.hexdigest()
         for m in (self.a, self.b, self.c, self.d):
             h.update(np.ascontiguousarray(m, dtype="<f8").tobytes())
         h.update(np.float64(self.delay_s).tobytes())
@@ -103,7 +113,8 @@ class WingModel:
                          self.delay_s if delay_s is None else delay_s,
                          f"{self.source} (flap gain {flap_gain:g}, delay "
                          f"{(self.delay_s if delay_s is None else delay_s) * 1e3:g} ms)",
-                         list(self.states), self.params)
+                         list(self.states), self.params,
+                         variant=f"{self.variant}flap_gain={flap_gain!r};")
 
     def discretize(self, dt_s: float) -> tuple[np.ndarray, ...]:
         """Exact zero-order-hold discretisation (delay not included)."""
