@@ -59,6 +59,20 @@ class Extra:
 
 
 @dataclass(frozen=True)
+class Command:
+    """A writable float64 of the runtime (arming request, references, switches): a
+    CHARACTERISTIC at `path`, the shadow of a calibration segment whose C bounds table must
+    carry the same [lo, hi]."""
+
+    name: str
+    path: str
+    lo: float
+    hi: float
+    unit: str = ""
+    doc: str = ""
+
+
+@dataclass(frozen=True)
 class SymbolMap:
     """Where the runtime keeps the model's structs: `symbol` or `symbol.member` paths."""
 
@@ -68,6 +82,7 @@ class SymbolMap:
     params: str  # the calibration shadow: what DOWNLOAD writes (CHARACTERISTIC addresses)
     params_active: str | None = None  # what the model reads, measured as NAME_active
     extras: Sequence[Extra] = ()
+    commands: Sequence[Command] = ()
 
 
 @dataclass(frozen=True)
@@ -296,6 +311,15 @@ def _extra_items(image: Image, extra: Extra) -> list[Item]:
     return items
 
 
+def _command_item(image: Image, cmd: Command) -> Item:
+    addr, node = image.resolve(cmd.path)
+    if node is None or node.base != (8, "f"):
+        raise UserError(f"{image.path}: command '{cmd.path}' must be a double (and needs -g)")
+    return Item(
+        cmd.name, "characteristic", "commands", addr, FLOAT64, cmd.unit, cmd.doc, cmd.lo, cmd.hi
+    )
+
+
 def collect_items(manifest: Mapping[str, Any], image: Image, symbols: SymbolMap) -> list[Item]:
     """Every measurement and characteristic with its verified address."""
     model = model_block(manifest)
@@ -311,6 +335,7 @@ def collect_items(manifest: Mapping[str, Any], image: Image, symbols: SymbolMap)
         )
     for extra in symbols.extras:
         items += _extra_items(image, extra)
+    items += [_command_item(image, c) for c in symbols.commands]
     seen: dict[str, Item] = {}
     for it in items:
         if it.name in seen:
@@ -365,9 +390,12 @@ def render_a2l(
     project: str = "sewt",
 ) -> str:
     cm = compu_names([it.unit for it in items])
-    groups: dict[str, list[str]] = {}
+    groups: dict[str, dict[str, Any]] = {}
     for it in items:
-        groups.setdefault(it.group, []).append(it.name)
+        g = groups.setdefault(it.group, {"ref": "REF_MEASUREMENT", "members": []})
+        g["members"].append(it.name)
+        if it.kind == "characteristic":
+            g["ref"] = "REF_CHARACTERISTIC"  # a group holds one kind (parameters, commands)
     ctx = {
         "template": "a2l.j2",
         "version": __version__,
@@ -541,7 +569,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     manifest = json.loads((args.gen / "manifest.json").read_text())
     raw = json.loads(args.symbols.read_text())
     extras = tuple(Extra(**e) for e in raw.pop("extras", []))
-    symbols = SymbolMap(**raw, extras=extras)
+    commands = tuple(Command(**c) for c in raw.pop("commands", []))
+    symbols = SymbolMap(**raw, extras=extras, commands=commands)
     try:
         items = generate_a2l(
             manifest, args.elf, symbols, args.out, XcpEndpoint(host=args.host, port=args.port)

@@ -191,3 +191,21 @@ def test_command_line_writes_the_a2l(built: tuple[Path, dict], tmp_path: Path) -
     assert a2l.port == 6000 and a2l["tet_ns"].unit == "ns"
     symbols.write_text(json.dumps({"inputs": "nope", "outputs": "", "states": "", "params": ""}))
     assert main(argv) == 1
+
+
+def test_commands_are_characteristics_of_doubles(built: tuple[Path, dict]) -> None:
+    from sewt.codegen.a2l import Command
+
+    exe, manifest = built
+    cmd = Command("cmd.arm", "sewt_xcp_host_cmd_shadow.arm_request", 0.0, 1.0, "1")
+    a2l = A2l.parse(
+        render_a2l(
+            manifest,
+            collect_items(manifest, Image(exe), replace(SYMBOLS, commands=(cmd,))),
+            XcpEndpoint(),
+        )
+    )
+    assert (a2l["cmd.arm"].kind, a2l["cmd.arm"].lo, a2l["cmd.arm"].hi) == ("CHARACTERISTIC", 0, 1)
+    bad = Command("cmd.n", "sewt_xcp_step_counter", 0.0, 1.0)
+    with pytest.raises(UserError, match="must be a double"):
+        collect_items(manifest, Image(exe), replace(SYMBOLS, commands=(bad,)))

@@ -24,6 +24,7 @@ from pathlib import Path
 import pytest
 
 from sewt.codegen.a2l import (
+    Command,
     Extra,
     Image,
     Item,
@@ -54,6 +55,17 @@ SYMBOLS = SymbolMap(
         Extra("tet_sum_ns", "sewt_xcp_tet_sum_ns", "ns", "sum of task execution times"),
         Extra("event_sum_ns", "sewt_xcp_event_sum_ns", "ns", "time in xcp_event, summed"),
         Extra("xcp", "sewt_xcp_slave.stats", "1", "XCP slave counters"),
+        Extra("armed", "sewt_xcp_armed", "1", "armed (supervisor stand-in)"),
+    ),
+    commands=(
+        Command("cmd.arm_request", "sewt_xcp_host_cmd_shadow.arm_request", 0.0, 1.0, "1"),
+        Command(
+            "cmd.stick_roll_rate_rad_s",
+            "sewt_xcp_host_cmd_shadow.stick_roll_rate_rad_s",
+            -0.5,
+            0.5,
+            "rad/s",
+        ),
     ),
 )
 
@@ -231,6 +243,24 @@ def test_wrong_key_leaves_calibration_locked(slave: Slave, built: Built) -> None
         assert xcp2.read("xcp.unlock_failures") == 1
 
 
+def test_arming_and_references_are_protected_and_bounded(slave: Slave) -> None:
+    with slave.client() as xcp:
+        with pytest.raises(XcpTargetError, match="ACCESS_LOCKED"):
+            xcp.write("cmd.arm_request", 1.0)
+        xcp.unlock()
+        with pytest.raises(XcpTargetError, match="OUT_OF_RANGE"):
+            xcp.write_unchecked("cmd.arm_request", 2.0)
+        with pytest.raises(XcpTargetError, match="OUT_OF_RANGE"):
+            xcp.write_unchecked("cmd.stick_roll_rate_rad_s", 0.6)
+        xcp.write("cmd.stick_roll_rate_rad_s", 0.25)
+        xcp.write("cmd.arm_request", 1.0)
+        deadline = time.monotonic() + 10.0  # guard only: the next step applies them
+        while xcp.read("armed") != 1 and time.monotonic() < deadline:
+            pass
+        assert xcp.read("armed") == 1
+        assert xcp.read("stick_roll_rate_rad_s") == 0.25  # the model input follows
+
+
 def test_seed_and_key_is_hmac_sha256_of_the_deployed_secret() -> None:
     import hashlib
     import hmac
@@ -345,11 +375,14 @@ def test_link_loss_sets_the_flag_after_the_timeout(built: Built, tmp_path: Path)
         xcp = slave.client()
         with xcp:
             xcp.unlock()
+            xcp.write("cmd.arm_request", 1.0)
             line = slave.wait_for("LINK_LOST")  # the master goes quiet
         assert int(line.split("=")[1]) > 0
         with slave.client() as again:  # a new CONNECT clears the latch, the fault stays counted
             assert again.read("link_faults") == 1
             assert again.read("xcp.link_losses") == 1
             assert again.calibration_locked()  # the lost session's unlock did not survive
+            assert again.read("armed") == 0  # a lost host link disarmed the target
+            assert again.read("cmd.arm_request") == 0.0
     finally:
         slave.stop()

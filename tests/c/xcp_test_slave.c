@@ -15,6 +15,7 @@
 #include "xcp_transport_udp.h"
 
 #include <errno.h>
+#include <stddef.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -38,6 +39,21 @@ uint32_t sewt_xcp_tet_max_ns;
 uint64_t sewt_xcp_tet_sum_ns;                 /* mean TET over an interval: d(sum)/d(steps) */
 uint64_t sewt_xcp_event_sum_ns;               /* of which in xcp_event (DAQ sampling + send) */
 xcp_slave_t sewt_xcp_slave;
+
+/* Host commands: a second calibration segment, so arming and the stick reference are as
+ * protected (CAL/PAG) and as bounded as parameters, and change at a step boundary. */
+typedef struct {
+    double arm_request;           /* [1] 0 or 1 */
+    double stick_roll_rate_rad_s; /* [rad/s] pilot stick reference */
+} sewt_xcp_host_cmd_t;
+sewt_xcp_host_cmd_t sewt_xcp_host_cmd;
+sewt_xcp_host_cmd_t sewt_xcp_host_cmd_shadow;
+uint32_t sewt_xcp_armed; /* supervisor stand-in: armed while requested and the link is up */
+static const xcp_bound_t host_cmd_bounds[] = {
+    {"arm_request", (uint32_t)offsetof(sewt_xcp_host_cmd_t, arm_request), 0.0, 1.0},
+    {"stick_roll_rate_rad_s", (uint32_t)offsetof(sewt_xcp_host_cmd_t, stick_roll_rate_rad_s),
+     -0.5, 0.5},
+};
 
 static xcp_udp_t g_udp;
 static volatile sig_atomic_t g_stop;
@@ -134,6 +150,9 @@ static int setup(uint16_t port, const uint8_t *secret, size_t secret_size, uint3
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_tet_sum_ns, sizeof(uint64_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_event_sum_ns, sizeof(uint64_t)) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_slave.stats, sizeof sewt_xcp_slave.stats) != 0 ||
+        xcp_add_region(&sewt_xcp_slave, &sewt_xcp_armed, sizeof(uint32_t)) != 0 ||
+        xcp_add_cal_segment(&sewt_xcp_slave, &sewt_xcp_host_cmd, &sewt_xcp_host_cmd_shadow,
+                            sizeof sewt_xcp_host_cmd, host_cmd_bounds, 2u) != 0 ||
         xcp_add_event(&sewt_xcp_slave, "step_1kHz", (uint32_t)STEP_NS) != 0) {
         fprintf(stderr, "xcp setup failed (PIE build? addresses must fit 32 bits)\n");
         return -1;
@@ -151,12 +170,16 @@ static void step(uint64_t now_ns)
     xcp_udp_poll(&g_udp, &sewt_xcp_slave, now_ns);
     if (!was_lost && xcp_link_lost(&sewt_xcp_slave)) {
         sewt_xcp_link_faults++;
+        sewt_xcp_host_cmd_shadow.arm_request = 0.0; /* a lost host disarms; re-arm needs */
+        sewt_xcp_host_cmd.arm_request = 0.0;        /* a new, unlocked session */
         printf("LINK_LOST step=%u\n", (unsigned)sewt_xcp_step_counter);
         fflush(stdout);
     }
     if (xcp_commit_at_step_boundary(&sewt_xcp_slave) > 0) {
         sewt_xcp_commit_step = sewt_xcp_step_counter + 1u; /* the step that first uses it */
     }
+    sewt_xcp_in.stick_roll_rate_rad_s = sewt_xcp_host_cmd.stick_roll_rate_rad_s;
+    sewt_xcp_armed = sewt_xcp_host_cmd.arm_request >= 0.5 && !xcp_link_lost(&sewt_xcp_slave);
     sewt_model_step(&sewt_xcp_model, &sewt_xcp_in, &sewt_xcp_out);
     sewt_xcp_step_counter++;
     t0 = xcp_udp_now_ns();
