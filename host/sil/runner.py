@@ -1,9 +1,9 @@
 """The SIL loop: 1 kHz controller + roll simulation (generated C library), wing at 3 kHz.
 
 Per 1 ms step k (time t_k):
-  1. the DAQ delivered three samples (3000 Hz) since step k−1: each is quantised to raw
-     counts through the [daq] scale/offset (round, clamp to raw_min..raw_max); the model
-     gets their mean (counts, as a double);
+  1. the DAQ delivered three samples (3000 Hz; ts·3000 in general) since step k−1:
+     each is quantised to raw counts through the [daq] scale/offset (round, clamp to
+     raw_min..raw_max); the model gets their mean (counts, as a double);
   2. the model step (controller + outer loop + roll simulation) gives four flap commands;
   3. pwm_map turns them into pulse widths [ns]; the PWM latches the newest pulse at each
      560 Hz period edge (edges resolved on the plant's 3 kHz grid), and the wing sees
@@ -23,13 +23,13 @@ from typing import Protocol
 import numpy as np
 
 from sewt.codegen.config import Config
+from sewt.errors import UserError
 from sewt.host.sil.scenarios import Scenario
 from sewt.host.wing.model import WingModel
 from sewt.host.wing.plant import WingPlant
 from sewt.paths import DEFAULT_BUILD
 
 DAQ_HZ = 3000
-SUBSTEPS = 3
 CHANNELS = ["balance_mx", "acc1", "acc2", "acc3", "acc4"]
 
 
@@ -107,7 +107,11 @@ def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None 
     model.reset()
     ts = cfg.timing.ts_s
     n = round(sc.duration_s / ts)
-    plant = WingPlant(wing, ts / SUBSTEPS)
+    substeps = round(ts * DAQ_HZ)
+    if substeps < 1 or abs(substeps - ts * DAQ_HZ) > 1e-9:
+        raise UserError(f"timing.ts_s = {ts}: the SIL needs a whole number of {DAQ_HZ} Hz DAQ "
+                        "samples per step")
+    plant = WingPlant(wing, ts / substeps)
     daq, pwm = _Daq(cfg), _Pwm(cfg)
     outputs: list[str] = list(model.outputs)
     y_all = np.zeros((n, len(outputs)))
@@ -115,10 +119,10 @@ def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None 
     stick = np.array([sc.stick(x) for x in t])
     ctrl = np.array([sc.ctrl_enable(x) for x in t])
     gla = np.array([sc.gla_enable(x) for x in t])
-    gust_sub = np.array([[sc.gust(x + j * ts / SUBSTEPS) for j in range(SUBSTEPS)] for x in t])
+    gust_sub = np.array([[sc.gust(x + j * ts / substeps) for j in range(substeps)] for x in t])
     applied = np.zeros((n, 4))
     m_wr = np.zeros((n, 2))
-    samples = np.tile(daq.counts(np.zeros(5)), (SUBSTEPS, 1))
+    samples = np.tile(daq.counts(np.zeros(5)), (substeps, 1))
     pending = np.asarray(pwm_map.step(np.zeros(4)))
     latched = pending.copy()
     next_edge = 0.0
@@ -130,8 +134,8 @@ def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None 
         y_all[k] = y
         pending = np.asarray(pwm_map.step(y[:4]))
         applied[k] = pwm.angle(latched)
-        for j in range(SUBSTEPS):
-            tj = t[k] + j * ts / SUBSTEPS
+        for j in range(substeps):
+            tj = t[k] + j * ts / substeps
             if tj + 1e-12 >= next_edge:
                 latched = pending
                 next_edge += pwm.period_s * math.floor((tj - next_edge) / pwm.period_s + 1.0)
