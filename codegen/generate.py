@@ -100,8 +100,10 @@ def block_manifest(blk: Block) -> dict[str, Any]:
     }
 
 
-def _environment() -> jinja2.Environment:
-    return jinja2.Environment(
+def template_environment() -> jinja2.Environment:
+    """The one Jinja2 setup for every template: undefined names fail, whitespace as written,
+    `c_double` for round-trip exact literals."""
+    env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATES)),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,
@@ -109,6 +111,8 @@ def _environment() -> jinja2.Environment:
         keep_trailing_newline=True,
         autoescape=False,
     )
+    env.filters["c_double"] = c_double
+    return env
 
 
 def _block_context(blk: Block, defs_sha: str, ts_s: float) -> dict[str, Any]:
@@ -166,7 +170,7 @@ def generate(defs: Definitions, out_dir: Path, real: str = "double") -> Generate
     if out_dir.exists():
         shutil.rmtree(out_dir)
     out_dir.mkdir(parents=True)
-    env = _environment()
+    env = template_environment()
     defs_sha = definition_sha256(defs)
     ts_s = defs.config.timing.ts_s
     common = {"version": __version__}

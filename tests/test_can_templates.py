@@ -14,8 +14,9 @@ from sewt.codegen.build import PINNED_CFLAGS
 from sewt.codegen.chain import build_definitions
 from sewt.codegen.config import Config
 from sewt.codegen.generate import generate
+from sewt.codegen.generate import template_environment as environment
 from sewt.codegen.interfaces import render_interfaces
-from sewt.codegen.interfaces.render import OUTPUTS, environment
+from sewt.codegen.interfaces.render import OUTPUTS
 
 
 def test_rendering_is_reproducible_and_headed(tmp_path: Path) -> None:

@@ -10,13 +10,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import jinja2
-
 from sewt.codegen.chain import Definitions
 from sewt.codegen.config import DEG, Config
+from sewt.codegen.generate import template_environment
 from sewt.codegen.interfaces.can_daq import CanDaq, bus_load, timeout_steps
 from sewt.codegen.interfaces.defs import InterfaceDefs, build_interfaces
-from sewt.paths import TEMPLATES
 
 OUTPUTS = [
     ("can_daq.h.j2", "sewt_can_daq.h"),
@@ -27,25 +25,6 @@ OUTPUTS = [
     ("target_params.h.j2", "sewt_target_params.h"),
     ("target_params.c.j2", "sewt_target_params.c"),
 ]
-
-
-def c_double(value: float) -> str:
-    """A C double literal that reads back to exactly `value` (17 significant digits)."""
-    text = f"{float(value):.17g}"
-    return text if any(ch in text for ch in ".eEn") else text + ".0"
-
-
-def environment() -> jinja2.Environment:
-    env = jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
-        undefined=jinja2.StrictUndefined,
-        trim_blocks=True,
-        lstrip_blocks=True,
-        keep_trailing_newline=True,
-        autoescape=False,
-    )
-    env.filters["c_double"] = c_double
-    return env
 
 
 def can_context(daq: CanDaq, ts_s: float) -> dict[str, Any]:
@@ -80,7 +59,7 @@ def can_context(daq: CanDaq, ts_s: float) -> dict[str, Any]:
 
 def render_can(daq: CanDaq, ts_s: float, out_dir: Path) -> list[Path]:
     """Only the CAN decoder pair (used by the decoder tests with arbitrary layouts)."""
-    env = environment()
+    env = template_environment()
     ctx = can_context(daq, ts_s)
     paths = []
     for template, target in OUTPUTS[:2]:
@@ -117,7 +96,7 @@ def render_interfaces(
         "params_sha256": params_sha256(chain.model),
         "definition_sha256": definition_sha256(chain),
     }
-    env = environment()
+    env = template_environment()
     paths = []
     for template, target in OUTPUTS:
         text = env.get_template(template).render(template=template, **ctx)
