@@ -399,3 +399,37 @@ def _collector(daq_lists: list[Any]) -> Any:
             self.rows.append([float(v) for v in payload])
 
     return Collector(daq_lists)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`python -m sewt.host.xcp_client A2L [--key FILE] read NAME | write NAME VALUE |
+    daq SECONDS NAME...` — a manual check of a running target through its A2L."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m sewt.host.xcp_client", description=main.__doc__)
+    ap.add_argument("a2l", type=Path)
+    ap.add_argument("--key", type=Path, help="deploy key file (hex); needed to write")
+    ap.add_argument("verb", choices=["read", "write", "daq"])
+    ap.add_argument("args", nargs="+")
+    a = ap.parse_args(argv)
+    secret = read_secret(a.key) if a.key else None
+    try:
+        with XcpClient(A2l.load(a.a2l), secret) as xcp:
+            if a.verb == "read":
+                for name in a.args:
+                    print(f"{name} = {xcp.read(name)!r} {xcp.a2l[name].unit}")
+            elif a.verb == "write":
+                xcp.unlock()
+                xcp.write(a.args[0], float(a.args[1]))
+                print(f"{a.args[0]} = {xcp.read(a.args[0])!r}")
+            else:
+                res = xcp.daq(a.args[1:], seconds=float(a.args[0]))
+                print(f"{len(res.rows)} samples of {', '.join(res.names)}")
+    except (XcpClientError, XcpTargetError) as exc:
+        print(f"error: {exc}")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -386,3 +386,18 @@ def test_link_loss_sets_the_flag_after_the_timeout(built: Built, tmp_path: Path)
             assert again.read("cmd.arm_request") == 0.0
     finally:
         slave.stop()
+
+
+def test_command_line_reads_and_writes(
+    slave: Slave, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from sewt.host.xcp_client import main
+
+    key = tmp_path / "host.key"
+    key.write_text(slave.secret.hex())
+    assert main([str(slave.a2l_path), "read", "mx_wt_nm"]) == 0
+    assert capsys.readouterr().out.strip() == "mx_wt_nm = 5.0 N*m"
+    assert main([str(slave.a2l_path), "--key", str(key), "write", "zeta", "0.9"]) == 0
+    assert capsys.readouterr().out.strip() == "zeta = 0.9"
+    assert main([str(slave.a2l_path), "--key", str(key), "write", "zeta", "9"]) == 1
+    assert "outside" in capsys.readouterr().out
