@@ -46,6 +46,18 @@ def test_runs_the_generated_library(instances) -> None:
     assert model.inputs[3:] == ["balance_mx_raw", "acc1_raw", "acc2_raw", "acc3_raw", "acc4_raw"]
 
 
+def test_library_and_casadi_give_the_same_sil_bit_for_bit(
+    cfg: Config, results: dict[int, session.SilResult]
+) -> None:
+    """One source of truth: the C library in the loop and CasADi's own evaluation of the
+    same definitions produce the identical closed-loop trace (scenario 1, 26 000 steps)."""
+    ref = session.run(cfg, 1, load_wing(), runner.casadi_instances(cfg))
+    lib = results[1].trace
+    for name, values in ref.trace.model_out.items():
+        assert np.array_equal(values, lib[name]), name
+    assert np.array_equal(ref.trace.flap_applied_rad, lib.flap_applied_rad)
+
+
 def test_scenario1_full_stick_and_release(results: dict[int, session.SilResult]) -> None:
     m = results[1].metrics
     assert m["phi_max_deg"] >= 59.5  # reaches the 60° bank limit ...

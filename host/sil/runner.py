@@ -22,6 +22,8 @@ from typing import Protocol
 
 import numpy as np
 
+from sewt.codegen.block import Block
+from sewt.codegen.chain import build_definitions
 from sewt.codegen.config import Config
 from sewt.errors import UserError
 from sewt.host.sil.scenarios import Scenario
@@ -99,6 +101,31 @@ def library_instances(cfg: Config, build_root: Path | None = None) -> Instances:
     root = (build_root or DEFAULT_BUILD) / "sil" / key
     lib = ModelLibrary.ensure(cfg, Layout(root))
     return lib.instance("model"), lib.instance("pwm_map")
+
+
+class CasadiInstance:
+    """The same block evaluated by CasADi itself (no C): for cross-checks and machines
+    without a compiler. Bit-identical to the library by construction (`sewt verify`)."""
+
+    def __init__(self, block: Block) -> None:
+        self.block = block
+        self.inputs = [s.name for s in block.inputs]
+        self.outputs = [s.name for s in block.outputs]
+        self._p = np.array(block.param_values(), dtype=float)
+        self.reset()
+
+    def reset(self) -> None:
+        self._x = np.array(self.block.initial_state(), dtype=float)
+
+    def step(self, u: Sequence[float] | np.ndarray) -> np.ndarray:
+        x_next, y = self.block.function(self._x, np.asarray(u, dtype=float), self._p)
+        self._x = np.asarray(x_next, dtype=float).reshape(-1)
+        return np.asarray(y, dtype=float).reshape(-1)
+
+
+def casadi_instances(cfg: Config) -> Instances:
+    defs = build_definitions(cfg)
+    return CasadiInstance(defs.model), CasadiInstance(defs.blocks["pwm_map"])
 
 
 def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None = None,
