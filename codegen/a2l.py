@@ -16,6 +16,7 @@ and the limits the target enforces on DOWNLOAD are one set of numbers.
 from __future__ import annotations
 
 import re
+import unicodedata
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -368,7 +369,9 @@ def _ident(text: str) -> str:
 
 
 def _quote(text: str) -> str:
-    return text.replace("\\", "\\\\").replace('"', '\\"')
+    """An A2L string: ASCII (A2L tools read latin-1 or ASCII), quotes and backslashes escaped."""
+    ascii_text = unicodedata.normalize("NFKD", text).encode("ascii", "replace").decode()
+    return ascii_text.replace("\\", "\\\\").replace('"', '\\"')
 
 
 def compu_names(units: Sequence[str]) -> dict[str, str]:
@@ -435,7 +438,7 @@ def generate_a2l(
     """Write the A2L for the executable at `elf_path`; return what it describes."""
     image = Image(elf_path)
     items = collect_items(manifest, image, symbols)
-    out_path.write_text(render_a2l(manifest, items, endpoint or XcpEndpoint()), encoding="utf-8")
+    out_path.write_text(render_a2l(manifest, items, endpoint or XcpEndpoint()), encoding="ascii")
     return items
 
 

@@ -209,3 +209,51 @@ def test_commands_are_characteristics_of_doubles(built: tuple[Path, dict]) -> No
     bad = Command("cmd.n", "sewt_xcp_step_counter", 0.0, 1.0)
     with pytest.raises(UserError, match="must be a double"):
         collect_items(manifest, Image(exe), replace(SYMBOLS, commands=(bad,)))
+
+
+_PYA2L_DUMP = """
+import json, sys
+import pya2l
+from pya2l import model
+s = pya2l.import_a2l(sys.argv[1], in_memory=True, progress_bar=False)
+out = {m.name: [m.ecu_address.address, m.datatype, m.lowerLimit, m.upperLimit]
+       for m in s.query(model.Measurement).all()}
+out.update({c.name: [c.address, c.deposit, c.lowerLimit, c.upperLimit]
+            for c in s.query(model.Characteristic).all()})
+open(sys.argv[2], "w").write(json.dumps(out))
+"""
+
+
+def _pya2l(path: Path, out: Path) -> tuple[dict, str]:
+    import sys
+
+    res = subprocess.run(
+        [sys.executable, "-c", _PYA2L_DUMP, str(path), str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
+    return json.loads(out.read_text()), res.stdout + res.stderr
+
+
+def test_an_independent_a2l_parser_reads_it_without_errors(
+    built: tuple[Path, dict], tmp_path: Path
+) -> None:
+    """pya2ldb (ASAP2 grammar, C++ parser) on our A2L: no error, same addresses and limits.
+    And it does complain about a broken copy, so its silence means something."""
+    pytest.importorskip("pya2l")
+    exe, manifest = built
+    items = collect_items(manifest, Image(exe), SYMBOLS)
+    text = render_a2l(manifest, items, XcpEndpoint())
+    good = tmp_path / "good.a2l"
+    good.write_text(text, encoding="ascii")
+    parsed, log = _pya2l(good, tmp_path / "good.json")
+    assert "[error]" not in log, log[-3000:]
+    for it in items:
+        addr, _, lo, hi = parsed[it.name]
+        assert (addr, lo, hi) == (it.address, it.lo, it.hi), it.name
+    bad = tmp_path / "bad.a2l"
+    bad.write_text(text.replace("FLOAT64_IEEE CM_", "FLOAT65_IEEE CM_", 1), encoding="ascii")
+    _, log = _pya2l(bad, tmp_path / "bad.json")
+    assert "[error]" in log
