@@ -26,7 +26,6 @@ import jinja2
 
 from sewt import __version__
 from sewt.errors import UserError
-from sewt.paths import TEMPLATES
 
 FLOAT64 = "FLOAT64_IEEE"
 F64_MAX = 1.7976931348623157e308
@@ -349,14 +348,10 @@ def collect_items(manifest: Mapping[str, Any], image: Image, symbols: SymbolMap)
 
 
 def _environment() -> jinja2.Environment:
-    return jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
-        undefined=jinja2.StrictUndefined,
-        trim_blocks=True,
-        lstrip_blocks=True,
-        keep_trailing_newline=True,
-        autoescape=False,
-    )
+    """The one Jinja2 environment of sewt's generators (StrictUndefined, trim/lstrip blocks)."""
+    from sewt.codegen.generate import template_environment
+
+    return template_environment()
 
 
 def a2l_number(value: float) -> str:
