@@ -46,11 +46,20 @@ static void print_help(FILE *out)
         "  --params-sha256 H   expected parameter hash (default: the manifest's,\n"
         "                      %s)\n"
         "  --allow-inject      accept 'inject slow US [STEPS]' (tests of the overrun policy)\n"
+        "  --xcp [ADDR:]PORT   serve XCP on UDP (default off; ADDR default 0.0.0.0): DAQ of\n"
+        "                      every signal on event step_1kHz, parameters and operator\n"
+        "                      commands as calibration, writable only after seed & key\n"
+        "  --key FILE          the XCP seed & key secret (hex), created at deploy\n"
+        "  --link-timeout-ms T XCP master silent this long in ARMED/ACTIVE: HOST_LINK fault\n"
+        "                      (default 500)\n"
+        "  --allow-cmd-port-control  with --xcp, still accept arm/disarm/ack/stick/ctrl/gla\n"
+        "                      on the (unauthenticated) command port\n"
         "  --verbose           print every supervisor state change\n"
         "  --help              this text\n"
         "\n"
         "commands on the command port (one per datagram): arm, disarm, ack, stick RAD_S,\n"
-        "ctrl 0|1, gla 0|1, tick [FRAMES], status, quit. Statistics are printed at exit.\n"
+        "ctrl 0|1, gla 0|1, tick [FRAMES], status, quit; with --xcp only tick, status,\n"
+        "quit unless --allow-cmd-port-control. Statistics are printed at exit.\n"
         "DAQ: %u messages at %u bit/s; each step uses the mean of the raw samples received\n"
         "since the previous step, held when none arrived.\n",
         SEWT_TARGET_TS_S * 1e3, SEWT_TARGET_FLAP_LIMIT_RAD, SEWT_TARGET_FLAP_RATE_LIMIT_RAD_S,
@@ -81,6 +90,7 @@ static int parse_options(int argc, char **argv, target_options_t *o)
     o->realtime = true;
     o->priority = 80;
     o->overrun_limit = 5u;
+    o->link_timeout_ms = 500u;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -96,6 +106,8 @@ static int parse_options(int argc, char **argv, target_options_t *o)
             o->allow_inject = true;
         } else if (strcmp(a, "--verbose") == 0) {
             o->verbose = true;
+        } else if (strcmp(a, "--allow-cmd-port-control") == 0) {
+            o->allow_cmd_port_control = true;
         } else if (v == NULL) {
             return bad_option(a, "unknown option or missing value");
         } else if (strcmp(a, "--can") == 0) {
@@ -104,6 +116,15 @@ static int parse_options(int argc, char **argv, target_options_t *o)
             o->pwm_spec = v;
         } else if (strcmp(a, "--cmd") == 0) {
             o->cmd_endpoint = v;
+        } else if (strcmp(a, "--xcp") == 0) {
+            o->xcp_endpoint = v;
+        } else if (strcmp(a, "--key") == 0) {
+            o->key_file = v;
+        } else if (strcmp(a, "--link-timeout-ms") == 0) {
+            if (!parse_number(v, 1, 60000, &x)) {
+                return bad_option(a, "expected 1..60000 ms");
+            }
+            o->link_timeout_ms = (uint32_t)x;
         } else if (strcmp(a, "--params-sha256") == 0) {
             if (strlen(v) != 64u) {
                 return bad_option(a, "expected 64 hex digits");
@@ -137,9 +158,13 @@ static int parse_options(int argc, char **argv, target_options_t *o)
             return bad_option(a, "unknown option");
         }
         if (v != NULL && strcmp(a, "--lockstep") != 0 && strcmp(a, "--no-rt") != 0
-            && strcmp(a, "--allow-inject") != 0 && strcmp(a, "--verbose") != 0) {
+            && strcmp(a, "--allow-inject") != 0 && strcmp(a, "--verbose") != 0
+            && strcmp(a, "--allow-cmd-port-control") != 0) {
             ++i; /* the value just consumed */
         }
+    }
+    if (o->xcp_endpoint != NULL && o->key_file == NULL) {
+        return bad_option("--xcp", "needs --key FILE (the seed & key secret)");
     }
     return 0;
 }
@@ -163,11 +188,24 @@ static bool done(const sewt_target_t *t)
     return stop_requested || t->quit || (t->opt.max_steps > 0u && t->step >= t->opt.max_steps);
 }
 
+/* With the host link, the unauthenticated text port must not move anything: operator
+ * commands come over XCP, behind seed & key. */
+static bool operator_command(cmd_kind_t kind)
+{
+    return kind == CMD_ARM || kind == CMD_DISARM || kind == CMD_ACK || kind == CMD_STICK
+           || kind == CMD_CTRL || kind == CMD_GLA;
+}
+
 /* Commands that need an answer get it at once; the rest wait for the next step. */
 static void handle_command(sewt_target_t *t, const cmd_t *cmd)
 {
     char line[1024];
-    if (cmd->kind == CMD_STATUS) {
+    if (t->opt.xcp_endpoint != NULL && !t->opt.allow_cmd_port_control
+        && operator_command(cmd->kind)) {
+        t->cmd.bad++;
+        cmd_port_reply(&t->cmd, "error: operator commands come over XCP (--xcp); "
+                                "see --allow-cmd-port-control");
+    } else if (cmd->kind == CMD_STATUS) {
         sewt_target_status(t, line, sizeof line);
         cmd_port_reply(&t->cmd, line);
     } else if (cmd->kind == CMD_QUIT) {
@@ -193,6 +231,15 @@ static void drain_commands(sewt_target_t *t)
     }
 }
 
+/* For XCP: seen by the host in the next step's sample (a step cannot measure itself). */
+static void note_tet(sewt_target_t *t, int64_t tet_ns)
+{
+    const uint32_t v = tet_ns > 0 ? (uint32_t)(tet_ns < 0xffffffffLL ? tet_ns : 0xffffffffLL) : 0u;
+    t->tm.tet_ns = v;
+    t->tm.tet_max_ns = v > t->tm.tet_max_ns ? v : t->tm.tet_max_ns;
+    t->tm.tet_sum_ns += v;
+}
+
 static void run_free(sewt_target_t *t)
 {
     const int64_t period_ns = SEWT_TARGET_TS_NS;
@@ -213,6 +260,7 @@ static void run_free(sewt_target_t *t)
         const uint64_t overruns_before = t->sched.overruns;
         rt_schedule_step_done(&t->sched, finish_ns);
         rt_series_add(&t->tet, finish_ns - begin_ns);
+        note_tet(t, finish_ns - begin_ns);
         rt_series_add(&t->wake_latency, begin_ns - wake_ns);
         /* jitter of regular periods only: after an overrun the gap is a skip, counted apart */
         if (t->last_start_ns != 0 && !previous_overran) {
@@ -253,7 +301,9 @@ static void run_lockstep(sewt_target_t *t)
         catch_up_frames(t, cmd.count);
         const int64_t begin_ns = rt_now_ns();
         sewt_target_step(t);
-        rt_series_add(&t->tet, rt_now_ns() - begin_ns);
+        const int64_t tet_ns = rt_now_ns() - begin_ns;
+        rt_series_add(&t->tet, tet_ns);
+        note_tet(t, tet_ns);
         report_state_change(t);
         snprintf(line, sizeof line,
                  "step=%llu state=%s faults=0x%x pulse_ns=%u,%u,%u,%u flap_rad=%a,%a,%a,%a",
@@ -288,9 +338,11 @@ int main(int argc, char **argv)
             fprintf(stderr, "sewt-target: warning: not real-time: %s\n", target.realtime_note);
         }
     }
-    printf("sewt-target: ready (%s, %.0f Hz, can %s, pwm %s, cmd %s, params %s)\n",
+    printf("sewt-target: ready (%s, %.0f Hz, can %s, pwm %s, cmd %s, params %s, xcp %u, "
+           "definition %s)\n",
            opt.lockstep ? "lockstep" : "free run", 1.0 / SEWT_TARGET_TS_S, opt.can_spec,
-           opt.pwm_spec, opt.cmd_endpoint, target.params_match ? "match" : "DIFFER");
+           opt.pwm_spec, opt.cmd_endpoint, target.params_match ? "match" : "DIFFER",
+           (unsigned)host_link_port(&target), SEWT_TARGET_DEFINITION_SHA256);
     fflush(stdout);
     reported_state = target.sup.state;
     if (opt.lockstep) {

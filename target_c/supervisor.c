@@ -27,6 +27,7 @@ static uint32_t present_faults(const sup_inputs_t *in)
     f |= in->inputs_in_range ? 0u : SUP_FAULT_OUT_OF_RANGE;
     f |= in->overrun_limit ? SUP_FAULT_OVERRUN : 0u;
     f |= in->pwm_ok ? 0u : SUP_FAULT_PWM_WRITE;
+    f |= in->host_link_lost ? SUP_FAULT_HOST_LINK : 0u;
     return f;
 }
 
@@ -49,6 +50,9 @@ static const char *arm_refusal(const sup_inputs_t *in)
     }
     if (in->overrun_limit) {
         return "overrun limit reached";
+    }
+    if (in->host_link_lost) {
+        return "host link lost";
     }
     return NULL;
 }
@@ -158,7 +162,7 @@ const char *supervisor_state_name(sup_state_t state)
 const char *supervisor_fault_names(uint32_t causes, char *buf, uint32_t size)
 {
     static const char *const names[] = {"DAQ_TIMEOUT", "NONFINITE", "OUT_OF_RANGE", "OVERRUN",
-                                        "PWM_WRITE"};
+                                        "PWM_WRITE", "HOST_LINK"};
     buf[0] = '\0';
     size_t used = 0u;
     for (uint32_t i = 0u; i < sizeof names / sizeof names[0]; ++i) {

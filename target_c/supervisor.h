@@ -27,7 +27,8 @@ enum {
     SUP_FAULT_NONFINITE = 1u << 1,
     SUP_FAULT_OUT_OF_RANGE = 1u << 2,
     SUP_FAULT_OVERRUN = 1u << 3,
-    SUP_FAULT_PWM_WRITE = 1u << 4
+    SUP_FAULT_PWM_WRITE = 1u << 4,
+    SUP_FAULT_HOST_LINK = 1u << 5 /* the XCP master went silent in ARMED/ACTIVE */
 };
 
 /* What the supervisor sees this step. */
@@ -43,6 +44,8 @@ typedef struct {
     bool arm_request;
     bool disarm_request;
     bool ack_request;
+    /* last, and true = bad, so callers that zero the struct (tests) keep their meaning */
+    bool host_link_lost; /* the host link timed out and no master has connected since */
 } sup_inputs_t;
 
 typedef struct {

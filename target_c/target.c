@@ -73,6 +73,9 @@ int sewt_target_initialize(sewt_target_t *t, const target_options_t *opt, char *
         || cmd_port_open(&t->cmd, opt->cmd_endpoint, err, err_size) != 0) {
         return -1;
     }
+    if (opt->xcp_endpoint != NULL && host_link_initialize(t, err, err_size) != 0) {
+        return -1;
+    }
     t->pwm_ok = true;
     rt_series_initialize(&t->tet, "TET", 10000);
     rt_series_initialize(&t->wake_latency, "wake latency", 10000);
@@ -152,6 +155,7 @@ static void supervise(sewt_target_t *t, const sewt_model_in_t *in)
     s.arm_request = t->arm_request;
     s.disarm_request = t->disarm_request;
     s.ack_request = t->ack_request;
+    s.host_link_lost = host_link_lost(t);
     t->arm_request = t->disarm_request = t->ack_request = false;
     (void)supervisor_step(&t->sup, &s);
 }
@@ -213,16 +217,19 @@ static void drive_servos(sewt_target_t *t)
 
 void sewt_target_step(sewt_target_t *t)
 {
-    sewt_model_in_t in;
-    read_inputs(t, &in);
-    supervise(t, &in);
-    run_model(t, &in);
+    const uint64_t now_ns = (uint64_t)rt_now_ns();
+    /* the host's writes take effect here, between two steps, before the model sees them */
+    host_link_begin_step(t, now_ns);
+    read_inputs(t, &t->in);
+    supervise(t, &t->in);
+    run_model(t, &t->in);
     drive_servos(t);
     if (t->slow_steps_left > 0u) {
         t->slow_steps_left--;
         rt_busy_wait_ns(t->slow_step_ns);
     }
     t->step++;
+    host_link_end_step(t, now_ns); /* DAQ samples this step, complete */
 }
 
 /* ---------------------------------------------------------------- commands and status */
@@ -286,7 +293,8 @@ void sewt_target_status(const sewt_target_t *t, char *buf, size_t size)
              "consecutive=%u max_consecutive=%u can_frames=%llu daq_frames=%u,%u unknown_id=%u "
              "bad_dlc=%u out_of_range=%u short_datagrams=%llu bad_headers=%llu truncated=%llu "
              "cmd_bad=%llu pwm_errors=%llu arm_rejects=%u reject=%s fresh=%d,%d "
-             "pulse_ns=%u,%u,%u,%u params_match=%d fault_count=%llu",
+             "pulse_ns=%u,%u,%u,%u params_match=%d fault_count=%llu xcp_port=%u "
+             "xcp_connected=%d host_link_lost=%d definition=%s",
              supervisor_state_name(t->sup.state),
              supervisor_fault_names(t->sup.faults, faults, sizeof faults),
              supervisor_fault_names(t->sup.last_faults, last, sizeof last),
@@ -302,7 +310,8 @@ void sewt_target_status(const sewt_target_t *t, char *buf, size_t size)
              t->sup.arm_rejects, reject, t->daq.msg[0].fresh,
              t->daq.msg[SEWT_CAN_DAQ_N_MESSAGES - 1u].fresh, t->pulse_ns[0], t->pulse_ns[1],
              t->pulse_ns[2], t->pulse_ns[3], t->params_match,
-             (unsigned long long)t->sup.fault_count);
+             (unsigned long long)t->sup.fault_count, (unsigned)host_link_port(t),
+             host_link_connected(t), host_link_lost(t), SEWT_TARGET_DEFINITION_SHA256);
 }
 
 void sewt_target_terminate(sewt_target_t *t)
@@ -315,6 +324,7 @@ void sewt_target_terminate(sewt_target_t *t)
     pwm_hal_close(&t->pwm);
     can_hal_close(&t->can);
     cmd_port_close(&t->cmd);
+    host_link_terminate(t);
     sewt_model_terminate(&t->model);
     sewt_pwm_map_terminate(&t->pwm_map);
 }

@@ -9,6 +9,7 @@
 #include "can_hal.h"
 #include "cmd_port.h"
 #include "flap_limits.h"
+#include "host_link.h"
 #include "pwm_hal.h"
 #include "rt_loop.h"
 #include "rt_stats.h"
@@ -31,11 +32,23 @@ typedef struct {
     uint64_t max_steps; /* 0 = unlimited */
     bool allow_inject;
     bool verbose;
+    const char *xcp_endpoint; /* NULL: no host link; else [ADDR:]PORT */
+    const char *key_file;     /* hex seed & key secret, created at deploy */
+    uint32_t link_timeout_ms;
+    bool allow_cmd_port_control; /* with --xcp: still accept arm/stick/... on the text port */
 } target_options_t;
 
-typedef struct {
+/* Members are what the A2L names (target.in, target.model.x, ...): keep them here, not in
+ * locals, so they have fixed addresses. */
+typedef struct sewt_target {
     target_options_t opt;
     sewt_model_t model;
+    sewt_model_params_t params_shadow; /* XCP writes here; committed at a step boundary */
+    sewt_model_in_t in;                /* this step's model inputs */
+    host_cmd_t host_cmd;               /* operator commands as committed (active) */
+    host_cmd_t host_cmd_shadow;        /* XCP writes here */
+    host_cmd_t host_cmd_seen;          /* last applied: what changed since */
+    target_telemetry_t tm;
     sewt_pwm_map_t pwm_map;
     sewt_can_daq_rx_t daq;
     can_hal_t can;
