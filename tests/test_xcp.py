@@ -401,3 +401,24 @@ def test_command_line_reads_and_writes(
     assert capsys.readouterr().out.strip() == "zeta = 0.9"
     assert main([str(slave.a2l_path), "--key", str(key), "write", "zeta", "9"]) == 1
     assert "outside" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_every_measurement_for_60_s_loses_no_sample(built: Built, tmp_path: Path) -> None:
+    """The issue's acceptance run: every measurement of the A2L at 1 kHz for 60 s through
+    the deferred sender, as the runtime sends."""
+    slave = Slave(built, tmp_path, tx_thread=True)
+    try:
+        a2l = A2l.load(slave.a2l_path)
+        names = [n for n, s in a2l.signals.items() if s.kind == "MEASUREMENT"]
+        with slave.client() as xcp:
+            res = xcp.daq(names, seconds=60.0)
+            dropped = xcp.read("xcp.dto_dropped")
+            overruns = xcp.read("overruns")
+    finally:
+        slave.stop()
+    steps = res.column("step_counter")
+    gaps = [b - a for a, b in itertools.pairwise(steps) if b - a != 1]
+    assert len(steps) > 0 and gaps == [], f"{len(gaps)} gaps in {len(steps)} samples"
+    assert dropped == 0
+    print(f"60 s: {len(steps)} samples x {len(names)} signals, 0 lost, {overruns:.0f} skipped")

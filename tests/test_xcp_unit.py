@@ -192,6 +192,12 @@ def test_upload_reads_registered_memory(h: Harness) -> None:
     assert res is not None and struct.unpack("<d", res[1:])[0] == 4.0
 
 
+def _covered(h: Harness, addr: int, size: int) -> bool:
+    """Every byte inside some registered area (the slave's rule)."""
+    areas = [(a, a + n) for a, n in h.regions.values()]
+    return all(any(lo <= b < hi for lo, hi in areas) for b in range(addr, addr + size))
+
+
 @pytest.mark.parametrize(
     "where",
     ["below", "straddle_end", "gap", "wrap", "null", "size_zero", "too_big", "ext1"],
@@ -210,7 +216,22 @@ def test_upload_outside_regions_is_denied(h: Harness, where: str) -> None:
         "ext1": (base, 8, 1, ERR_OUT_OF_RANGE),
     }
     addr, n, ext, code = cases[where]
+    if code == ERR_ACCESS_DENIED and _covered(h, addr, n):
+        pytest.skip("the linker placed another registered area right there")
     assert h.xcp(bytes([0xF4, n, 0, ext]) + struct.pack("<I", addr)) == err(code)
+
+
+def test_upload_across_touching_areas(h: Harness) -> None:
+    """Two regions that touch are one piece of memory: a read (or an ODT entry merged by
+    the master) may cross from one into the other; a byte outside both may not."""
+    h.connect()
+    base, size = h.regions["split"]
+    res = h.upload(base, size)
+    assert res is not None and struct.unpack("<4d", res[1:]) == (10.0, 20.0, 30.0, 40.0)
+    res = h.upload(base + 12, 8)  # straddles the seam between the halves
+    assert res is not None and res[0] == 0xFF
+    if not _covered(h, base + size, 1):
+        assert h.upload(base + size - 4, 8) == err(ERR_ACCESS_DENIED)
 
 
 # ---- calibration ------------------------------------------------------------------------------
@@ -442,6 +463,33 @@ def test_daq_list_samples_on_the_event_with_timestamp(h: Harness) -> None:
     assert struct.unpack("<Iddd", dtos[0][5:]) == (7, -2.25, 1.5, -2.25)
     assert h.xcp(b"\xdd\x00") == b"\xff"  # stop all
     assert [r for r in h.cmd("E 2000000") if r.startswith("R")] == []
+
+
+def test_two_odts_two_lists_one_timestamp_each(h: Harness) -> None:
+    h.connect()
+    sig, cnt = h.regions["signals"][0], h.regions["counter"][0]
+    assert h.xcp(b"\xd6") == b"\xff"
+    assert h.xcp(b"\xd5\x00\x02\x00") == b"\xff"  # 2 lists
+    assert h.xcp(b"\xd4\x00\x00\x00\x02") == b"\xff"  # list 0: 2 ODTs (PIDs 0, 1)
+    assert h.xcp(b"\xd4\x00\x01\x00\x01") == b"\xff"  # list 1: 1 ODT (PID 2)
+    for daq, odt in ((0, 0), (0, 1), (1, 0)):
+        assert h.xcp(b"\xd3\x00" + struct.pack("<HBB", daq, odt, 1)) == b"\xff"
+    for daq, odt, addr, n in ((0, 0, cnt, 4), (0, 1, sig, 8), (1, 0, sig + 24, 8)):
+        assert h.xcp(b"\xe2\x00" + struct.pack("<HBB", daq, odt, 0)) == b"\xff"
+        assert h.xcp(bytes([0xE1, 0xFF, n, 0]) + struct.pack("<I", addr)) == b"\xff"
+    for daq, prescaler in ((0, 1), (1, 2)):
+        mode = b"\xe0\x10" + struct.pack("<HHBB", daq, 0, prescaler, 0)
+        assert h.xcp(mode) == b"\xff"
+    assert h.xcp(b"\xde\x02\x00\x00") == b"\xff\x00"  # FIRST_PID 0
+    assert h.xcp(b"\xde\x02\x01\x00") == b"\xff\x02"  # FIRST_PID 2
+    assert h.xcp(b"\xdd\x01") == b"\xff"
+    first = [bytes.fromhex(r[2:]) for r in h.cmd("E 5000") if r.startswith("R")]
+    assert [d[0] for d in first] == [0, 1]  # list 1 has prescaler 2: not this time
+    assert len(first[0]) == 1 + 4 + 4 and len(first[1]) == 1 + 8  # timestamp in ODT 0 only
+    second = [bytes.fromhex(r[2:]) for r in h.cmd("E 6000") if r.startswith("R")]
+    assert [d[0] for d in second] == [0, 1, 2]
+    assert struct.unpack("<Id", second[2][1:])[0] == 6  # PID 2: timestamp (us), then 4.0
+    assert struct.unpack("<d", second[2][5:])[0] == 4.0
 
 
 def test_daq_allocation_order_is_enforced(h: Harness) -> None:

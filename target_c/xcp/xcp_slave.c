@@ -125,21 +125,49 @@ static int inside(uint32_t addr, uint32_t size, uint32_t base, uint32_t len)
     return addr >= base && size <= len && addr - base <= len - size;
 }
 
-const uint8_t *xcp_resolve_read(const xcp_slave_t *x, uint32_t addr, uint32_t size)
+/* The readable area (region or calibration shadow) holding byte `addr`: its pointer for
+ * `addr` and the XCP address just past its end. NULL if none. */
+static const uint8_t *readable_at(const xcp_slave_t *x, uint32_t addr, uint64_t *end)
 {
     for (uint16_t i = 0u; i < x->n_regions; ++i) {
         const xcp_region_t *r = &x->regions[i];
-        if (inside(addr, size, r->addr, r->size)) {
+        if (inside(addr, 1u, r->addr, r->size)) {
+            *end = (uint64_t)r->addr + r->size;
             return r->base + (addr - r->addr);
         }
     }
     for (uint16_t i = 0u; i < x->n_cal; ++i) {
         const xcp_cal_segment_t *c = &x->cal[i];
-        if (inside(addr, size, c->addr, c->size)) {
+        if (inside(addr, 1u, c->addr, c->size)) {
+            *end = (uint64_t)c->addr + c->size;
             return c->shadow + (addr - c->addr);
         }
     }
     return NULL;
+}
+
+/* A range may span areas that touch (neighbouring globals registered one by one; masters
+ * merge neighbouring measurements into one ODT entry): XCP addresses are the real
+ * addresses, so touching areas are one contiguous piece of memory. Every byte must still
+ * be inside some registered area. */
+const uint8_t *xcp_resolve_read(const xcp_slave_t *x, uint32_t addr, uint32_t size)
+{
+    const uint64_t last = (uint64_t)addr + size;
+    uint64_t at = addr;
+    const uint8_t *first = NULL;
+    if (size == 0u || last > 0x100000000ull) {
+        return NULL;
+    }
+    for (uint16_t hops = 0u; at < last && hops <= x->n_regions + x->n_cal; ++hops) {
+        uint64_t end = 0u;
+        const uint8_t *p = readable_at(x, (uint32_t)at, &end);
+        if (p == NULL) {
+            return NULL;
+        }
+        first = first == NULL ? p : first;
+        at = end;
+    }
+    return at >= last ? first : NULL;
 }
 
 static xcp_cal_segment_t *find_cal(xcp_slave_t *x, uint32_t addr, uint32_t size)

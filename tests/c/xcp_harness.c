@@ -27,6 +27,7 @@ sewt_model_params_t h_active;
 sewt_model_params_t h_shadow;
 double h_signals[4] = {1.5, -2.25, 3.0, 4.0};
 uint32_t h_counter = 7u;
+double h_split[4] = {10.0, 20.0, 30.0, 40.0}; /* registered as two touching halves */
 static xcp_slave_t g_x;
 static uint8_t g_seed_counter;
 
@@ -112,6 +113,8 @@ static int setup(const char *secret_hex)
     return n < 0 || xcp_initialize(&g_x, &cfg) ||
            xcp_add_region(&g_x, h_signals, sizeof h_signals) ||
            xcp_add_region(&g_x, &h_counter, sizeof h_counter) ||
+           xcp_add_region(&g_x, &h_split[0], 2u * sizeof(double)) ||
+           xcp_add_region(&g_x, &h_split[2], 2u * sizeof(double)) ||
            xcp_add_region(&g_x, &h_active, sizeof h_active) ||
            xcp_add_cal_segment(&g_x, &h_active, &h_shadow, sizeof h_shadow, sewt_xcp_param_bounds,
                                SEWT_XCP_N_PARAM_BOUNDS) ||
@@ -149,6 +152,7 @@ int main(int argc, char **argv)
     }
     printf("M signals %lu %lu\n", (unsigned long)(uintptr_t)h_signals, (unsigned long)sizeof h_signals);
     printf("M counter %lu %lu\n", (unsigned long)(uintptr_t)&h_counter, (unsigned long)sizeof h_counter);
+    printf("M split %lu %lu\n", (unsigned long)(uintptr_t)h_split, (unsigned long)sizeof h_split);
     printf("M active %lu %lu\n", (unsigned long)(uintptr_t)&h_active, (unsigned long)sizeof h_active);
     printf("M shadow %lu %lu\n.\n", (unsigned long)(uintptr_t)&h_shadow, (unsigned long)sizeof h_shadow);
     fflush(stdout);
