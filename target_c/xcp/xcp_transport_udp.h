@@ -83,6 +83,7 @@ int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t
 /* CLOCK_MONOTONIC in ns. */
 uint64_t xcp_udp_now_ns(void);
 
+/* Close the socket. In deferred mode stop (join) the flushing thread first. */
 void xcp_udp_terminate(xcp_udp_t *u);
 
 #endif /* XCP_TRANSPORT_UDP_H */
