@@ -8,6 +8,7 @@ import json
 import sys
 from pathlib import Path
 
+from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir, add_config, config_of
 from sewt.host.sil import session
 from sewt.host.wing.model import load_wing
@@ -29,6 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--wing", metavar="FILE",
                    help="wing model: a .toml parameter file, or a .mat/.npz state space "
                    "(default: the shipped stand-in wing)")
+    p.add_argument("--gust-amplitude", type=float, metavar="M_S",
+                   help="scenario 3 gust amplitude in m/s (default: the wing file's "
+                   "[gust] harmonic_amplitude_m_s, 0.5 m/s for a .mat/.npz model)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--plots", metavar="DIR", type=Path, help="write PNG figures into DIR")
     p.add_argument("--trace", metavar="FILE", type=Path, help="write every signal as CSV")
@@ -38,7 +42,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     cfg = config_of(args)
     wing = load_wing(args.wing)
-    res = session.run(cfg, args.scenario, wing, build_root=args.build_dir)
+    if args.gust_amplitude is not None and not 0.0 < args.gust_amplitude <= 5.0:
+        raise UserError(f"--gust-amplitude {args.gust_amplitude}: expected 0 < m/s <= 5")
+    res = session.run(cfg, args.scenario, wing, build_root=args.build_dir,
+                      gust_amplitude_m_s=args.gust_amplitude)
     written = session.write_outputs(res, cfg, args.plots, args.trace)
     if args.json:
         doc = {"scenario": args.scenario, "title": res.scenario.title,
