@@ -15,7 +15,8 @@ from sewt import __version__
 from sewt.errors import UserError
 
 # Order is the order of `sewt --help`: the user's workflow.
-VERBS = ["demo", "design", "generate", "build", "verify", "sil", "dbc", "vwt"]
+VERBS = ["demo", "design", "generate", "build", "verify", "sil", "dbc", "vwt", "load", "operate",
+         "monitor", "record", "scenario"]
 
 
 def parser() -> argparse.ArgumentParser:

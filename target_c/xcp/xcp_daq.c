@@ -36,6 +36,9 @@ int xcp_daq_any_running(const xcp_slave_t *x)
 void xcp_daq_free(xcp_slave_t *x)
 {
     memset(x->daq, 0, sizeof x->daq);
+    /* the ODTs too: a second allocation must find them empty (else ERR_SEQUENCE) */
+    memset(x->odt, 0, sizeof x->odt);
+    memset(x->entry, 0, sizeof x->entry);
     x->n_daq = x->n_odt = x->n_entry = 0u;
     x->ptr_valid = 0u;
     x->daq_state = XCP_DAQ_FREED;

@@ -1,0 +1,164 @@
+"""sewt load [--build-dir DIR] [--xcp-port P] [--can SPEC] [--pwm SPEC] [--remote DEST] ...
+
+Deploys the built target: a fresh seed & key secret (DIR/xcp.key), sewt-target started with
+`--xcp` and `--key`, the definition hash it reports checked against DIR/gen/manifest.json,
+one XCP read to prove the link, and the session written to DIR/target.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import secrets
+import shlex
+import subprocess
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+from sewt.errors import UserError
+from sewt.host.commands._common import add_build_dir
+from sewt.host.link import KEY, Session, connect, manifest_hash, stop_local
+
+READY = re.compile(r"sewt-target: ready \(.*xcp (\d+), definition ([0-9a-f]{64})\)")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "load", help="deploy and start sewt-target with the XCP host link",
+        description="Start DIR/sewt-target with --xcp and a fresh key (DIR/xcp.key), locally or "
+        "on a remote Linux machine over ssh/scp (--remote USER@HOST), check that the "
+        "definition hash the target reports is DIR/gen/manifest.json's, and write the session "
+        "DIR/target.json that the other verbs use. --stop quits the loaded target.",
+    )
+    add_build_dir(p)
+    p.add_argument("--xcp-port", type=int, default=5555, help="XCP UDP port (default 5555)")
+    p.add_argument("--can", default="udp:127.0.0.1:20000",
+                   help="DAQ input of the target (default udp:127.0.0.1:20000)")
+    p.add_argument("--pwm", default="sysfs",
+                   help="servo output: sysfs[:ROOT] or udp:HOST:PORT "
+                   "(the vwt: udp:127.0.0.1:20010)")
+    p.add_argument("--cmd-port", type=int, default=20001,
+                   help="the target's local text port (status, quit; default 20001)")
+    p.add_argument("--link-timeout-ms", type=int, default=500,
+                   help="host link loss while armed → HOST_LINK fault (default 500)")
+    p.add_argument("--overrun-limit", type=int, help="target's --overrun-limit (default 5)")
+    p.add_argument("--no-rt", action="store_true", help="target without mlockall/SCHED_FIFO")
+    p.add_argument("--remote", metavar="USER@HOST", default="",
+                   help="deploy over ssh/scp to this machine instead of locally")
+    p.add_argument("--remote-dir", default="/tmp/sewt", help="remote folder (default /tmp/sewt)")
+    p.add_argument("--restart", action="store_true", help="stop a target already loaded first")
+    p.add_argument("--stop", action="store_true", help="quit the loaded target and exit")
+    p.set_defaults(func=run)
+
+
+def _target_args(args: argparse.Namespace, exe: str, key: str) -> list[str]:
+    cmd = [exe, "--can", args.can, "--pwm", args.pwm, "--cmd", f"127.0.0.1:{args.cmd_port}",
+           "--xcp", f"0.0.0.0:{args.xcp_port}" if args.remote else f"127.0.0.1:{args.xcp_port}",
+           "--key", key, "--link-timeout-ms", str(args.link_timeout_ms)]
+    if args.overrun_limit is not None:
+        cmd += ["--overrun-limit", str(args.overrun_limit)]
+    return cmd + (["--no-rt"] if args.no_rt else [])
+
+
+def _fresh_key(path: Path) -> None:
+    path.write_text(secrets.token_hex(32) + "\n")
+    path.chmod(0o600)
+
+
+def _wait_ready(read_log: object, timeout_s: float = 10.0) -> tuple[int, str]:
+    assert callable(read_log)
+    end = time.monotonic() + timeout_s
+    text = ""
+    while time.monotonic() < end:
+        text = str(read_log())
+        m = READY.search(text)
+        if m:
+            return int(m.group(1)), m.group(2)
+        if "sewt-target: " in text and "ready" not in text and "warning" not in text:
+            break  # an initialization error: the first line says why
+        time.sleep(0.1)
+    last = (text.strip().splitlines() or ["no output"])[-1]
+    raise UserError(f"sewt-target did not start: {last}")
+
+
+def _start_local(args: argparse.Namespace, root: Path) -> Session:
+    exe, key, log = root / "sewt-target", root / KEY, root / "sewt-target.log"
+    if not exe.is_file() or not (root / "sewt-target.a2l").is_file():
+        raise UserError(f"{exe} or its A2L missing (run 'sewt build --build-dir {root}')")
+    _fresh_key(key)
+    with log.open("w") as out:
+        proc = subprocess.Popen(_target_args(args, str(exe.resolve()), str(key.resolve())),
+                                stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                start_new_session=True)  # outlives this command
+    try:
+        port, definition = _wait_ready(log.read_text)
+    except UserError:
+        proc.kill()
+        raise
+    return Session("127.0.0.1", port, args.cmd_port, str((root / "sewt-target.a2l").resolve()),
+                   str(key.resolve()), str(exe.resolve()), definition, pid=proc.pid,
+                   log=str(log.resolve()))
+
+
+def _ssh(dest: str, command: str) -> str:
+    res = subprocess.run(["ssh", "-o", "BatchMode=yes", dest, command], capture_output=True,
+                         text=True, check=False, timeout=30)
+    if res.returncode != 0:
+        raise UserError(f"ssh {dest}: {(res.stderr.strip().splitlines() or ['failed'])[-1]}")
+    return res.stdout
+
+
+def _start_remote(args: argparse.Namespace, root: Path) -> Session:
+    """Copy binary, manifest and key; start it detached; read its ready line."""
+    dest, rdir = args.remote, args.remote_dir
+    key = root / KEY
+    _fresh_key(key)
+    _ssh(dest, f"mkdir -p {shlex.quote(rdir)} && chmod 700 {shlex.quote(rdir)}")
+    files = [str(root / "sewt-target"), str(root / "gen" / "manifest.json"), str(key)]
+    res = subprocess.run(["scp", "-q", "-o", "BatchMode=yes", *files, f"{dest}:{rdir}/"],
+                         capture_output=True, text=True, check=False, timeout=120)
+    if res.returncode != 0:
+        raise UserError(f"scp to {dest}: {(res.stderr.strip().splitlines() or ['failed'])[-1]}")
+    cmd = " ".join(shlex.quote(a) for a in _target_args(args, "./sewt-target", f"./{KEY}"))
+    pid = _ssh(dest, f"cd {shlex.quote(rdir)} && chmod 600 {KEY} && (nohup {cmd} "
+                     "> sewt-target.log 2>&1 < /dev/null & echo $!)").strip()
+    port, definition = _wait_ready(
+        lambda: _ssh(dest, f"cat {shlex.quote(rdir)}/sewt-target.log"), timeout_s=20.0)
+    host = dest.split("@")[-1]
+    return Session(host, port, 0, str((root / "sewt-target.a2l").resolve()), str(key.resolve()),
+                   str((root / "sewt-target").resolve()), definition,
+                   pid=int(pid) if pid.isdigit() else 0, remote=dest, remote_dir=rdir)
+
+
+def run(args: argparse.Namespace) -> int:
+    root: Path = args.build_dir
+    old = None
+    try:
+        old = Session.load(root)
+    except UserError:
+        pass
+    if args.stop:
+        if old is None or not stop_local(old):
+            raise UserError("no local target loaded to stop")
+        print(f"stopped sewt-target (pid {old.pid})")
+        return 0
+    if old is not None and old.local_alive():
+        if not args.restart:
+            raise UserError(f"a target is running already (pid {old.pid}); use --restart "
+                            "or 'sewt load --stop'")
+        stop_local(old)
+    expected = manifest_hash(root)
+    session = _start_remote(args, root) if args.remote else _start_local(args, root)
+    session.started = datetime.now(UTC).isoformat(timespec="seconds")
+    if session.definition_sha256 != expected:
+        stop_local(session)
+        raise UserError(f"target reports definition {session.definition_sha256[:12]}…, "
+                        f"{root}/gen/manifest.json says {expected[:12]}…: rebuild and load again")
+    with connect(session) as xcp:
+        step = int(xcp.read("tm.step_counter"))
+    path = session.save(root)
+    print(f"loaded: sewt-target pid {session.pid} on {session.host}, XCP UDP "
+          f"{session.host}:{session.xcp_port}, definition {expected[:12]}… matches, step {step}; "
+          f"session {path}")
+    return 0

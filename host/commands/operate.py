@@ -1,0 +1,174 @@
+"""The operator's one-shot verbs on the loaded target (DIR/target.json), over XCP:
+
+    sewt status | arm | disarm | ack | ctrl on|off | gla on|off | stick DEG_PER_S
+    sewt get NAME | set PARAM VALUE
+
+Writes need UNLOCK (seed & key with DIR/xcp.key, or --key FILE). Requests (arm, disarm,
+ack) increment the target's request counters; the supervisor decides (docs/supervisor.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+from sewt.errors import UserError
+from sewt.host.commands._common import add_build_dir
+from sewt.host.link import (
+    DEG,
+    Session,
+    bump,
+    command_port,
+    connect,
+    fault_names,
+    parse_status,
+    state_name,
+    wait_state,
+    write,
+)
+from sewt.host.xcp_client import XcpClient
+
+STATUS_SIGNALS = ["tm.step_counter", "tm.faults", "tm.last_faults", "tm.tet_ns", "tm.tet_max_ns",
+                  "tm.overruns", "tm.skipped_periods", "tm.daq_fresh", "tm.daq_age_steps",
+                  "tm.host_link_lost", "tm.arm_rejects", "tm.params_match", "phi_rad", "p_rad_s",
+                  "ctrl_enable", "gla_enable", "stick_roll_rate_rad_s"]
+
+
+def _common(p: argparse.ArgumentParser, key: bool = True) -> None:
+    add_build_dir(p)
+    if key:
+        p.add_argument("--key", type=Path, metavar="FILE",
+                       help="seed & key secret (default: the session's DIR/xcp.key)")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("status", help="supervisor state, faults, TET, DAQ freshness, link")
+    _common(p, key=False)
+    p.set_defaults(func=run_status)
+    for verb, what in (("arm", "arm the target (every arming check must hold)"),
+                       ("disarm", "disarm: flaps to neutral"),
+                       ("ack", "acknowledge a fault (FAULT → DISARMED once the causes are gone)")):
+        p = sub.add_parser(verb, help=what)
+        _common(p)
+        p.set_defaults(func=run_request, request=verb)
+    for verb, what in (("ctrl", "switch the controller on or off"),
+                       ("gla", "switch gust load alleviation on or off")):
+        p = sub.add_parser(verb, help=what)
+        p.add_argument("switch", choices=["on", "off"])
+        _common(p)
+        p.set_defaults(func=run_switch)
+    p = sub.add_parser("stick", help="pilot stick: roll-rate command in °/s")
+    p.add_argument("deg_per_s", type=float, metavar="DEG_PER_S")
+    _common(p)
+    p.set_defaults(func=run_stick)
+    p = sub.add_parser("get", help="read a parameter or measurement by its A2L name")
+    p.add_argument("name")
+    _common(p, key=False)
+    p.set_defaults(func=run_get)
+    p = sub.add_parser("set", help="write a parameter (bounds checked, takes effect at a step "
+                       "boundary)")
+    p.add_argument("name")
+    p.add_argument("value", type=float)
+    _common(p)
+    p.set_defaults(func=run_set)
+
+
+def status_line(xcp: XcpClient) -> str:
+    v = {n: xcp.read(n) for n in ["tm.state", *STATUS_SIGNALS]}
+    return (f"state={state_name(v['tm.state'])} faults={fault_names(int(v['tm.faults']))} "
+            f"last_faults={fault_names(int(v['tm.last_faults']))} step={int(v['tm.step_counter'])} "
+            f"tet_us={v['tm.tet_ns'] / 1e3:.1f} tet_max_us={v['tm.tet_max_ns'] / 1e3:.1f} "
+            f"overruns={int(v['tm.overruns'])} skipped={int(v['tm.skipped_periods'])} "
+            f"daq_fresh={int(v['tm.daq_fresh'])} daq_age_steps={int(v['tm.daq_age_steps'])} "
+            f"host_link_lost={int(v['tm.host_link_lost'])} arm_rejects={int(v['tm.arm_rejects'])} "
+            f"params_match={int(v['tm.params_match'])} ctrl={int(v['ctrl_enable'])} "
+            f"gla={int(v['gla_enable'])} stick_deg_s={v['stick_roll_rate_rad_s'] / DEG:.2f} "
+            f"phi_deg={v['phi_rad'] / DEG:.2f} p_deg_s={v['p_rad_s'] / DEG:.2f} "
+            f"locked={int(xcp.calibration_locked())}")
+
+
+def run_status(args: argparse.Namespace) -> int:
+    session = Session.load(args.build_dir)
+    with connect(session) as xcp:
+        print(status_line(xcp))
+    return 0
+
+
+def _reject_reason(session: Session) -> str:
+    line = command_port(session, "status")
+    return parse_status(line).get("reject", "?").replace("_", " ") if line else "see sewt status"
+
+
+def run_request(args: argparse.Namespace) -> int:
+    session = Session.load(args.build_dir)
+    with connect(session, unlock=True, key_file=args.key) as xcp:
+        before = state_name(xcp.read("tm.state"))
+        rejects = xcp.read("tm.arm_rejects")
+        bump(xcp, f"cmd_{args.request}_count")
+        want = {"arm": {"ARMED", "ACTIVE"}, "disarm": {"DISARMED", "FAULT"},
+                "ack": {"DISARMED"}}[args.request]
+        state = wait_state(xcp, want, 0.5)
+        if args.request == "arm" and state not in want:
+            time.sleep(0.05)
+            reason = _reject_reason(session) if xcp.read("tm.arm_rejects") > rejects else state
+            raise UserError(f"arm refused ({before}): {reason}")
+        if args.request == "ack" and state not in want:
+            faults = fault_names(int(xcp.read("tm.faults")))
+            raise UserError(f"ack refused ({state}): fault cause still present ({faults})")
+        print(f"{args.request}: {before} -> {state}")
+    return 0
+
+
+def run_switch(args: argparse.Namespace) -> int:
+    session = Session.load(args.build_dir)
+    name = {"ctrl": "cmd_ctrl_enable", "gla": "cmd_gla_enable"}[args.verb]
+    with connect(session, unlock=True, key_file=args.key) as xcp:
+        write(xcp, name, 1.0 if args.switch == "on" else 0.0)
+        state = wait_state(xcp, {"ACTIVE"} if args.verb == "ctrl" and args.switch == "on"
+                           else {"ARMED", "ACTIVE", "DISARMED", "FAULT"}, 0.3)
+        print(f"{args.verb} {args.switch} (state {state})")
+    return 0
+
+
+def run_stick(args: argparse.Namespace) -> int:
+    session = Session.load(args.build_dir)
+    with connect(session, unlock=True, key_file=args.key) as xcp:
+        sig = xcp.a2l["cmd_stick_roll_rate_rad_s"]
+        rad = args.deg_per_s * DEG  # degrees at the edge, SI inside
+        if not (math.isfinite(rad) and sig.lo <= rad <= sig.hi):
+            raise UserError(f"stick {args.deg_per_s:g} °/s outside ±{sig.hi / DEG:.4g} °/s")
+        write(xcp, "cmd_stick_roll_rate_rad_s", rad)
+        print(f"stick {args.deg_per_s:g} °/s")
+    return 0
+
+
+def run_get(args: argparse.Namespace) -> int:
+    session = Session.load(args.build_dir)
+    with connect(session) as xcp:
+        sig = xcp.a2l[args.name] if args.name in xcp.a2l.signals else None
+        if sig is None:
+            raise UserError(f"no parameter or measurement '{args.name}' in {session.a2l}")
+        value = xcp.read(args.name)
+        extra = ""
+        if sig.kind == "CHARACTERISTIC" and f"{args.name}_active" in xcp.a2l.signals:
+            active = xcp.read(f"{args.name}_active")
+            extra = "" if active == value else f" (active {active!r}, pending commit)"
+        print(f"{args.name} = {value!r} {sig.unit}".rstrip() + extra)
+    return 0
+
+
+def run_set(args: argparse.Namespace) -> int:
+    session = Session.load(args.build_dir)
+    a2l = session.a2l_model()
+    sig = a2l.signals.get(args.name)
+    if sig is None or sig.kind != "CHARACTERISTIC" or args.name.startswith("cmd_"):
+        raise UserError(f"'{args.name}' is not a parameter of {session.a2l}")
+    if not (math.isfinite(args.value) and sig.lo <= args.value <= sig.hi):
+        raise UserError(f"{args.name} = {args.value!r} outside [{sig.lo!r}, {sig.hi!r}]"
+                        f"{' ' + sig.unit if sig.unit else ''}")
+    with connect(session, unlock=True, key_file=args.key) as xcp:
+        write(xcp, args.name, args.value)
+        print(f"{args.name} = {args.value!r} {sig.unit}".rstrip())
+    return 0

@@ -1,0 +1,196 @@
+"""sewt scenario run 1|2|3 [--json] [--out FILE.mf4] [--vwt HOST:PORT] [--build-dir DIR]
+
+The paper's scenarios against the live target: the stick profile (1, 2) or the harmonic
+gust through the virtual wind tunnel's control port (3: controller and GLA off, then on at
+6 s), every signal recorded at 1 kHz meanwhile, the figures of merit as `sewt sil N --json`
+computes them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import socket
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sewt.errors import UserError
+from sewt.host.commands._common import add_build_dir
+from sewt.host.link import DEG, Session, bump, connect, fault_names, state_name, wait_state, write
+from sewt.host.xcp_client import XcpClient
+
+D = 1.0 / DEG
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "scenario", help="run a paper scenario against the live target",
+        description="Arms the loaded target, plays scenario 1 (full stick, Fig. 11), 2 "
+        "(alternating stick, Fig. 12) or 3 (8.5 Hz gust from the vwt, controller and GLA "
+        "switched on at 6 s, Figs. 13-14) while recording every signal, disarms, and prints "
+        "the figures of merit. Exit 0 when the scenario's acceptance holds, 1 otherwise.",
+    )
+    p.add_argument("action", choices=["run"])
+    p.add_argument("number", type=int, choices=[1, 2, 3], metavar="1|2|3")
+    add_build_dir(p)
+    p.add_argument("--key", type=Path, metavar="FILE", help="seed & key secret (default: "
+                   "the session's)")
+    p.add_argument("--vwt", default="127.0.0.1:20011", metavar="HOST:PORT",
+                   help="the virtual wind tunnel's control port (default 127.0.0.1:20011)")
+    p.add_argument("--out", type=Path, metavar="FILE.mf4",
+                   help="recording (default DIR/scenarioN.mf4)")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.set_defaults(func=run)
+
+
+def vwt_command(addr: str, text: str) -> str:
+    host, _, port = addr.rpartition(":")
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.settimeout(2.0)
+        try:
+            sock.sendto(text.encode(), (host or "127.0.0.1", int(port)))
+            reply = sock.recv(4096).decode()
+        except (OSError, ValueError) as exc:
+            raise UserError(f"virtual wind tunnel at {addr} does not answer ({exc})") from None
+    if reply.startswith("error"):
+        raise UserError(f"vwt: {reply}")
+    return reply
+
+
+def _prepare(xcp: XcpClient, number: int) -> None:
+    """Stick at zero, switches as the scenario starts, then arm."""
+    state = state_name(xcp.read("tm.state"))
+    if state == "FAULT":
+        raise UserError(f"target in FAULT ({fault_names(int(xcp.read('tm.faults')))}): "
+                        "'sewt ack' first")
+    on = 0.0 if number == 3 else 1.0
+    write(xcp, "cmd_stick_roll_rate_rad_s", 0.0)
+    write(xcp, "cmd_ctrl_enable", on)
+    write(xcp, "cmd_gla_enable", on)
+    if state == "DISARMED":
+        bump(xcp, "cmd_arm_count")
+    want = {"ARMED"} if number == 3 else {"ACTIVE"}
+    got = wait_state(xcp, want, 1.0)
+    if got not in want:
+        raise UserError(f"target did not arm ({got}); see 'sewt status'")
+
+
+def _finish(xcp: XcpClient) -> None:
+    write(xcp, "cmd_stick_roll_rate_rad_s", 0.0)
+    write(xcp, "cmd_ctrl_enable", 0.0)
+    write(xcp, "cmd_gla_enable", 0.0)
+    bump(xcp, "cmd_disarm_count")
+
+
+RAMP_S = 1.0  # as host/sil/scenarios.harmonic_gust: no roll drift from a gust switched on
+
+
+def _ticker(xcp: XcpClient, sc: Any, vwt: str, amplitude: float) -> Any:
+    sent: dict[str, float] = {}
+
+    def put(name: str, value: float) -> None:
+        if sent.get(name) != value:
+            write(xcp, name, value)
+            sent[name] = value
+
+    def tick(t: float) -> None:
+        if sc.number == 3:
+            if sent.get("gust_amp") != amplitude:  # raised-cosine run-up through the vwt
+                env = 0.5 - 0.5 * math.cos(math.pi * min(t / RAMP_S, 1.0))
+                vwt_command(vwt, f"gust amp {env * amplitude:.6g}")
+                sent["gust_amp"] = env * amplitude if t < RAMP_S else amplitude
+            on = 1.0 if t >= sc.t_switch_s else 0.0
+            put("cmd_ctrl_enable", on)
+            put("cmd_gla_enable", on)
+        else:
+            put("cmd_stick_roll_rate_rad_s", round(sc.stick(t), 9))
+
+    return tick
+
+
+def gla_metrics(t: np.ndarray, d: dict[str, np.ndarray], t_switch: float,
+                duration: float) -> dict[str, Any]:
+    """As host/sil/metrics.scenario3, from a recording; the switch time is the recorded
+    one (the first step the model saw the controller on)."""
+    off = (t >= 2.0) & (t < t_switch)
+    on = (t >= t_switch + 4.0) & (t < duration)
+    mx = d["mx_wt_nm"]
+    rms_off, rms_on = float(np.std(mx[off])), float(np.std(mx[on]))
+    f = np.column_stack([d[f"flap{i}_cmd_rad"] for i in range(1, 5)]) * D
+    outer = float(np.abs(f[on, 2:]).max()) if on.any() else 0.0
+    inner = float(np.abs(f[on, :2]).max()) if on.any() else 0.0
+    return {
+        "gla_rms_reduction": 1.0 - rms_on / rms_off if rms_off > 0 else 0.0,
+        "gla_flap_max_deg": outer,
+        "inner_flap_gla_max_deg": inner,
+        "inner_over_outer_gla": inner / outer if outer > 0 else math.inf,
+        "mx_gust_rms_off_nm": rms_off,
+        "mx_gust_rms_on_nm": rms_on,
+        "t_switch_s": t_switch,
+        "window_off_s": [2.0, t_switch],
+        "window_on_s": [t_switch + 4.0, duration],
+    }
+
+
+def metrics_of(rec: Any, sc: Any) -> dict[str, Any]:
+    from sewt.codegen.config import Config
+    from sewt.host.commands.record import trace_of
+    from sewt.host.sil import metrics
+
+    t = rec.t_s
+    if sc.number == 3:
+        ctrl = rec.data["ctrl_enable"]
+        k = int(np.argmax(ctrl >= 1.0)) if (ctrl >= 1.0).any() else t.size - 1
+        return gla_metrics(t, rec.data, float(t[k]), float(t[-1]))
+    return metrics.compute(trace_of(rec), sc, Config())
+
+
+def run(args: argparse.Namespace) -> int:
+    from sewt.codegen.config import Config
+    from sewt.host.recording import gap_report, measurements, record, run_metadata, write_mf4
+    from sewt.host.sil import metrics, scenarios
+    from sewt.host.wing import load_wing
+
+    session = Session.load(args.build_dir)
+    amplitude = load_wing(None).gust_amplitude_m_s
+    sc = scenarios.get(args.number, amplitude)
+    out = args.out or args.build_dir / f"scenario{args.number}.mf4"
+    vwt_command(args.vwt, "gust off")
+    if args.number == 3:
+        vwt_command(args.vwt, f"gust hz {sc.gust_frequency_hz:g}")
+        vwt_command(args.vwt, "gust amp 0")
+    with connect(session, unlock=True, key_file=args.key) as xcp:
+        _prepare(xcp, args.number)
+        if args.number == 3:
+            vwt_command(args.vwt, "gust on")
+        try:
+            rec = record(xcp, measurements(xcp), sc.duration_s,
+                         on_tick=_ticker(xcp, sc, args.vwt, amplitude))
+        finally:
+            vwt_command(args.vwt, "gust off")
+            vwt_command(args.vwt, f"gust amp {amplitude:g}")
+            _finish(xcp)
+    rec.meta = run_metadata(args.build_dir, scenario=str(args.number), title=sc.title,
+                            t_switch_s=f"{sc.t_switch_s:g}", gust_hz=f"{sc.gust_frequency_hz:g}")
+    write_mf4(rec, out)
+    m = metrics_of(rec, sc)
+    states = {state_name(s) for s in np.unique(rec.data["tm.state"])}
+    faults = fault_names(int(np.bitwise_or.reduce(rec.data["tm.faults"].astype(np.int64))))
+    gaps, lost = rec.gaps()
+    ok = metrics.accepted(args.number, m, Config()) and "FAULT" not in states and lost == 0
+    doc = {"scenario": args.number, "title": sc.title, "accepted": ok, "live": True, **m,
+           "samples": rec.samples, "samples_lost": lost, "gaps": gaps,
+           "states": sorted(states), "faults": faults, "recording": str(out)}
+    if args.json:
+        print(json.dumps(doc))
+    else:
+        for k, v in doc.items():
+            print(f"{k:>24}: {v}")
+    print(f"wrote {out}: {gap_report(rec)}", file=sys.stderr if args.json else sys.stdout)
+    if "FAULT" in states:
+        print(f"warning: the target faulted during the run ({faults})", file=sys.stderr)
+    return 0 if ok else 1

@@ -1,0 +1,222 @@
+"""Which target, which A2L, which key: the session that `sewt load` writes.
+
+`sewt load` starts sewt-target with `--xcp` (locally, or on a remote Linux machine over SSH)
+and writes DIR/target.json; every other operator verb reads it and talks XCP to that target
+with the A2L and key named there. The XCP slave serves one master at a time: a verb
+connects, does its work and disconnects (`monitor`, `record`, `fly` and `scenario run` hold
+the session while they run).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import signal
+import socket
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from sewt.errors import UserError
+from sewt.host.xcp_client import A2l, XcpClient, XcpClientError, XcpTargetError, read_secret
+
+SESSION = "target.json"
+KEY = "xcp.key"
+STATES = ["BOOT", "DISARMED", "ARMED", "ACTIVE", "FAULT"]
+FAULTS = ["DAQ_TIMEOUT", "NONFINITE", "OUT_OF_RANGE", "OVERRUN", "PWM_WRITE", "HOST_LINK"]
+ERR_ACCESS_LOCKED = 0x25
+DEG = math.pi / 180.0
+
+
+@dataclass
+class Session:
+    """What `load` deployed. Paths are host paths; `remote` is an ssh destination or ''."""
+
+    host: str
+    xcp_port: int
+    cmd_port: int
+    a2l: str
+    key: str
+    exe: str
+    definition_sha256: str
+    pid: int = 0
+    remote: str = ""
+    remote_dir: str = ""
+    log: str = ""
+    started: str = ""
+
+    def save(self, build_dir: Path) -> Path:
+        path = build_dir / SESSION
+        path.write_text(json.dumps(asdict(self), indent=2) + "\n")
+        return path
+
+    @classmethod
+    def load(cls, build_dir: Path) -> Session:
+        path = build_dir / SESSION
+        if not path.is_file():
+            raise UserError(f"{path}: no target loaded (run 'sewt load' first)")
+        try:
+            return cls(**json.loads(path.read_text()))
+        except (json.JSONDecodeError, TypeError) as exc:
+            raise UserError(f"{path}: not a sewt session file ({exc})") from None
+
+    def a2l_model(self) -> A2l:
+        a2l = A2l.load(self.a2l)
+        a2l.host, a2l.port = self.host, self.xcp_port
+        return a2l
+
+    def local_alive(self) -> bool:
+        if self.remote or self.pid <= 0:
+            return False
+        try:
+            os.kill(self.pid, 0)
+        except OSError:
+            return False
+        # a zombie of ours or a recycled pid: the command port must answer too
+        return command_port(self, "status", 1.0) is not None
+
+
+def key_of(session: Session, key_file: Path | None = None) -> bytes:
+    path = Path(key_file or session.key)
+    if not path.is_file():
+        raise UserError(f"{path}: key file missing (it is written by 'sewt load')")
+    try:
+        return read_secret(path)
+    except ValueError:
+        raise UserError(f"{path}: not a hex key file") from None
+
+
+@contextmanager
+def connect(session: Session, unlock: bool = False, key_file: Path | None = None,
+            timeout_s: float = 1.0) -> Iterator[XcpClient]:
+    """An XCP session with the target; `unlock` runs seed & key for calibration."""
+    secret = key_of(session, key_file) if unlock or key_file else None
+    client = XcpClient(session.a2l_model(), secret, timeout_s=timeout_s)
+    quiet_pyxcp()
+    try:
+        client.__enter__()
+    except Exception as exc:  # pyxcp raises its own types for a silent slave
+        client.master.close()
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise UserError(f"no XCP answer from {session.host}:{session.xcp_port} ({first}); is "
+                        "the target running, or another master (monitor, record) connected?"
+                        ) from None
+    try:
+        if unlock:
+            try:
+                client.unlock()
+            except XcpTargetError as exc:
+                if exc.code == ERR_ACCESS_LOCKED:
+                    raise UserError("unlock refused: wrong key (calibration stays locked)"
+                                    ) from None
+                raise UserError(f"unlock failed: {exc}") from None
+        yield client
+    finally:
+        client.close()
+
+
+def quiet_pyxcp() -> None:
+    """pyxcp logs a refused UDP port (no target) as a page of rich traceback; the verbs say
+    it in one line instead."""
+    for name in ("pyxcp", "pyxcp.transport"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
+def command_port(session: Session, text: str, timeout_s: float = 2.0) -> str | None:
+    """One command on the target's text port (local targets: status, quit)."""
+    if session.remote or not session.cmd_port:
+        return None
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.settimeout(timeout_s)
+        try:
+            sock.sendto(text.encode(), ("127.0.0.1", session.cmd_port))
+            return sock.recv(4096).decode()
+        except OSError:
+            return None
+
+
+def parse_status(line: str) -> dict[str, str]:
+    return dict(w.split("=", 1) for w in line.split() if "=" in w)
+
+
+def fault_names(bits: int) -> str:
+    names = [n for i, n in enumerate(FAULTS) if bits & (1 << i)]
+    return "|".join(names) or "none"
+
+
+def state_name(value: float) -> str:
+    k = int(value)
+    return STATES[k] if 0 <= k < len(STATES) else f"?{k}"
+
+
+def write(client: XcpClient, name: str, value: float) -> None:
+    """A characteristic write with a one-line error for the user."""
+    try:
+        client.write(name, value)
+    except XcpClientError as exc:
+        raise UserError(str(exc)) from None
+    except XcpTargetError as exc:
+        raise UserError(f"the target refused {name} = {value!r}: {exc}") from None
+
+
+def bump(client: XcpClient, counter: str) -> None:
+    """One request: the host increments the target's request counter."""
+    write(client, counter, client.read(counter) + 1.0)
+
+
+def wait_state(client: XcpClient, want: set[str], timeout_s: float = 1.0) -> str:
+    """The supervisor's state once it is in `want` (or when the time is up)."""
+    end = time.monotonic() + timeout_s
+    state = state_name(client.read("tm.state"))
+    while state not in want and time.monotonic() < end:
+        time.sleep(0.01)
+        state = state_name(client.read("tm.state"))
+    return state
+
+
+def stop_local(session: Session, timeout_s: float = 5.0) -> bool:
+    """Quit a local target (flaps to neutral); SIGTERM if it does not answer."""
+    if session.remote or session.pid <= 0:
+        return False
+    command_port(session, "quit", 1.0)
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if not _pid_running(session.pid):
+            return True
+        time.sleep(0.05)
+    try:
+        os.kill(session.pid, signal.SIGTERM)
+    except OSError:
+        return True
+    return True
+
+
+def _pid_running(pid: int) -> bool:
+    try:
+        done, _ = os.waitpid(pid, os.WNOHANG)
+        if done == pid:
+            return False
+    except ChildProcessError:
+        pass
+    try:
+        os.kill(pid, 0)
+    except OSError:
+        return False
+    # a zombie (parent has not reaped it) no longer runs
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+def manifest_hash(build_dir: Path) -> str:
+    path = build_dir / "gen" / "manifest.json"
+    if not path.is_file():
+        raise UserError(f"{path}: missing (run 'sewt build' first)")
+    doc: dict[str, Any] = json.loads(path.read_text())
+    return str(doc.get("definition_sha256", ""))

@@ -1,0 +1,239 @@
+"""Recordings of the live target: every measurement at 1 kHz over XCP DAQ, into MDF4.
+
+The time axis is the target's own step counter (`tm.step_counter` × Ts): a skipped period
+on the target (an overrun) is a step that did not happen, not a lost sample; a gap in the
+counter between two DAQ samples is a sample lost on the way, and is counted and reported.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+from xml.sax.saxutils import escape
+
+import numpy as np
+
+from sewt.errors import UserError
+from sewt.host.xcp_client import XcpClient
+
+COUNTER = "tm.step_counter"
+TS_S = 1e-3
+
+
+@dataclass
+class Recording:
+    names: list[str]
+    units: dict[str, str]
+    data: dict[str, np.ndarray]          # by name, one value per sample
+    meta: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def t_s(self) -> np.ndarray:
+        c = self.data[COUNTER]
+        return (c - c[0]) * TS_S if c.size else c
+
+    @property
+    def samples(self) -> int:
+        return int(self.data[COUNTER].size)
+
+    def gaps(self) -> tuple[int, int]:
+        """(gaps, samples lost): places where the step counter jumps by more than 1."""
+        d = np.diff(self.data[COUNTER])
+        jumps = d[d != 1]
+        return int(jumps.size), int(np.sum(np.maximum(jumps - 1, 0)))
+
+
+def measurements(client: XcpClient) -> list[str]:
+    """Every MEASUREMENT of the A2L, the step counter first."""
+    names = [s.name for s in client.a2l.signals.values() if s.kind == "MEASUREMENT"]
+    names.sort(key=lambda n: n != COUNTER)
+    return names
+
+
+@dataclass
+class LiveCount:
+    """Samples and gaps counted on the fly (monitor: nothing is kept)."""
+
+    samples: int = 0
+    gaps: int = 0
+    lost: int = 0
+    last: float | None = None
+
+    def add(self, counters: Sequence[float]) -> None:
+        for c in counters:
+            if self.last is not None and c != self.last + 1:
+                self.gaps += 1
+                self.lost += max(int(c - self.last) - 1, 0)
+            self.last = c
+            self.samples += 1
+
+
+def record(client: XcpClient, names: Sequence[str], seconds: float,
+           on_tick: Callable[[float], None] | None = None, tick_s: float = 0.02,
+           keepalive_s: float = 0.1,
+           live: Callable[[dict[str, float], LiveCount], None] | None = None,
+           keep: bool = True) -> Recording:
+    """DAQ of `names` on the step event for `seconds`; `on_tick(t)` runs every `tick_s`
+    (t from the start) — how `scenario run` moves the stick and switches while recording.
+    `live(latest, count)` gets the newest sample by name each tick; with `keep` False the
+    samples are only counted (gaps too) and dropped. GET_STATUS every `keepalive_s` keeps
+    the target's link supervision satisfied."""
+    from pyxcp.daq_stim import DaqList
+
+    from sewt.host.xcp_client import _TYPES, _collector
+
+    names = list(names)
+    if COUNTER not in names:
+        names.insert(0, COUNTER)
+    sigs = [client.a2l[n] for n in names]
+    daq_list = DaqList(name="sewt", event_num=next(iter(client.a2l.events.values())),
+                       stim=False, enable_timestamps=True,
+                       measurements=[(s.name, s.address, 0, _TYPES[s.datatype][0]) for s in sigs],
+                       priority=0, prescaler=1)
+    policy = _collector([daq_list])
+    with client._lock:
+        policy.xcp_master = client.master
+        with client.master.transport.policy_lock:
+            client.master.transport.policy = policy
+        policy.setup()
+        policy.start()
+    start = time.monotonic()
+    last_keepalive = start
+    header = [h[0] for h in daq_list.headers]
+    count = LiveCount()
+    try:
+        while (now := time.monotonic()) < start + seconds:
+            if on_tick is not None:
+                on_tick(now - start)
+            if live is not None or not keep:
+                _live_step(policy.rows, header, count, live, keep)
+            if now - last_keepalive >= keepalive_s:
+                client.status()
+                last_keepalive = now
+            time.sleep(min(tick_s, max(0.0, start + seconds - time.monotonic())))
+    finally:
+        with client._lock:
+            policy.stop()
+    time.sleep(0.05)  # what is on the socket already
+    if not keep:
+        _live_step(policy.rows, header, count, None, keep)
+        return Recording(names, {s.name: s.unit for s in sigs},
+                         {n: np.zeros(0) for n in names},
+                         {"samples": str(count.samples), "gaps": str(count.gaps),
+                          "lost": str(count.lost)})
+    rows = np.asarray(policy.rows, dtype=float).reshape(-1, len(header))
+    order = np.argsort(rows[:, header.index(COUNTER)], kind="stable") if rows.size else []
+    data = {n: rows[order, header.index(n)] if rows.size else np.zeros(0) for n in names}
+    units = {s.name: s.unit for s in sigs}
+    return Recording(names, units, data)
+
+
+def _live_step(rows: list[list[float]], header: list[str], count: LiveCount,
+               live: Callable[[dict[str, float], LiveCount], None] | None, keep: bool) -> None:
+    n = len(rows)  # the receiver thread appends; take what is there now
+    if n == 0:
+        return
+    k = header.index(COUNTER)
+    if not keep:
+        count.add([r[k] for r in rows[:n]])
+    if live is not None:
+        live(dict(zip(header, rows[n - 1], strict=True)), count)
+    if not keep:
+        del rows[:n]
+
+
+def run_metadata(build_dir: Path, **extra: str) -> dict[str, str]:
+    """Definition hash, design name, date: what makes a recording traceable."""
+    import json
+
+    meta = {"date": datetime.now(UTC).isoformat(timespec="seconds")}
+    path = build_dir / "gen" / "manifest.json"
+    if path.is_file():
+        doc: dict[str, Any] = json.loads(path.read_text())
+        meta["definition_sha256"] = str(doc.get("definition_sha256", ""))
+        meta["params_sha256"] = str(doc.get("params_sha256", ""))
+        meta["design"] = str((doc.get("design") or {}).get("name", ""))
+        meta["sewt_version"] = str(doc.get("sewt_version", ""))
+    meta.update(extra)
+    return meta
+
+
+def _header_comment(meta: dict[str, str]) -> str:
+    props = "".join(f'<e name="{escape(k)}">{escape(v)}</e>' for k, v in meta.items())
+    return (f"<HDcomment><TX>sewt recording of the live target</TX>"
+            f"<common_properties>{props}</common_properties></HDcomment>")
+
+
+def write_mf4(rec: Recording, path: Path) -> Path:
+    from asammdf import MDF, Signal
+
+    if rec.samples == 0:
+        raise UserError("nothing recorded: no DAQ sample arrived")
+    mdf = MDF(version="4.10")
+    t = rec.t_s
+    signals = [Signal(rec.data[n], t, name=n, unit=rec.units.get(n, ""))
+               for n in rec.names]
+    mdf.append(signals, comment="sewt-target step_1kHz DAQ")
+    mdf.header.comment = _header_comment(rec.meta)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    mdf.save(path, overwrite=True)
+    mdf.close()
+    return path
+
+
+def write_csv(rec: Recording, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    t = rec.t_s
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["t_s", *rec.names])
+        w.writerow(["s", *(rec.units.get(n, "") for n in rec.names)])
+        for k in range(rec.samples):
+            w.writerow([f"{t[k]:.3f}", *(repr(float(rec.data[n][k])) for n in rec.names)])
+    return path
+
+
+def read_mf4(path: Path) -> Recording:
+    """A recording back from MDF4 (names, units, samples, header metadata)."""
+    import re
+
+    from asammdf import MDF
+
+    if not path.is_file():
+        raise UserError(f"{path}: no such recording")
+    try:
+        mdf = MDF(path)
+    except Exception as exc:  # asammdf raises many kinds for a file that is not MDF
+        raise UserError(f"{path}: not an MDF4 file ({exc})") from None
+    names, units, data = [], {}, {}
+    for group in mdf.groups:
+        for ch in group.channels:
+            if ch.name in data or ch.name in ("time", "t"):
+                continue
+            sig = mdf.get(ch.name)
+            names.append(ch.name)
+            units[ch.name] = str(sig.unit or "")
+            data[ch.name] = np.asarray(sig.samples, dtype=float)
+    comment = str(mdf.header.comment or "")
+    meta = dict(re.findall(r'<e name="([^"]*)">([^<]*)</e>', comment))
+    mdf.close()
+    if COUNTER not in data:
+        raise UserError(f"{path}: no {COUNTER} channel (not a sewt recording)")
+    return Recording(names, units, data, meta)
+
+
+def gap_report(rec: Recording) -> str:
+    gaps, lost = rec.gaps()
+    span = int(rec.data[COUNTER][-1] - rec.data[COUNTER][0]) + 1 if rec.samples else 0
+    return (f"{rec.samples} samples over {span} steps ({rec.samples * TS_S:.3f} s), "
+            f"{lost} lost in {gaps} gaps (step counter check)")
+
+
+def rms_about_mean(x: np.ndarray) -> float:
+    return float(np.std(x)) if x.size else math.nan
