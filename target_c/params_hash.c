@@ -5,7 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "sha256.h"
+#include "xcp_hmac_sha256.h" /* the one SHA-256 of the target (also the XCP seed & key) */
 
 void params_hash_python_hex(double v, char *buf, size_t size)
 {
@@ -30,19 +30,31 @@ void params_hash_python_hex(double v, char *buf, size_t size)
     }
 }
 
+static void hash_text(xcp_sha256_t *s, const char *text)
+{
+    xcp_sha256_update(s, (const uint8_t *)text, strlen(text));
+}
+
 void params_hash_compute(const char *const *names, const double *values, size_t n, char hex[65])
 {
-    sha256_t s;
-    sha256_initialize(&s);
+    static const char digits[] = "0123456789abcdef";
+    uint8_t digest[XCP_SHA256_BYTES];
+    xcp_sha256_t s;
+    xcp_sha256_initialize(&s);
     for (size_t i = 0u; i < n; ++i) {
         char text[40];
         params_hash_python_hex(values[i], text, sizeof text);
         if (i > 0u) {
-            sha256_update(&s, ";", 1u);
+            hash_text(&s, ";");
         }
-        sha256_update(&s, names[i], strlen(names[i]));
-        sha256_update(&s, "=", 1u);
-        sha256_update(&s, text, strlen(text));
+        hash_text(&s, names[i]);
+        hash_text(&s, "=");
+        hash_text(&s, text);
     }
-    sha256_finish_hex(&s, hex);
+    xcp_sha256_finish(&s, digest);
+    for (size_t i = 0u; i < XCP_SHA256_BYTES; ++i) {
+        hex[2u * i] = digits[digest[i] >> 4];
+        hex[2u * i + 1u] = digits[digest[i] & 0x0Fu];
+    }
+    hex[64] = '\0';
 }

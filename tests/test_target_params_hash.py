@@ -41,9 +41,9 @@ def test_c_float_hex_and_hash_match_python(tmp_path: Path) -> None:
     src = tmp_path / "h.c"
     src.write_text(HARNESS)
     exe = tmp_path / "h"
-    subprocess.run(["cc", *PINNED_CFLAGS, f"-I{TARGET_C}", str(src),
-                    str(TARGET_C / "params_hash.c"), str(TARGET_C / "sha256.c"), "-o", str(exe)],
-                   check=True)
+    subprocess.run(["cc", *PINNED_CFLAGS, f"-I{TARGET_C}", f"-I{TARGET_C / 'xcp'}", str(src),
+                    str(TARGET_C / "params_hash.c"), str(TARGET_C / "xcp" / "xcp_hmac_sha256.c"),
+                    "-o", str(exe)], check=True)
     rng = np.random.default_rng(7)
     values = [0.0, -0.0, 1.0, -1.0, 0.005, 5e-324, -5e-324, 2.2250738585072009e-308,
               2.2250738585072014e-308, 1.7976931348623157e308, float("inf"), float("-inf"),
