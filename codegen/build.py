@@ -104,10 +104,15 @@ def build_library(
         for job in jobs:
             job.result()
     library = out_dir / LIBRARY
-    link = [cc, "-shared", "-o", str(library), *map(str, objects), "-lm"]
+    # Link beside it, then rename: a process that has the old library loaded keeps its
+    # mapping intact instead of seeing the file rewritten underneath it.
+    partial = out_dir / f".{LIBRARY}.{os.getpid()}"
+    link = [cc, "-shared", "-o", str(partial), *map(str, objects), "-lm"]
     res = subprocess.run(link, capture_output=True, text=True, check=False)
     if res.returncode != 0:
+        partial.unlink(missing_ok=True)
         raise UserError(f"linking {library} failed: {res.stderr.strip()}")
+    os.replace(partial, library)
     manifest = json.loads(manifest_path.read_text())
     info = {
         "library": LIBRARY,

@@ -8,7 +8,8 @@ With e_Φ = Φ_ref − Φ and e_p = Φ̇_ref − p, the integrator z takes all t
 k_int e_Φ integrates to the I term, k_angle e_p (= k_angle ė_Φ) to the P term on angle, and the
 increment of k_rate e_p to the D term. Because every path runs through z, clamping z is a
 complete anti-windup. With a perfect inner loop the error obeys s³ + k_rate s² + k_angle s +
-k_int = 0; the defaults put all three poles at −2.5 rad/s.
+k_int = 0; the defaults put all three poles at −1 rad/s, slow enough beside the robust
+inner loop (W_ref at 10 rad/s) to keep ≈ 46° of outer-loop phase margin.
 """
 
 from sewt.codegen.block import Block, Param, Signal, Symbols, clamp, make_function

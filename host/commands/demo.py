@@ -1,10 +1,12 @@
-"""sewt demo: the default setup end to end — generate, build, verify, summarise."""
+"""sewt demo: the default setup end to end — generate, build, verify, run the paper's three
+scenarios in SIL against the stand-in wing, write their plots, summarise."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 import time
+from pathlib import Path
 
 from sewt.codegen.config import Config
 from sewt.codegen.library import ModelLibrary
@@ -14,10 +16,14 @@ from sewt.paths import DEFAULT_BUILD
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="generate, build and verify the built-in default setup",
-                       description="Generate, build and verify the default setup; print a summary.")
+    p = sub.add_parser("demo", help="generate, build, verify and run the three scenarios (SIL)",
+                       description="Generate, build and verify the default setup, run the "
+                       "paper's three scenarios in SIL and write their plots; print a summary. "
+                       "Exit 0 when the proof holds and every scenario meets its acceptance.")
     p.add_argument("--steps", type=int, default=100_000, metavar="N",
                    help="random chained-model steps for verification (default 100000)")
+    p.add_argument("--plots", type=Path, default=DEFAULT_BUILD / "demo", metavar="DIR",
+                   help=f"where the scenario figures go (default {DEFAULT_BUILD / 'demo'})")
     p.set_defaults(func=run)
 
 
@@ -39,5 +45,32 @@ def run(args: argparse.Namespace) -> int:
     t1 = time.perf_counter()
     report = verify(lib, args.steps, 1, progress=lambda s: print(f"  verify {s}", file=sys.stderr))
     print(report.line())
-    print(f"time:      generate+build {t_build:.1f} s, verify {time.perf_counter() - t1:.1f} s")
-    return 0 if report.mismatch is None else 1
+    t2 = time.perf_counter()
+    accepted = _scenarios(cfg, lib, args.plots)
+    print(f"time:      generate+build {t_build:.1f} s, verify {t2 - t1:.1f} s, "
+          f"scenarios {time.perf_counter() - t2:.1f} s")
+    return 0 if report.mismatch is None and accepted else 1
+
+
+def _scenarios(cfg: Config, lib: ModelLibrary, plots: Path) -> bool:
+    """The three SIL scenarios on the library just verified; one summary line each."""
+    from sewt.host.sil import session
+    from sewt.host.wing import load_wing
+
+    wing = load_wing()
+    ok = True
+    for number in (1, 2, 3):
+        res = session.run(cfg, number, wing, (lib.instance("model"), lib.instance("pwm_map")))
+        files = session.write_outputs(res, cfg, plots, None)
+        shown = ", ".join(f"{k} {v:.3g}" for k, v in res.metrics.items()
+                          if k in SUMMARY and isinstance(v, float))
+        verdict = "PASS" if res.accepted else "FAIL"
+        print(f"sil {number}:     {verdict}  {shown}  ({', '.join(f.name for f in files)})")
+        ok &= res.accepted
+    print(f"plots:     {plots}")
+    return ok
+
+
+SUMMARY = ["phi_max_deg", "phi_overshoot_deg", "phi_final_deg", "inner_outer_ratio",
+           "phi_max_abs_deg", "rate_rms_error_deg_s", "flap_max_deg", "gla_rms_reduction",
+           "gla_flap_max_deg", "inner_flap_gla_max_deg"]
