@@ -16,15 +16,16 @@ import os
 import signal
 import socket
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from sewt.errors import UserError
 from sewt.host.xcp_client import A2l, XcpClient, XcpClientError, XcpTargetError, read_secret
 
+T = TypeVar("T")
 SESSION = "target.json"
 KEY = "xcp.key"
 STATES = ["BOOT", "DISARMED", "ARMED", "ACTIVE", "FAULT"]
@@ -93,7 +94,7 @@ def key_of(session: Session, key_file: Path | None = None) -> bytes:
 
 @contextmanager
 def connect(session: Session, unlock: bool = False, key_file: Path | None = None,
-            timeout_s: float = 1.0) -> Iterator[XcpClient]:
+            timeout_s: float = 2.0) -> Iterator[XcpClient]:
     """An XCP session with the target; `unlock` runs seed & key for calibration."""
     secret = key_of(session, key_file) if unlock or key_file else None
     client = XcpClient(session.a2l_model(), secret, timeout_s=timeout_s)
@@ -154,10 +155,29 @@ def state_name(value: float) -> str:
     return STATES[k] if 0 <= k < len(STATES) else f"?{k}"
 
 
+def retry(fn: Callable[..., T], *args: Any, attempts: int = 3) -> T:
+    """Run an idempotent XCP exchange again when its response timed out. On a loaded host a
+    response can be lost (UDP) or the target's sender starved; writes here carry absolute
+    values (a request counter is written as read + 1), so repeating one is harmless."""
+    from pyxcp.types import XcpTimeoutError
+
+    for k in range(attempts):
+        try:
+            return fn(*args)
+        except XcpTimeoutError:
+            if k == attempts - 1:
+                raise UserError(f"the target stopped answering ({attempts} timeouts)") from None
+    raise AssertionError("unreachable")
+
+
+def read(client: XcpClient, name: str) -> float:
+    return retry(client.read, name)
+
+
 def write(client: XcpClient, name: str, value: float) -> None:
     """A characteristic write with a one-line error for the user."""
     try:
-        client.write(name, value)
+        retry(client.write, name, value)
     except XcpClientError as exc:
         raise UserError(str(exc)) from None
     except XcpTargetError as exc:
@@ -166,16 +186,16 @@ def write(client: XcpClient, name: str, value: float) -> None:
 
 def bump(client: XcpClient, counter: str) -> None:
     """One request: the host increments the target's request counter."""
-    write(client, counter, client.read(counter) + 1.0)
+    write(client, counter, read(client, counter) + 1.0)
 
 
 def wait_state(client: XcpClient, want: set[str], timeout_s: float = 1.0) -> str:
     """The supervisor's state once it is in `want` (or when the time is up)."""
     end = time.monotonic() + timeout_s
-    state = state_name(client.read("tm.state"))
+    state = state_name(read(client, "tm.state"))
     while state not in want and time.monotonic() < end:
         time.sleep(0.01)
-        state = state_name(client.read("tm.state"))
+        state = state_name(read(client, "tm.state"))
     return state
 
 

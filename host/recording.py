@@ -114,7 +114,7 @@ def record(client: XcpClient, names: Sequence[str], seconds: float,
             if live is not None or not keep:
                 _live_step(policy.rows, header, count, live, keep)
             if now - last_keepalive >= keepalive_s:
-                client.status()
+                _keepalive(client)
                 last_keepalive = now
             time.sleep(min(tick_s, max(0.0, start + seconds - time.monotonic())))
     finally:
@@ -132,6 +132,17 @@ def record(client: XcpClient, names: Sequence[str], seconds: float,
     data = {n: rows[order, header.index(n)] if rows.size else np.zeros(0) for n in names}
     units = {s.name: s.unit for s in sigs}
     return Recording(names, units, data)
+
+
+def _keepalive(client: XcpClient) -> None:
+    """GET_STATUS; a lost answer is not an error (the next one will do): the link timeout
+    is several keep-alive periods."""
+    from pyxcp.types import XcpTimeoutError
+
+    try:
+        client.status()
+    except XcpTimeoutError:
+        pass
 
 
 def _live_step(rows: list[list[float]], header: list[str], count: LiveCount,

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir
-from sewt.host.link import KEY, Session, connect, manifest_hash, stop_local
+from sewt.host.link import KEY, Session, connect, manifest_hash, read, stop_local
 
 READY = re.compile(r"sewt-target: ready \(.*xcp (\d+), definition ([0-9a-f]{64})\)")
 
@@ -156,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"target reports definition {session.definition_sha256[:12]}…, "
                         f"{root}/gen/manifest.json says {expected[:12]}…: rebuild and load again")
     with connect(session) as xcp:
-        step = int(xcp.read("tm.step_counter"))
+        step = int(read(xcp, "tm.step_counter"))
     path = session.save(root)
     print(f"loaded: sewt-target pid {session.pid} on {session.host}, XCP UDP "
           f"{session.host}:{session.xcp_port}, definition {expected[:12]}… matches, step {step}; "

@@ -20,7 +20,7 @@ from typing import Any
 
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir
-from sewt.host.link import DEG, Session, bump, connect, write
+from sewt.host.link import DEG, Session, bump, connect, read, write
 from sewt.host.monitor import SIGNALS, TetMean, frame
 from sewt.host.xcp_client import XcpClient
 
@@ -51,7 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def read_frame(xcp: XcpClient) -> dict[str, float]:
-    return {n: xcp.read(n) for n in SIGNALS}
+    return {n: read(xcp, n) for n in SIGNALS}
 
 
 def run_monitor(args: argparse.Namespace) -> int:
@@ -119,7 +119,7 @@ def _fly_key(xcp: XcpClient, ch: int, stick: float, step: float, limit: float) -
         bump(xcp, {"a": "cmd_arm_count", "d": "cmd_disarm_count", "k": "cmd_ack_count"}[chr(ch)])
     elif ch in (ord("c"), ord("g")):
         name = "cmd_ctrl_enable" if ch == ord("c") else "cmd_gla_enable"
-        write(xcp, name, 0.0 if xcp.read(name) else 1.0)
+        write(xcp, name, 0.0 if read(xcp, name) else 1.0)
     return stick
 
 

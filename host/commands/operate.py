@@ -24,6 +24,7 @@ from sewt.host.link import (
     connect,
     fault_names,
     parse_status,
+    read,
     state_name,
     wait_state,
     write,
@@ -76,7 +77,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def status_line(xcp: XcpClient) -> str:
-    v = {n: xcp.read(n) for n in ["tm.state", *STATUS_SIGNALS]}
+    v = {n: read(xcp, n) for n in ["tm.state", *STATUS_SIGNALS]}
     return (f"state={state_name(v['tm.state'])} faults={fault_names(int(v['tm.faults']))} "
             f"last_faults={fault_names(int(v['tm.last_faults']))} step={int(v['tm.step_counter'])} "
             f"tet_us={v['tm.tet_ns'] / 1e3:.1f} tet_max_us={v['tm.tet_max_ns'] / 1e3:.1f} "
@@ -104,18 +105,21 @@ def _reject_reason(session: Session) -> str:
 def run_request(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
     with connect(session, unlock=True, key_file=args.key) as xcp:
-        before = state_name(xcp.read("tm.state"))
-        rejects = xcp.read("tm.arm_rejects")
+        before = state_name(read(xcp, "tm.state"))
+        if args.request == "ack" and before != "FAULT":
+            print(f"ack: {before} (no fault to acknowledge)")
+            return 0
+        rejects = read(xcp, "tm.arm_rejects")
         bump(xcp, f"cmd_{args.request}_count")
         want = {"arm": {"ARMED", "ACTIVE"}, "disarm": {"DISARMED", "FAULT"},
                 "ack": {"DISARMED"}}[args.request]
         state = wait_state(xcp, want, 0.5)
         if args.request == "arm" and state not in want:
             time.sleep(0.05)
-            reason = _reject_reason(session) if xcp.read("tm.arm_rejects") > rejects else state
+            reason = _reject_reason(session) if read(xcp, "tm.arm_rejects") > rejects else state
             raise UserError(f"arm refused ({before}): {reason}")
         if args.request == "ack" and state not in want:
-            faults = fault_names(int(xcp.read("tm.faults")))
+            faults = fault_names(int(read(xcp, "tm.faults")))
             raise UserError(f"ack refused ({state}): fault cause still present ({faults})")
         print(f"{args.request}: {before} -> {state}")
     return 0
@@ -150,10 +154,10 @@ def run_get(args: argparse.Namespace) -> int:
         sig = xcp.a2l[args.name] if args.name in xcp.a2l.signals else None
         if sig is None:
             raise UserError(f"no parameter or measurement '{args.name}' in {session.a2l}")
-        value = xcp.read(args.name)
+        value = read(xcp, args.name)
         extra = ""
         if sig.kind == "CHARACTERISTIC" and f"{args.name}_active" in xcp.a2l.signals:
-            active = xcp.read(f"{args.name}_active")
+            active = read(xcp, f"{args.name}_active")
             extra = "" if active == value else f" (active {active!r}, pending commit)"
         print(f"{args.name} = {value!r} {sig.unit}".rstrip() + extra)
     return 0

@@ -20,7 +20,17 @@ import numpy as np
 
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir
-from sewt.host.link import DEG, Session, bump, connect, fault_names, state_name, wait_state, write
+from sewt.host.link import (
+    DEG,
+    Session,
+    bump,
+    connect,
+    fault_names,
+    read,
+    state_name,
+    wait_state,
+    write,
+)
 from sewt.host.xcp_client import XcpClient
 
 D = 1.0 / DEG
@@ -63,9 +73,9 @@ def vwt_command(addr: str, text: str) -> str:
 
 def _prepare(xcp: XcpClient, number: int) -> None:
     """Stick at zero, switches as the scenario starts, then arm."""
-    state = state_name(xcp.read("tm.state"))
+    state = state_name(read(xcp, "tm.state"))
     if state == "FAULT":
-        raise UserError(f"target in FAULT ({fault_names(int(xcp.read('tm.faults')))}): "
+        raise UserError(f"target in FAULT ({fault_names(int(read(xcp, 'tm.faults')))}): "
                         "'sewt ack' first")
     on = 0.0 if number == 3 else 1.0
     write(xcp, "cmd_stick_roll_rate_rad_s", 0.0)
@@ -107,7 +117,8 @@ def _ticker(xcp: XcpClient, sc: Any, vwt: str, amplitude: float) -> Any:
             put("cmd_ctrl_enable", on)
             put("cmd_gla_enable", on)
         else:
-            put("cmd_stick_roll_rate_rad_s", round(sc.stick(t), 9))
+            hi = xcp.a2l["cmd_stick_roll_rate_rad_s"].hi  # the full-stick profile is at the bound
+            put("cmd_stick_roll_rate_rad_s", min(max(sc.stick(t), -hi), hi))
 
     return tick
 

@@ -1,0 +1,267 @@
+"""End to end on loopback, real processes: `sewt build` → `sewt vwt` + sewt-target (UDP PWM,
+XCP) → `sewt load` → the operator verbs → scenario 3 live → MDF4 → plot.
+
+The build here uses a DAQ timeout of 1 s instead of 5 ms (a CAN layout file with
+timeout_ms = 1000): the virtual wind tunnel is a Python process at 3 kHz, and on this shared
+2-core VM it stalls for up to ~0.3 s, which with the real 5 ms is (correctly) a DAQ_TIMEOUT
+fault that would end the scenario. The target runs with --overrun-limit 0 for the same
+reason (VM stalls, not the step, overrun). Neither changes the dynamics the SIL computes:
+`sewt sil 3` with the same configuration is the reference. No timing is asserted; only
+counts and states.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import textwrap
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from sewt.codegen.interfaces.can_daq import default_layout, layout_to_dict
+from sewt.host.cli import main
+from sewt.host.link import Session, parse_status
+from sewt.host.target_lockstep import free_udp_port
+
+GLA_MARGIN = 0.05  # |live − SIL| of gla_rms_reduction (measured: 0.719 live vs 0.721 SIL)
+
+
+@dataclass
+class Rig:
+    root: Path
+    config: Path
+    can_port: int
+    pwm_port: int
+    vwt_port: int
+    cmd_port: int
+    xcp_port: int
+    vwt: subprocess.Popen[str]
+
+    def args(self) -> list[str]:
+        return ["--build-dir", str(self.root)]
+
+    def ask(self, port: int, text: str) -> dict[str, str]:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            sock.settimeout(3.0)
+            sock.sendto(text.encode(), ("127.0.0.1", port))
+            return parse_status(sock.recv(4096).decode())
+
+    def target(self) -> dict[str, str]:
+        return self.ask(self.cmd_port, "status")
+
+    def tunnel(self) -> dict[str, str]:
+        return self.ask(self.vwt_port, "status")
+
+
+def _run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    rc = main(args)
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _wait(cond: object, timeout_s: float = 10.0) -> bool:
+    assert callable(cond)
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if cond():
+            return True
+        time.sleep(0.05)
+    return bool(cond())
+
+
+@pytest.fixture(scope="module")
+def rig(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Rig]:
+    root = tmp_path_factory.mktemp("e2e")
+    layout = layout_to_dict(default_layout())
+    for m in layout["messages"]:
+        m["timeout_ms"] = 1000.0
+    (root / "layout.json").write_text(json.dumps(layout))
+    config = root / "cfg.toml"
+    config.write_text(f'[daq]\ncan_layout = "{root / "layout.json"}"\n')
+    assert main(["build", "--config", str(config), "--build-dir", str(root)]) == 0
+    assert (root / "sewt-target.a2l").is_file()
+    can, pwm, ctl, cmd, xcp = (free_udp_port() for _ in range(5))
+    vwt = subprocess.Popen(
+        [sys.executable, "-m", "sewt.host.cli", "vwt", "--can", f"127.0.0.1:{can}",
+         "--pwm-port", str(pwm), "--control-port", str(ctl), "--duration", "600"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    assert vwt.stdout is not None and "vwt ready" in vwt.stdout.readline()
+    r = Rig(root, config, can, pwm, ctl, cmd, xcp, vwt)
+    rc = main(["load", *r.args(), "--can", f"udp:127.0.0.1:{can}", "--pwm",
+               f"udp:127.0.0.1:{pwm}", "--cmd-port", str(cmd), "--xcp-port", str(xcp),
+               "--overrun-limit", "0", "--no-rt"])
+    assert rc == 0
+    assert _wait(lambda: r.target()["fresh"] == "1,1")  # the tunnel's DAQ reaches the target
+    try:
+        yield r
+    finally:
+        main(["load", "--stop", *r.args()])
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            sock.sendto(b"quit", ("127.0.0.1", ctl))
+        try:
+            vwt.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            vwt.kill()
+            vwt.communicate()
+
+
+def test_load_wrote_the_session_and_the_target_reports_the_manifest(rig: Rig) -> None:
+    session = Session.load(rig.root)
+    manifest = json.loads((rig.root / "gen" / "manifest.json").read_text())
+    assert session.definition_sha256 == manifest["definition_sha256"]
+    assert rig.target()["definition"] == manifest["definition_sha256"]
+    key = (rig.root / "xcp.key").read_text().strip()
+    assert len(key) == 64 and (rig.root / "xcp.key").stat().st_mode & 0o077 == 0
+    assert rig.target()["xcp_port"] == str(rig.xcp_port)
+
+
+def test_text_port_refuses_operator_commands_under_xcp(rig: Rig) -> None:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.settimeout(3.0)
+        for text in (b"arm", b"stick 0.1", b"ctrl 1"):
+            sock.sendto(text, ("127.0.0.1", rig.cmd_port))
+            assert sock.recv(4096).decode().startswith("error: operator commands come over XCP")
+    assert rig.target()["state"] == "DISARMED"
+
+
+def test_wrong_key_leaves_calibration_locked_and_the_target_disarmed(
+        rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    wrong = tmp_path / "wrong.key"
+    wrong.write_text("00" * 32 + "\n")
+    before = rig.target()["state"]
+    rc, _, err = _run(["arm", *rig.args(), "--key", str(wrong)], capsys)
+    assert rc == 2 and err.strip() == "sewt arm: unlock refused: wrong key (calibration stays locked)"
+    rc, _, err = _run(["set", "k_rate_1_s", "4.0", *rig.args(), "--key", str(wrong)], capsys)
+    assert rc == 2 and "wrong key" in err
+    rc, out, _ = _run(["status", *rig.args()], capsys)
+    assert rc == 0 and "locked=1" in out and f"state={before}" in out
+    assert rig.target()["state"] == "DISARMED"
+    rc, out, _ = _run(["get", "k_rate_1_s", *rig.args()], capsys)
+    assert rc == 0 and out.startswith("k_rate_1_s = 3.0 ")  # unchanged
+
+
+def test_get_and_set_with_bounds(rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:
+    rc, _, err = _run(["set", "k_rate_1_s", "1e9", *rig.args()], capsys)
+    assert rc == 2 and err.count("\n") == 1 and "outside [0.0, 1000.0]" in err
+    rc, _, err = _run(["set", "no_such_param", "1", *rig.args()], capsys)
+    assert rc == 2 and "not a parameter" in err
+    rc, _, err = _run(["stick", "40", *rig.args()], capsys)
+    assert rc == 2 and "outside ±15 °/s" in err
+    try:
+        assert _run(["set", "k_rate_1_s", "4.5", *rig.args()], capsys)[0] == 0
+        rc, out, _ = _run(["get", "k_rate_1_s", *rig.args()], capsys)
+        assert rc == 0 and out.startswith("k_rate_1_s = 4.5 ")
+        rc, out, _ = _run(["get", "k_rate_1_s_active", *rig.args()], capsys)
+        assert out.startswith("k_rate_1_s_active = 4.5")  # committed at a step boundary
+    finally:
+        assert _run(["set", "k_rate_1_s", "3.0", *rig.args()], capsys)[0] == 0  # arming needs it
+
+
+def test_arm_disarm_and_switches(rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:
+    rc, out, _ = _run(["arm", *rig.args()], capsys)
+    assert rc == 0 and out.strip() == "arm: DISARMED -> ARMED"
+    assert _run(["ctrl", "on", *rig.args()], capsys)[1].startswith("ctrl on (state ACTIVE)")
+    assert _run(["stick", "5", *rig.args()], capsys)[0] == 0
+    assert _wait(lambda: rig.tunnel()["flaps_deg"] != "0.000,0.000,0.000,0.000")  # flying
+    rc, out, _ = _run(["monitor", "--once", *rig.args()], capsys)
+    assert rc == 0 and "state ACTIVE" in out and "stick   +5.00 °/s" in out
+    assert _run(["stick", "0", *rig.args()], capsys)[0] == 0
+    assert _run(["ctrl", "off", *rig.args()], capsys)[0] == 0
+    rc, out, _ = _run(["disarm", *rig.args()], capsys)
+    assert rc == 0 and out.strip().endswith("-> DISARMED")
+    assert rig.target()["pulse_ns"] == "760000,760000,760000,760000"
+    rc, out, _ = _run(["ack", *rig.args()], capsys)
+    assert rc == 0 and out.strip() == "ack: DISARMED (no fault to acknowledge)"
+
+
+def test_record_and_monitor_lose_no_samples(rig: Rig, tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    from sewt.host.recording import read_mf4
+
+    out_file = tmp_path / "rec.mf4"
+    rc, out, _ = _run(["record", "--seconds", "3", "--out", str(out_file), "--csv",
+                       str(tmp_path / "rec.csv"), *rig.args()], capsys)
+    assert rc == 0, out
+    assert ", 0 lost in 0 gaps" in out
+    rec = read_mf4(out_file)
+    assert rec.samples >= 1000 and rec.gaps() == (0, 0)
+    assert len(rec.names) > 120  # every measurement of the A2L
+    assert rec.units["phi_rad"] == "rad" and rec.units["mx_wt_nm"] == "N*m"
+    manifest = json.loads((rig.root / "gen" / "manifest.json").read_text())
+    assert rec.meta["definition_sha256"] == manifest["definition_sha256"]
+    assert rec.meta["design"] == manifest["design"]["name"] and rec.meta["date"]
+    header = (tmp_path / "rec.csv").read_text().splitlines()[0].split(",")
+    assert header[:2] == ["t_s", "tm.step_counter"]
+    rc, out, _ = _run(["monitor", "--seconds", "2", "--plain", *rig.args()], capsys)
+    assert rc == 0 and "samples at 1 kHz, 0 lost in 0 gaps" in out
+
+
+HOST = textwrap.dedent("""
+    import sys, time
+    from pathlib import Path
+    from sewt.host.link import Session, bump, connect, wait_state, write
+    with connect(Session.load(Path(sys.argv[1])), unlock=True) as x:
+        write(x, "cmd_ctrl_enable", 1.0)
+        write(x, "cmd_stick_roll_rate_rad_s", 0.1)
+        bump(x, "cmd_arm_count")
+        print(wait_state(x, {"ACTIVE"}, 2.0), flush=True)
+        while True:
+            x.read("tm.step_counter")  # a live host
+            time.sleep(0.05)
+""")
+
+
+def test_killed_host_while_armed_goes_neutral_and_latches(
+        rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:
+    host = subprocess.Popen([sys.executable, "-c", HOST, str(rig.root)], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        assert host.stdout is not None and host.stdout.readline().strip() == "ACTIVE"
+        assert _wait(lambda: rig.target()["pulse_ns"] != "760000,760000,760000,760000")
+        os.kill(host.pid, signal.SIGKILL)
+        host.wait()
+        # the link timeout is 500 ms; the VM may stall, so wait generously and check states
+        assert _wait(lambda: rig.target()["state"] == "FAULT")
+        status = rig.target()
+        assert status["faults"] == "HOST_LINK" and status["host_link_lost"] == "1"
+        assert status["pulse_ns"] == "760000,760000,760000,760000"
+        assert _wait(lambda: rig.tunnel()["flaps_deg"] == "0.000,0.000,0.000,0.000")
+        time.sleep(0.2)
+        assert rig.target()["state"] == "FAULT"  # latched
+        rc, out, _ = _run(["ack", *rig.args()], capsys)  # a new session: the link is back
+        assert rc == 0 and out.strip() == "ack: FAULT -> DISARMED"
+        assert _run(["status", *rig.args()], capsys)[1].count("stick_deg_s=0.00") == 1
+    finally:
+        if host.poll() is None:
+            host.kill()
+            host.wait()
+
+
+@pytest.mark.slow
+def test_scenario3_live_gla_reduction_agrees_with_sil(
+        rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rec = tmp_path / "s3.mf4"
+    rc, out, err = _run(["scenario", "run", "3", "--json", "--vwt", f"127.0.0.1:{rig.vwt_port}",
+                         "--out", str(rec), *rig.args()], capsys)
+    live = json.loads(out)
+    assert live["samples_lost"] == 0 and "FAULT" not in live["states"], err
+    assert live["states"] == ["ACTIVE", "ARMED"]  # GLA off (ARMED), then on (ACTIVE)
+    rc, out, _ = _run(["sil", "3", "--json", "--config", str(rig.config), "--build-dir",
+                       str(rig.root)], capsys)
+    sil = json.loads(out)
+    assert abs(live["gla_rms_reduction"] - sil["gla_rms_reduction"]) <= GLA_MARGIN, (live, sil)
+    assert abs(live["mx_gust_rms_off_nm"] - sil["mx_gust_rms_off_nm"]) <= 0.1 * sil[
+        "mx_gust_rms_off_nm"]
+    assert rig.target()["state"] == "DISARMED"  # the scenario disarms at its end
+    rc, out, _ = _run(["plot", str(rec), "--out", str(tmp_path)], capsys)
+    assert rc == 0
+    for fig in ("s3_fig13.png", "s3_fig14.png"):
+        assert (tmp_path / fig).stat().st_size > 10_000
