@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
-from xml.sax.saxutils import escape
+from xml.sax.saxutils import escape, unescape
 
 import numpy as np
 
@@ -232,7 +232,8 @@ def read_mf4(path: Path) -> Recording:
             units[ch.name] = str(sig.unit or "")
             data[ch.name] = np.asarray(sig.samples, dtype=float)
     comment = str(mdf.header.comment or "")
-    meta = dict(re.findall(r'<e name="([^"]*)">([^<]*)</e>', comment))
+    meta = {unescape(k): unescape(v)
+            for k, v in re.findall(r'<e name="([^"]*)">([^<]*)</e>', comment)}
     mdf.close()
     if COUNTER not in data:
         raise UserError(f"{path}: no {COUNTER} channel (not a sewt recording)")

@@ -138,7 +138,8 @@ def test_wrong_key_leaves_calibration_locked_and_the_target_disarmed(
     wrong.write_text("00" * 32 + "\n")
     before = rig.target()["state"]
     rc, _, err = _run(["arm", *rig.args(), "--key", str(wrong)], capsys)
-    assert rc == 2 and err.strip() == "sewt arm: unlock refused: wrong key (calibration stays locked)"
+    assert rc == 2
+    assert err.strip() == "sewt arm: unlock refused: wrong key (calibration stays locked)"
     rc, _, err = _run(["set", "k_rate_1_s", "4.0", *rig.args(), "--key", str(wrong)], capsys)
     assert rc == 2 and "wrong key" in err
     rc, out, _ = _run(["status", *rig.args()], capsys)

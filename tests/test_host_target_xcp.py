@@ -1,0 +1,108 @@
+"""sewt-target's host link options, and the HOST_LINK fault at step granularity (lockstep):
+a master that connects and then goes silent while the target is ACTIVE puts the flaps at
+neutral in the first step after the link timeout, latched."""
+
+from __future__ import annotations
+
+import socket
+import struct
+import subprocess
+import time
+from pathlib import Path
+
+import can
+import pytest
+
+from sewt.codegen.build_target import build_target
+from sewt.codegen.config import Config
+from sewt.codegen.interfaces import build_interfaces
+from sewt.codegen.library import ModelLibrary
+from sewt.codegen.pipeline import Layout
+from sewt.host.target_lockstep import TargetProcess, daq_frames, free_udp_port, make_sysfs_tree
+
+NEUTRAL = [760000] * 4
+CHANNELS = ["balance_mx", "acc1", "acc2", "acc3", "acc4"]
+CONNECT = struct.pack("<HHBB", 2, 0, 0xFF, 0x00)  # XCP on UDP: LEN, CTR, CONNECT mode 0
+
+
+@pytest.fixture(scope="module")
+def exe(default_lib: ModelLibrary, default_layout: Layout) -> Path:
+    return build_target(default_layout.gen, default_layout.root, "cc")
+
+
+def _frames() -> list[can.Message]:
+    return daq_frames(build_interfaces(Config()).can, {ch: 0 for ch in CHANNELS})
+
+
+def test_xcp_needs_a_key_and_a_readable_one(exe: Path, tmp_path: Path) -> None:
+    res = subprocess.run([str(exe), "--xcp", "0", "--pwm", "udp:127.0.0.1:9"], capture_output=True,
+                         text=True, timeout=10)
+    assert res.returncode == 2 and "--xcp: needs --key FILE" in res.stderr
+    bad = tmp_path / "bad.key"
+    bad.write_text("not hex\n")
+    res = subprocess.run([str(exe), "--xcp", "0", "--key", str(bad), "--pwm", "udp:127.0.0.1:9",
+                          "--lockstep"], capture_output=True, text=True, timeout=10)
+    assert res.returncode == 1 and "expected a file of 2..128 hex digits" in res.stderr
+
+
+def test_the_build_is_non_pie_with_an_a2l(exe: Path) -> None:
+    from elftools.elf.elffile import ELFFile
+
+    with exe.open("rb") as fh:
+        assert ELFFile(fh).header["e_type"] == "ET_EXEC"
+    a2l = (exe.parent / "sewt-target.a2l").read_text()
+    for name in ("tm.step_counter", "cmd_arm_count", "k_rate_1_s", "xcp.dto_sent"):
+        assert f" {name} " in a2l or f" {name}\n" in a2l, name
+
+
+def test_silent_master_while_active_is_host_link_neutral_in_that_step(
+        exe: Path, tmp_path: Path) -> None:
+    key = tmp_path / "xcp.key"
+    key.write_text("ab" * 32)
+    port = free_udp_port()
+    pwm = make_sysfs_tree(tmp_path / "pwm")
+    args = ["--xcp", f"127.0.0.1:{port}", "--key", str(key), "--link-timeout-ms", "50",
+            "--allow-cmd-port-control"]
+    with TargetProcess(exe, f"sysfs:{pwm}", lockstep=True, extra_args=args) as t, \
+            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as master:
+        t.set_operator(0.2617993877991494, 1.0, 1.0)  # text port allowed explicitly
+        t.send_frames(_frames())
+        t.command("arm")
+        r = t.tick()
+        for _ in range(30):
+            t.send_frames(_frames())
+            r = t.tick()
+        assert r.state == "ACTIVE" and r.pulse_ns != NEUTRAL
+        master.settimeout(2.0)
+        master.sendto(CONNECT, ("127.0.0.1", port))
+        t.send_frames(_frames())
+        r = t.tick()  # the step's poll answers CONNECT
+        assert master.recv(512)[4] == 0xFF  # positive response
+        assert r.state == "ACTIVE" and t.status()["xcp_connected"] == "1"
+        time.sleep(0.3)  # silent for longer than the 50 ms link timeout
+        t.send_frames(_frames())
+        r = t.tick()
+        assert r.state == "FAULT" and r.pulse_ns == NEUTRAL and r.flap_rad == [0.0] * 4
+        st = t.status()
+        assert st["faults"] == "HOST_LINK" and st["host_link_lost"] == "1"
+        t.command("ack")  # refused: no master has connected since
+        t.send_frames(_frames())
+        assert t.tick().state == "FAULT"
+        master.sendto(CONNECT, ("127.0.0.1", port))  # the host is back
+        t.send_frames(_frames())
+        t.tick()
+        t.command("ack")
+        t.send_frames(_frames())
+        assert t.tick().state == "DISARMED"
+
+
+def test_without_allow_the_text_port_moves_nothing(exe: Path, tmp_path: Path) -> None:
+    key = tmp_path / "xcp.key"
+    key.write_text("ab" * 32)
+    pwm = make_sysfs_tree(tmp_path / "pwm")
+    args = ["--xcp", f"127.0.0.1:{free_udp_port()}", "--key", str(key)]
+    with TargetProcess(exe, f"sysfs:{pwm}", lockstep=True, extra_args=args) as t:
+        assert t.ask("arm").startswith("error: operator commands come over XCP")
+        t.send_frames(_frames())
+        assert t.tick().state == "DISARMED"
+        assert t.status()["cmd_bad"] == "1"

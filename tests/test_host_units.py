@@ -1,0 +1,101 @@
+"""Host pieces without a target: recordings (gaps, MDF4 round trip), the monitor's view,
+the scenario metric, the session file."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sewt.errors import UserError
+from sewt.host.commands.load import READY
+from sewt.host.commands.scenario import gla_metrics
+from sewt.host.link import Session, fault_names, state_name
+from sewt.host.monitor import SIGNALS, frame, horizon
+from sewt.host.recording import COUNTER, LiveCount, Recording, read_mf4, write_csv, write_mf4
+
+
+def _rec(counter: list[int]) -> Recording:
+    c = np.array(counter, dtype=float)
+    return Recording([COUNTER, "phi_rad"], {COUNTER: "", "phi_rad": "rad"},
+                     {COUNTER: c, "phi_rad": np.sin(c)}, {"definition_sha256": "ab" * 32})
+
+
+def test_gaps_count_lost_samples_from_the_step_counter() -> None:
+    assert _rec([5, 6, 7, 8]).gaps() == (0, 0)
+    assert _rec([5, 6, 9, 10, 12]).gaps() == (2, 3)
+    live = LiveCount()
+    live.add([1, 2, 3])
+    live.add([5, 6])
+    assert (live.samples, live.gaps, live.lost) == (5, 1, 1)
+
+
+def test_mdf4_round_trip_keeps_units_samples_and_metadata(tmp_path: Path) -> None:
+    rec = _rec(list(range(100, 1100)))
+    rec.meta["design"] = "robust <&> test"
+    write_mf4(rec, tmp_path / "r.mf4")
+    back = read_mf4(tmp_path / "r.mf4")
+    assert back.samples == 1000 and back.units["phi_rad"] == "rad"
+    assert np.array_equal(back.data["phi_rad"], rec.data["phi_rad"])
+    assert back.t_s[-1] == pytest.approx(0.999)
+    assert back.meta["design"] == "robust <&> test"  # escaped in the XML header, read back
+    assert back.meta["definition_sha256"] == "ab" * 32
+    write_csv(rec, tmp_path / "r.csv")
+    lines = (tmp_path / "r.csv").read_text().splitlines()
+    assert lines[0] == f"t_s,{COUNTER},phi_rad" and lines[1] == "s,,rad" and len(lines) == 1002
+
+
+def test_reading_something_else_is_a_user_error(tmp_path: Path) -> None:
+    (tmp_path / "x.mf4").write_text("not mdf")
+    with pytest.raises(UserError, match="not an MDF4 file"):
+        read_mf4(tmp_path / "x.mf4")
+    with pytest.raises(UserError, match="no such recording"):
+        read_mf4(tmp_path / "missing.mf4")
+
+
+def test_horizon_tilts_against_the_bank() -> None:
+    level = horizon(0.0)
+    assert level[4].count("=") == 22 and "o" in level[4]
+    right = horizon(math.radians(30))  # right wing down: ground rises on the left
+    assert right[-1].startswith("|.") and right[0].endswith("  |")
+    assert right[2].index("=") < right[6].index("=") or "=" not in right[2]
+
+
+def test_frame_shows_every_part_in_degrees() -> None:
+    v = dict.fromkeys(SIGNALS, 0.0)
+    v.update({"tm.state": 3.0, "tm.faults": 0.0, "phi_rad": math.radians(12.5),
+              "stick_roll_rate_rad_s": math.radians(-5), "tm.daq_fresh": 1.0,
+              "tm.tet_ns": 2500.0})
+    text = frame(v, 2.0)
+    assert "state ACTIVE" in text and "Φ      +12.50°" in text and "stick   -5.00 °/s" in text
+    assert "TET    2.5 µs mean 2.0" in text and "DAQ fresh" in text and "host link ok" in text
+
+
+def test_names_of_states_and_faults() -> None:
+    assert state_name(4) == "FAULT" and state_name(9) == "?9"
+    assert fault_names(0x21) == "DAQ_TIMEOUT|HOST_LINK" and fault_names(0) == "none"
+
+
+def test_gla_metric_of_a_known_signal() -> None:
+    t = np.arange(14000) * 1e-3
+    mx = np.where(t < 6.0, 2.0, 0.5) * np.sin(2 * np.pi * 8.5 * t) + 3.0  # offset ignored
+    d = {"mx_wt_nm": mx, **{f"flap{i}_cmd_rad": np.zeros_like(t) for i in range(1, 5)}}
+    m = gla_metrics(t, d, 6.0, 14.0)
+    assert m["gla_rms_reduction"] == pytest.approx(0.75, abs=1e-3)
+
+
+def test_ready_line_and_session_file(tmp_path: Path) -> None:
+    line = ("sewt-target: ready (free run, 1000 Hz, can udp:127.0.0.1:20000, pwm sysfs, cmd "
+            f"127.0.0.1:20001, params match, xcp 5555, definition {'c' * 64})")
+    m = READY.search(line)
+    assert m is not None and m.group(1) == "5555" and m.group(2) == "c" * 64
+    with pytest.raises(UserError, match="no target loaded"):
+        Session.load(tmp_path)
+    s = Session("127.0.0.1", 5555, 20001, "a.a2l", "k", "exe", "c" * 64, pid=1)
+    s.save(tmp_path)
+    assert Session.load(tmp_path) == s
+    (tmp_path / "target.json").write_text("{")
+    with pytest.raises(UserError, match="not a sewt session file"):
+        Session.load(tmp_path)
