@@ -153,7 +153,7 @@ def _typical_magnitude(unit: str) -> float:
         "rad": 1.0,
         "rad/s": 0.5,
         "rad/s^2": 1.0,
-        "N*m": 50.0 if unit == "N*m" else 1.0,
+        "N*m": 50.0,
         "m/s^2": 30.0,
         "counts": 20000.0,
         "1": 1.0,

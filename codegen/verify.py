@@ -8,7 +8,7 @@ output and state of every step is compared by IEEE-754 bit pattern. No tolerance
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -62,7 +62,6 @@ class Report:
     blocks: int = 0
     model_steps: int = 0
     signals: int = 0
-    per_block: dict[str, int] = field(default_factory=dict)
     mismatch: Mismatch | None = None
 
     def line(self) -> str:
@@ -182,11 +181,9 @@ def verify(
             n_steps += profile.inputs.shape[0]
             if bad is not None:
                 report.mismatch = bad
-                report.per_block[block.name] = n_steps
                 if block is defs.model:
                     report.model_steps = n_steps
                 return report
-        report.per_block[block.name] = n_steps
         if block is defs.model:
             report.model_steps = n_steps
     return report
