@@ -6,8 +6,13 @@
  * pulses at neutral, then sends one datagram carrying a step of STEP_RAW counts in the
  * balance moment (and keeps feeding it) and timestamps the first PWM datagram whose pulses
  * left neutral. The model has direct feedthrough from the balance moment, so that is the
- * PWM write of the first step that used the frame.
- * Prints: latency_ns=L pwm_step=K pwm_before=J   (latency_ns=-1 with a reason on timeout)
+ * PWM write of the first step that used the frame. The step is sent at a random delay of
+ * 0..1 ms after a PWM datagram arrived (busy-waited: a timer wake-up on this VM is late and
+ * would lock the send to the target's own step phase). The target's step schedule is
+ * estimated from the last 64 PWM datagrams (min of arrival - step * Ts), so the latency
+ * beyond the unavoidable wait for the next period is printed as well.
+ * Prints: latency_ns=L excess_ns=E pwm_step=K pwm_before=J
+ *         (latency_ns=-1 reason=... on timeout)
  *
  * usage: latency_probe PWM_FD CAN_PORT CMD_PORT STEP_RAW TIMEOUT_MS
  */
@@ -25,6 +30,8 @@
 
 #define NEUTRAL_FOR_NS (30000000LL) /* ACTIVE and neutral this long before the step */
 #define FEED_PERIOD_NS (333333LL)    /* one datagram with both frames: 3 kHz per message */
+#define TS_NS (1000000LL)
+#define RING (64)
 
 static int64_t now_ns(void)
 {
@@ -90,11 +97,18 @@ int main(int argc, char **argv)
     int64_t next_feed = now_ns(), next_status = now_ns() + 20000000LL, neutral_since = -1, t0 = 0;
     uint32_t before = 0;
     uint8_t seq = 0;
+    int64_t ring[RING];
+    int ring_n = 0;
+    int64_t step_at = -1;
+    srand((unsigned)now_ns());
     send_cmd(cfd, &cmd, "ctrl 1");
     while (now_ns() < deadline) {
         int64_t t = now_ns();
         if (t >= next_feed) {
-            if (stepped == 0 && active && neutral_since >= 0 && t - neutral_since >= NEUTRAL_FOR_NS) {
+            if (stepped == 0 && step_at >= 0) {
+                while (now_ns() < step_at) {
+                    /* spin: at most 1 ms */
+                }
                 stepped = 1;
                 before = last_step;
                 t0 = now_ns();
@@ -110,7 +124,11 @@ int main(int argc, char **argv)
             send_cmd(cfd, &cmd, "status");
             next_status = t + 10000000LL;
         }
-        int64_t wait = next_feed - now_ns();
+        int64_t wait = (step_at >= 0 && !stepped ? step_at : next_feed) - now_ns();
+        if (step_at >= 0 && !stepped && wait <= 0) {
+            next_feed = now_ns(); /* send the step now, from the feed branch */
+            continue;
+        }
         struct timespec ts = {0, wait > 0 ? (long)wait : 0};
         struct pollfd fds[2] = {{pwm, POLLIN, 0}, {cfd, POLLIN, 0}};
         if (ppoll(fds, 2, &ts, NULL) <= 0) {
@@ -135,6 +153,7 @@ int main(int argc, char **argv)
                     continue;
                 }
                 last_step = be32(d + 4);
+                ring[ring_n++ % RING] = t1 - (int64_t)last_step * TS_NS;
                 const uint32_t duty0 = be32(d + 12);
                 if (neutral == 0) {
                     neutral = duty0; /* the first datagram is neutral (written at open) */
@@ -145,14 +164,22 @@ int main(int argc, char **argv)
                 }
                 if (stepped) {
                     if (!at_neutral) {
-                        printf("latency_ns=%lld pwm_step=%u pwm_before=%u\n", (long long)(t1 - t0),
-                               last_step, before);
+                        int64_t phase = ring[0];
+                        for (int i = 1; i < (ring_n < RING ? ring_n : RING); ++i) {
+                            phase = ring[i] < phase ? ring[i] : phase;
+                        }
+                        const int64_t sched = phase + (int64_t)last_step * TS_NS;
+                        const int64_t from = sched > t0 ? sched : t0;
+                        printf("latency_ns=%lld excess_ns=%lld pwm_step=%u pwm_before=%u\n",
+                               (long long)(t1 - t0), (long long)(t1 - from), last_step, before);
                         return 0;
                     }
                 } else if (!at_neutral) {
                     neutral_since = -1; /* not at rest: wait */
                 } else if (active && neutral_since < 0) {
                     neutral_since = t1;
+                } else if (active && step_at < 0 && t1 - neutral_since >= NEUTRAL_FOR_NS) {
+                    step_at = t1 + (int64_t)(rand() % 1000000); /* a random phase */
                 }
             }
         }
