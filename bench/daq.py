@@ -20,7 +20,7 @@ import time
 from typing import Any
 
 from bench.common import BENCH_BUILD, ROOT, log
-from bench.loop import c_tool, start_target
+from bench.loop import GEN, c_tool, start_target, target_exe
 from sewt.codegen.build import PINNED_CFLAGS
 
 BUS_FRAMES_PER_S = 9000.0
@@ -102,12 +102,13 @@ def ingest(per: int, seconds: float = 3.0, budget_s: float = 60.0) -> dict[str, 
 
 
 def decode_cost() -> dict[str, Any]:
-    gen = ROOT / "build" / "gen"
+    target_exe()  # the default setup's generated code, in build/bench/target/gen
+    gen = GEN
     work = BENCH_BUILD / "cantools"
     work.mkdir(parents=True, exist_ok=True)
     dbc = work / "sewt_daq.dbc"
     subprocess.run([sys.executable, "-c", "from sewt.host.cli import main; main()", "dbc",
-                    "export", str(dbc)], check=True, capture_output=True, cwd=ROOT)
+                    "export", str(dbc)], check=True, capture_output=True, cwd=work)
     subprocess.run([sys.executable, "-m", "cantools", "generate_c_source", str(dbc), "-o",
                     str(work)], check=True, capture_output=True)
     exe = BENCH_BUILD / "decode_bench"

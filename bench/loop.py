@@ -22,8 +22,12 @@ from typing import Any
 from bench.common import BENCH_BUILD, ROOT, log
 from sewt.host.target_lockstep import free_udp_port
 
-TARGET = ROOT / "build" / "sewt-target"
-A2L = ROOT / "build" / "sewt-target.a2l"
+# The benchmarks' own default-setup build: build/ is shared with other work and may hold
+# another configuration at any time.
+TARGET_ROOT = BENCH_BUILD / "target"
+TARGET = TARGET_ROOT / "sewt-target"
+A2L = TARGET_ROOT / "sewt-target.a2l"
+GEN = TARGET_ROOT / "gen"
 PERIOD_US = 1000.0
 DAQ_RATE = 6000  # both messages at 3 kHz, the default layout's rate
 C_FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-D_DEFAULT_SOURCE"]
@@ -39,17 +43,21 @@ def c_tool(name: str, extra: list[str] | None = None) -> Path:
     return exe
 
 
+_built: list[Path] = []
+
+
 def target_exe() -> Path:
-    """The built target; built with the default setup only if missing."""
-    if not TARGET.is_file():
+    """sewt-target of the default setup in build/bench/target, (re)built once per run
+    (both steps are skipped when nothing changed)."""
+    if not _built:
         from sewt.codegen.build_target import build_target
         from sewt.codegen.config import Config
         from sewt.codegen.pipeline import Layout, ensure_built
 
-        layout = Layout(ROOT / "build")
+        layout = Layout(TARGET_ROOT)
         ensure_built(Config(), layout)
-        build_target(layout.gen, layout.root, "cc")
-    return TARGET
+        _built.append(build_target(layout.gen, layout.root, "cc"))
+    return _built[0]
 
 
 # ----------------------------------------------------------------------------- statistics
@@ -172,17 +180,20 @@ class RunningTarget:
 
 
 def start_target(extra: list[str] | None = None, xcp_key: Path | None = None,
-                 pwm_sock: socket.socket | None = None) -> RunningTarget:
+                 pwm_sock: socket.socket | None = None, can_port: int | None = None,
+                 pwm_port: int | None = None, duration_s: float = 600.0) -> RunningTarget:
     """Free-running target on loopback ports, PWM over UDP into a socket bound here (so the
-    PWM reader exists before the first write), bounded by --duration 600."""
+    PWM reader exists before the first write) unless `pwm_port` names another reader,
+    bounded by --duration."""
     if pwm_sock is None:
         pwm_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         pwm_sock.bind(("127.0.0.1", 0))
-    pwm_port = pwm_sock.getsockname()[1]
-    can_port, cmd_port = free_udp_port(), free_udp_port()
+    pwm_port = pwm_port or pwm_sock.getsockname()[1]
+    can_port = can_port or free_udp_port()
+    cmd_port = free_udp_port()
     args = [str(target_exe()), "--can", f"udp:127.0.0.1:{can_port}", "--pwm",
-            f"udp:127.0.0.1:{pwm_port}", "--cmd", f"127.0.0.1:{cmd_port}", "--duration", "600",
-            *(extra or [])]
+            f"udp:127.0.0.1:{pwm_port}", "--cmd", f"127.0.0.1:{cmd_port}", "--duration",
+            f"{duration_s:g}", *(extra or [])]
     xcp_port = None
     if xcp_key is not None:
         xcp_port = free_udp_port()
