@@ -24,7 +24,7 @@ from bench.loop import GEN, c_tool, start_target, target_exe
 from sewt.codegen.build import PINNED_CFLAGS
 
 BUS_FRAMES_PER_S = 9000.0
-RATES = [9000, 18000, 36000, 72000, 144000, 288000, 576000]
+RATES = [9000 * 2**k for k in range(10)]  # 9,000 ... 4,608,000 frames/s
 BATCHES = [1, 16]
 
 
@@ -45,7 +45,7 @@ def sender_ceiling(per: int, seconds: float = 1.0) -> float:
     return kv["sent_frames"] / kv["elapsed_s"]
 
 
-def ingest(per: int, seconds: float = 3.0, budget_s: float = 60.0) -> dict[str, Any]:
+def ingest(per: int, seconds: float = 3.0, budget_s: float = 75.0) -> dict[str, Any]:
     sender = c_tool("can_sender")
     t = start_target()
     rows = []

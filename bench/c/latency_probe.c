@@ -109,6 +109,11 @@ int main(int argc, char **argv)
                 while (now_ns() < step_at) {
                     /* spin: at most 1 ms */
                 }
+                uint8_t d[64];
+                while (recv(pwm, d, sizeof d, MSG_DONTWAIT) == 28) { /* the newest step seen */
+                    last_step = be32(d + 4);
+                    ring[ring_n++ % RING] = now_ns() - (int64_t)last_step * TS_NS;
+                }
                 stepped = 1;
                 before = last_step;
                 t0 = now_ns();
