@@ -106,3 +106,47 @@ def test_without_allow_the_text_port_moves_nothing(exe: Path, tmp_path: Path) ->
         t.send_frames(_frames())
         assert t.tick().state == "DISARMED"
         assert t.status()["cmd_bad"] == "1"
+
+
+def test_no_allocation_after_init_while_serving_xcp_and_daq(exe: Path, tmp_path: Path) -> None:
+    """The LD_PRELOAD shim of test_target_noheap around a free-running target that serves a
+    master: connect, unlock, writes committed, a DAQ stream of every measurement."""
+    import os
+
+    from test_target_noheap import SHIM
+
+    from sewt.host.recording import measurements, record
+    from sewt.host.xcp_client import A2l, XcpClient
+
+    (tmp_path / "shim.c").write_text(SHIM)
+    shim = tmp_path / "shim.so"
+    res = subprocess.run(["cc", "-shared", "-fPIC", "-O2", str(tmp_path / "shim.c"), "-o",
+                          str(shim), "-ldl"], capture_output=True, text=True)
+    if res.returncode != 0:
+        pytest.skip(f"cannot build the malloc-counting shim: {res.stderr.strip()[:200]}")
+    key = tmp_path / "xcp.key"
+    key.write_text("cd" * 32)
+    port, cmd = free_udp_port(), free_udp_port()
+    target = subprocess.Popen(
+        [str(exe), "--xcp", f"127.0.0.1:{port}", "--key", str(key), "--no-rt", "--pwm",
+         f"udp:127.0.0.1:{free_udp_port()}", "--can", f"udp:127.0.0.1:{free_udp_port()}",
+         "--cmd", f"127.0.0.1:{cmd}", "--duration", "60"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "LD_PRELOAD": str(shim)})
+    try:
+        assert target.stdout is not None and "ready" in target.stdout.readline()
+        a2l = A2l.load(exe.parent / "sewt-target.a2l")
+        a2l.port = port
+        with XcpClient(a2l, bytes.fromhex("cd" * 32)) as x:
+            x.unlock()
+            x.write("cmd_gla_enable", 1.0)
+            x.write("k_rate_1_s", 3.5)
+            rec = record(x, measurements(x), 1.0)
+            x.write("k_rate_1_s", 3.0)
+            assert x.read("host_cmd.gla_enable") == 1.0
+        assert rec.samples > 100 and rec.gaps() == (0, 0)
+    finally:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            sock.sendto(b"quit", ("127.0.0.1", cmd))
+        _, err = target.communicate(timeout=20)
+    assert "allocations after ready: 0" in err, err[-500:]

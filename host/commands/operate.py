@@ -92,8 +92,16 @@ def status_line(xcp: XcpClient) -> str:
 
 def run_status(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
-    with connect(session) as xcp:
-        print(status_line(xcp))
+    try:
+        with connect(session) as xcp:
+            print(status_line(xcp))
+    except UserError:
+        # another master (monitor, record) holds the XCP link: a local target still
+        # answers `status` on its text port
+        line = command_port(session, "status")
+        if line is None:
+            raise
+        print(f"{line} (text port: XCP busy)")
     return 0
 
 
