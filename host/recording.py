@@ -128,7 +128,8 @@ def record(client: XcpClient, names: Sequence[str], seconds: float,
                          {"samples": str(count.samples), "gaps": str(count.gaps),
                           "lost": str(count.lost)})
     rows = np.asarray(policy.rows, dtype=float).reshape(-1, len(header))
-    order = np.argsort(rows[:, header.index(COUNTER)], kind="stable") if rows.size else []
+    order: np.ndarray = (np.argsort(rows[:, header.index(COUNTER)], kind="stable") if rows.size
+                         else np.zeros(0, dtype=int))
     data = {n: rows[order, header.index(n)] if rows.size else np.zeros(0) for n in names}
     units = {s.name: s.unit for s in sigs}
     return Recording(names, units, data)

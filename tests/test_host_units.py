@@ -99,3 +99,30 @@ def test_ready_line_and_session_file(tmp_path: Path) -> None:
     (tmp_path / "target.json").write_text("{")
     with pytest.raises(UserError, match="not a sewt session file"):
         Session.load(tmp_path)
+
+
+class _FakeXcp:
+    def __init__(self) -> None:
+        self.values = {"cmd_arm_count": 4.0, "cmd_ctrl_enable": 0.0}
+
+    def read(self, name: str) -> float:
+        return self.values[name]
+
+    def write(self, name: str, value: float) -> None:
+        self.values[name] = value
+
+
+def test_fly_keys() -> None:
+    import curses
+
+    from sewt.host.commands.monitor import _fly_key
+
+    x = _FakeXcp()
+    assert _fly_key(x, curses.KEY_RIGHT, 0.0, 2.5, 15.0) == 2.5  # type: ignore[arg-type]
+    assert _fly_key(x, curses.KEY_LEFT, -14.0, 2.5, 15.0) == -15.0  # type: ignore[arg-type]
+    assert _fly_key(x, ord(" "), 7.5, 2.5, 15.0) == 0.0  # type: ignore[arg-type]
+    assert _fly_key(x, ord("a"), 1.0, 2.5, 15.0) == 1.0  # type: ignore[arg-type]
+    assert x.values["cmd_arm_count"] == 5.0  # one arm request
+    _fly_key(x, ord("c"), 0.0, 2.5, 15.0)  # type: ignore[arg-type]
+    assert x.values["cmd_ctrl_enable"] == 1.0
+    assert _fly_key(x, ord("q"), 0.0, 2.5, 15.0) is None  # type: ignore[arg-type]
