@@ -266,3 +266,57 @@ def test_scenario3_live_gla_reduction_agrees_with_sil(
     assert rc == 0
     for fig in ("s3_fig13.png", "s3_fig14.png"):
         assert (tmp_path / fig).stat().st_size > 10_000
+
+
+FAKE_SSH = """#!/bin/sh
+# test stand-in for ssh: -o BatchMode=yes DEST COMMAND -> run COMMAND here
+shift 3
+exec sh -c "$*"
+"""
+FAKE_SCP = """#!/bin/sh
+# test stand-in for scp: -q -o BatchMode=yes FILE... DEST:DIR/ -> cp FILE... DIR/
+shift 3
+for last; do :; done
+dir="${last#*:}"
+while [ "$#" -gt 1 ]; do cp "$1" "$dir"; shift; done
+"""
+
+
+def test_remote_load_copies_starts_and_checks_over_ssh(
+        rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The ssh/scp path, with stand-ins that run on this machine (no second one here): what
+    is copied, how the target is started detached, its ready line read back, the hash
+    checked, and XCP reached at the remote host's address."""
+    import shutil
+
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    for name, text in (("ssh", FAKE_SSH), ("scp", FAKE_SCP)):
+        (bin_dir / name).write_text(text)
+        (bin_dir / name).chmod(0o755)
+    monkeypatch.setenv("PATH", f"{bin_dir}:{os.environ['PATH']}")
+    build = tmp_path / "build"
+    build.mkdir()
+    for name in ("sewt-target", "sewt-target.a2l"):
+        shutil.copy2(rig.root / name, build / name)
+    (build / "gen").mkdir()
+    shutil.copy2(rig.root / "gen" / "manifest.json", build / "gen" / "manifest.json")
+    remote = tmp_path / "remote"
+    rc, out, err = _run(["load", "--build-dir", str(build), "--remote", "lab@127.0.0.1",
+                         "--remote-dir", str(remote), "--xcp-port", str(free_udp_port()),
+                         "--cmd-port", str(free_udp_port()), "--can",
+                         f"udp:127.0.0.1:{free_udp_port()}", "--pwm",
+                         f"udp:127.0.0.1:{free_udp_port()}", "--no-rt"], capsys)
+    assert rc == 0, err
+    assert sorted(p.name for p in remote.iterdir()) == ["manifest.json", "sewt-target",
+                                                        "sewt-target.log", "xcp.key"]
+    assert (remote / "xcp.key").read_text() == (build / "xcp.key").read_text()
+    session = Session.load(build)
+    assert session.remote == "lab@127.0.0.1" and session.host == "127.0.0.1"
+    rc, out, _ = _run(["status", "--build-dir", str(build)], capsys)
+    assert rc == 0 and "state=DISARMED" in out
+    rc, out, _ = _run(["load", "--stop", "--build-dir", str(build)], capsys)
+    assert rc == 0 and "on lab@127.0.0.1" in out
+    assert _wait(lambda: "sewt-target:" in (remote / "sewt-target.log").read_text().split(
+        "ready", 1)[-1])  # the exit statistics: it stopped

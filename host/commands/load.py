@@ -139,9 +139,12 @@ def run(args: argparse.Namespace) -> int:
     except UserError:
         pass
     if args.stop:
-        if old is None or not stop_local(old):
-            raise UserError("no local target loaded to stop")
-        print(f"stopped sewt-target (pid {old.pid})")
+        if old is not None and old.remote and old.pid > 0:
+            # SIGTERM: the target writes the flaps neutral and exits
+            _ssh(old.remote, f"kill {old.pid}")
+        elif old is None or not stop_local(old):
+            raise UserError("no target loaded to stop")
+        print(f"stopped sewt-target (pid {old.pid}{' on ' + old.remote if old.remote else ''})")
         return 0
     if old is not None and old.local_alive():
         if not args.restart:
