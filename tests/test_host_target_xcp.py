@@ -35,13 +35,15 @@ def _frames() -> list[can.Message]:
 
 
 def test_xcp_needs_a_key_and_a_readable_one(exe: Path, tmp_path: Path) -> None:
-    res = subprocess.run([str(exe), "--xcp", "0", "--pwm", "udp:127.0.0.1:9"], capture_output=True,
-                         text=True, timeout=10)
+    # own ports: the defaults (CAN 20000, cmd 20001) may be taken by another target
+    ports = ["--can", f"udp:127.0.0.1:{free_udp_port()}", "--cmd", f"127.0.0.1:{free_udp_port()}"]
+    res = subprocess.run([str(exe), "--xcp", "0", "--pwm", "udp:127.0.0.1:9", *ports],
+                         capture_output=True, text=True, timeout=10)
     assert res.returncode == 2 and "--xcp: needs --key FILE" in res.stderr
     bad = tmp_path / "bad.key"
     bad.write_text("not hex\n")
     res = subprocess.run([str(exe), "--xcp", "0", "--key", str(bad), "--pwm", "udp:127.0.0.1:9",
-                          "--lockstep"], capture_output=True, text=True, timeout=10)
+                          "--lockstep", *ports], capture_output=True, text=True, timeout=10)
     assert res.returncode == 1 and "expected a file of 2..128 hex digits" in res.stderr
 
 
