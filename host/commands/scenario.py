@@ -125,26 +125,13 @@ def _ticker(xcp: XcpClient, sc: Any, vwt: str, amplitude: float) -> Any:
 
 def gla_metrics(t: np.ndarray, d: dict[str, np.ndarray], t_switch: float,
                 duration: float) -> dict[str, Any]:
-    """As host/sil/metrics.scenario3, from a recording; the switch time is the recorded
-    one (the first step the model saw the controller on)."""
-    off = (t >= 2.0) & (t < t_switch)
-    on = (t >= t_switch + 4.0) & (t < duration)
-    mx = d["mx_wt_nm"]
-    rms_off, rms_on = float(np.std(mx[off])), float(np.std(mx[on]))
-    f = np.column_stack([d[f"flap{i}_cmd_rad"] for i in range(1, 5)]) * D
-    outer = float(np.abs(f[on, 2:]).max()) if on.any() else 0.0
-    inner = float(np.abs(f[on, :2]).max()) if on.any() else 0.0
-    return {
-        "gla_rms_reduction": 1.0 - rms_on / rms_off if rms_off > 0 else 0.0,
-        "gla_flap_max_deg": outer,
-        "inner_flap_gla_max_deg": inner,
-        "inner_over_outer_gla": inner / outer if outer > 0 else math.inf,
-        "mx_gust_rms_off_nm": rms_off,
-        "mx_gust_rms_on_nm": rms_on,
-        "t_switch_s": t_switch,
-        "window_off_s": [2.0, t_switch],
-        "window_on_s": [t_switch + 4.0, duration],
-    }
+    """The SIL's GLA figures (host/sil/metrics.gla) from a recording; the switch time is the
+    recorded one (the first step the model saw the controller on)."""
+    from sewt.host.sil import metrics
+
+    flaps = np.column_stack([d[f"flap{i}_cmd_rad"] for i in range(1, 5)]) * D
+    m = metrics.gla(t, d["mx_wt_nm"], flaps, (2.0, t_switch), (t_switch + 4.0, duration))
+    return {**m, "t_switch_s": t_switch}
 
 
 def metrics_of(rec: Any, sc: Any) -> dict[str, Any]:

@@ -64,18 +64,17 @@ def gla_windows(sc: Scenario) -> tuple[tuple[float, float], tuple[float, float]]
     return (2.0, sc.t_switch_s), (sc.t_switch_s + 4.0, sc.duration_s)
 
 
-def scenario3(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
-    (a0, a1), (b0, b1) = gla_windows(sc)
-    t = tr.t_s
-    off = (t >= a0) & (t < a1)
-    on = (t >= b0) & (t < b1)
-    mx = tr["mx_wt_nm"]
+def gla(t: np.ndarray, mx_nm: np.ndarray, flaps_deg: np.ndarray,
+        off_s: tuple[float, float], on_s: tuple[float, float]) -> dict[str, Any]:
+    """The GLA figures from a roll moment and flap trace, SIL or recorded alike (one
+    definition, so live and SIL results compare like with like)."""
+    off = (t >= off_s[0]) & (t < off_s[1])
+    on = (t >= on_s[0]) & (t < on_s[1])
     # gust-induced part: the moment about its own mean in each window
-    rms_off = float(np.std(mx[off]))
-    rms_on = float(np.std(mx[on]))
-    f = _flaps(tr)
-    outer = float(np.abs(f[on, 2:]).max())
-    inner = float(np.abs(f[on, :2]).max())
+    rms_off = float(np.std(mx_nm[off])) if off.any() else 0.0
+    rms_on = float(np.std(mx_nm[on])) if on.any() else 0.0
+    outer = float(np.abs(flaps_deg[on, 2:]).max()) if on.any() else 0.0
+    inner = float(np.abs(flaps_deg[on, :2]).max()) if on.any() else 0.0
     return {
         "gla_rms_reduction": 1.0 - rms_on / rms_off if rms_off > 0 else 0.0,
         "gla_flap_max_deg": outer,
@@ -83,12 +82,21 @@ def scenario3(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
         "inner_over_outer_gla": inner / outer if outer > 0 else math.inf,
         "mx_gust_rms_off_nm": rms_off,
         "mx_gust_rms_on_nm": rms_on,
-        "m_wr_x_rms_reduction": 1.0 - float(np.std(tr.m_wr_x_nm[on]) / np.std(tr.m_wr_x_nm[off])),
-        "gust_amplitude_m_s": float(np.abs(tr.gust_m_s[off]).max()),
-        "gust_frequency_hz": sc.gust_frequency_hz,
-        "window_off_s": [a0, a1],
-        "window_on_s": [b0, b1],
+        "window_off_s": list(off_s),
+        "window_on_s": list(on_s),
     }
+
+
+def scenario3(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
+    (a0, a1), (b0, b1) = gla_windows(sc)
+    t = tr.t_s
+    off = (t >= a0) & (t < a1)
+    on = (t >= b0) & (t < b1)
+    m = gla(t, tr["mx_wt_nm"], _flaps(tr), (a0, a1), (b0, b1))
+    m["m_wr_x_rms_reduction"] = 1.0 - float(np.std(tr.m_wr_x_nm[on]) / np.std(tr.m_wr_x_nm[off]))
+    m["gust_amplitude_m_s"] = float(np.abs(tr.gust_m_s[off]).max())
+    m["gust_frequency_hz"] = sc.gust_frequency_hz
+    return m
 
 
 def compute(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
