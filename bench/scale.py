@@ -14,7 +14,7 @@ from sewt.codegen.design_file import Design
 from sewt.codegen.pipeline import Layout, ensure_built
 from sewt.codegen.profiles import scenario_profile
 
-ORDERS = [10, 25, 50, 100, 200]
+ORDERS = [10, 25, 50, 100]  # order 200 compiles for minutes (SX scalarises): --orders
 BUDGET_FRACTION = 0.10
 
 
