@@ -84,28 +84,14 @@ def record(client: XcpClient, names: Sequence[str], seconds: float,
     `live(latest, count)` gets the newest sample by name each tick; with `keep` False the
     samples are only counted (gaps too) and dropped. GET_STATUS every `keepalive_s` keeps
     the target's link supervision satisfied."""
-    from pyxcp.daq_stim import DaqList
-
-    from sewt.host.xcp_client import _TYPES, _collector
-
     names = list(names)
     if COUNTER not in names:
         names.insert(0, COUNTER)
     sigs = [client.a2l[n] for n in names]
-    daq_list = DaqList(name="sewt", event_num=next(iter(client.a2l.events.values())),
-                       stim=False, enable_timestamps=True,
-                       measurements=[(s.name, s.address, 0, _TYPES[s.datatype][0]) for s in sigs],
-                       priority=0, prescaler=1)
-    policy = _collector([daq_list])
-    with client._lock:
-        policy.xcp_master = client.master
-        with client.master.transport.policy_lock:
-            client.master.transport.policy = policy
-        policy.setup()
-        policy.start()
+    stream = client.start_daq(names)
+    policy, header = stream.policy, stream.header
     start = time.monotonic()
     last_keepalive = start
-    header = [h[0] for h in daq_list.headers]
     count = LiveCount()
     try:
         while (now := time.monotonic()) < start + seconds:
@@ -118,9 +104,7 @@ def record(client: XcpClient, names: Sequence[str], seconds: float,
                 last_keepalive = now
             time.sleep(min(tick_s, max(0.0, start + seconds - time.monotonic())))
     finally:
-        with client._lock:
-            policy.stop()
-    time.sleep(0.05)  # what is on the socket already
+        client.stop_daq(stream)
     if not keep:
         _live_step(policy.rows, header, count, None, keep)
         return Recording(names, {s.name: s.unit for s in sigs},

@@ -312,18 +312,8 @@ class XcpClient:
 
     # -- DAQ ---------------------------------------------------------------------------------
 
-    def daq(
-        self,
-        names: Sequence[str],
-        seconds: float,
-        event: str | None = None,
-        keepalive_s: float = 0.1,
-        during: Callable[[], None] | None = None,
-    ) -> DaqResult:
-        """One DAQ list of `names` on the event (default: the A2L's first), for `seconds`.
-
-        GET_STATUS goes out every `keepalive_s` meanwhile, so the target's link supervision
-        sees a live master during a long measurement. `during` runs once, half-way."""
+    def start_daq(self, names: Sequence[str], event: str | None = None) -> DaqStream:
+        """Start one DAQ list of `names` on the event (default: the A2L's first)."""
         from pyxcp.daq_stim import DaqList
 
         event_name = event or next(iter(self.a2l.events))
@@ -344,19 +334,46 @@ class XcpClient:
                 self.master.transport.policy = policy
             policy.setup()
             policy.start()
+        return DaqStream([h[0] for h in daq_list.headers], policy)
+
+    def stop_daq(self, stream: DaqStream) -> None:
+        with self._lock:
+            stream.policy.stop()
+        time.sleep(0.05)  # let the listener drain what is already on the socket
+
+    def daq(
+        self,
+        names: Sequence[str],
+        seconds: float,
+        event: str | None = None,
+        keepalive_s: float = 0.1,
+        during: Callable[[], None] | None = None,
+    ) -> DaqResult:
+        """One DAQ list of `names` on the event (default: the A2L's first), for `seconds`.
+
+        GET_STATUS goes out every `keepalive_s` meanwhile, so the target's link supervision
+        sees a live master during a long measurement. `during` runs once, half-way."""
+        stream = self.start_daq(names, event)
         start = time.monotonic()
         end = start + seconds
-        while time.monotonic() < end:
-            time.sleep(min(keepalive_s, max(0.0, end - time.monotonic())))
-            self.status()
-            if during is not None and time.monotonic() >= start + seconds / 2:
-                during()
-                during = None
-        with self._lock:
-            policy.stop()
-        time.sleep(0.05)  # let the listener drain what is already on the socket
-        header = [h[0] for h in daq_list.headers]
-        return DaqResult(header, policy.timestamps, policy.rows)
+        try:
+            while time.monotonic() < end:
+                time.sleep(min(keepalive_s, max(0.0, end - time.monotonic())))
+                self.status()
+                if during is not None and time.monotonic() >= start + seconds / 2:
+                    during()
+                    during = None
+        finally:
+            self.stop_daq(stream)
+        return DaqResult(stream.header, stream.policy.timestamps, stream.policy.rows)
+
+
+@dataclass
+class DaqStream:
+    """A running DAQ list: the column names as pyxcp ordered them, and its collector."""
+
+    header: list[str]
+    policy: Any
 
 
 RECEIVE_BUFFER_BYTES = 4 << 20
