@@ -36,6 +36,27 @@ def fuzz_input(datagrams: list[bytes]) -> bytes:
     return b"".join(struct.pack(">H", len(d)) + d for d in datagrams)
 
 
+def issue9_packets(small: int, big: int) -> list[bytes]:
+    """Issue 9's reproducer, as XCP packets (no transport header): select a list holding one
+    4-byte entry at `small`, then fill its ODT with 19 entries of 248 bytes at `big` and start
+    it with START_STOP_SYNCH. No unlock. Before the fix: 4,717 bytes copied into the 1,024-byte
+    DTO buffer at the next event."""
+    return [
+        bytes([0xFF, 0x00]),  # CONNECT
+        bytes([0xD6]),  # FREE_DAQ
+        bytes([0xD5, 0]) + struct.pack("<H", 1),  # ALLOC_DAQ 1
+        bytes([0xD4, 0]) + struct.pack("<HB", 0, 1),  # ALLOC_ODT list 0: 1
+        bytes([0xD3, 0]) + struct.pack("<HBB", 0, 0, 20),  # ALLOC_ODT_ENTRY 20
+        bytes([0xE0, 0x10]) + struct.pack("<HHBB", 0, 0, 1, 0),  # SET_DAQ_LIST_MODE event 0
+        bytes([0xE2, 0]) + struct.pack("<HBB", 0, 0, 0),  # SET_DAQ_PTR 0/0/0
+        bytes([0xE1, 0xFF, 4, 0]) + struct.pack("<I", small),  # WRITE_DAQ 4 bytes
+        bytes([0xDE, 0x02]) + struct.pack("<H", 0),  # START_STOP_DAQ_LIST select
+        bytes([0xE2, 0]) + struct.pack("<HBB", 0, 0, 1),  # SET_DAQ_PTR 0/0/1
+        *[bytes([0xE1, 0xFF, 248, 0]) + struct.pack("<I", big)] * 19,  # 19 x WRITE_DAQ 248
+        bytes([0xDD, 0x01]),  # START_STOP_SYNCH start selected
+    ]
+
+
 def sessions(measure: int, shadow: int) -> dict[str, list[bytes]]:
     connect = bytes([0xFF, 0x00])
     key = hmac.new(SECRET, SEED, hashlib.sha256).digest()

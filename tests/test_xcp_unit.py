@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import hmac
+import importlib.util
 import json
 import math
 import random
@@ -27,6 +28,7 @@ from sewt.codegen.library import ModelLibrary
 from sewt.codegen.pipeline import Layout
 
 HARNESS_C = Path(__file__).parent / "c" / "xcp_harness.c"
+MAKE_SEEDS = Path(__file__).resolve().parent.parent / "fuzz" / "make_seeds.py"
 SECRET = bytes(range(1, 33))
 ERR_CMD_SYNCH, ERR_CMD_UNKNOWN, ERR_CMD_SYNTAX = 0x00, 0x20, 0x21
 ERR_OUT_OF_RANGE, ERR_WRITE_PROTECTED, ERR_ACCESS_DENIED = 0x22, 0x23, 0x24
@@ -117,6 +119,15 @@ class Harness:
 
 def err(code: int) -> bytes:
     return bytes([0xFE, code])
+
+
+def issue9_sequence(small: int, big: int) -> list[bytes]:
+    """Issue 9's reproducer packets; one definition, shared with the fuzz seeds."""
+    spec = importlib.util.spec_from_file_location("make_seeds", MAKE_SEEDS)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return list(module.issue9_packets(small, big))
 
 
 @pytest.fixture(scope="module")
@@ -528,11 +539,130 @@ def test_write_daq_checks_addresses_and_modes(h: Harness) -> None:
     assert h.xcp(b"\xe0\x10" + struct.pack("<HH", 0, 5) + b"\x01\x00") == err(ERR_OUT_OF_RANGE)
 
 
-def test_odt_larger_than_a_dto_is_refused_at_start(h: Harness) -> None:
+MAX_DTO = 1024
+ERR_DAQ_ACTIVE = 0x11
+SELECT, SYNCH_START = b"\xde\x02\x00\x00", b"\xdd\x01"
+
+
+def _write_daq(h: Harness, addr: int, size: int) -> bytes | None:
+    return h.xcp(bytes([0xE1, 0xFF, size, 0]) + struct.pack("<I", addr))
+
+
+def _set_ptr(h: Harness, odt: int, entry: int, daq: int = 0) -> None:
+    assert h.xcp(b"\xe2\x00" + struct.pack("<HBB", daq, odt, entry)) == b"\xff"
+
+
+def _alloc(h: Harness, odts: int, entries: int) -> None:
+    """One list of `odts` ODTs of `entries` entries each, on event 0 with timestamps."""
+    assert h.xcp(b"\xd6") == b"\xff"
+    assert h.xcp(b"\xd5\x00\x01\x00") == b"\xff"
+    assert h.xcp(b"\xd4\x00\x00\x00" + bytes([odts])) == b"\xff"
+    for k in range(odts):
+        assert h.xcp(b"\xd3\x00\x00\x00" + bytes([k, entries])) == b"\xff"
+    assert h.xcp(b"\xe0\x10" + struct.pack("<HHBB", 0, 0, 1, 0)) == b"\xff"
+
+
+def _event(h: Harness, ts_ns: int = 1000) -> list[bytes]:
+    return [bytes.fromhex(r[2:]) for r in h.cmd(f"E {ts_ns}") if r.startswith("R")]
+
+
+def _start(h: Harness, path: str) -> None:
+    if path == "start":
+        assert h.xcp(b"\xde\x01\x00\x00") == b"\xff\x00"
+    else:
+        assert h.xcp(SELECT) == b"\xff\x00"
+        assert h.xcp(SYNCH_START) == b"\xff"
+
+
+@pytest.mark.parametrize("odt", [0, 1])  # the first ODT carries the 4-byte timestamp
+def test_write_daq_refuses_what_would_not_fit_in_one_dto(h: Harness, odt: int) -> None:
+    """The size invariant at the write: an ODT is at most MAX_DTO bytes on the wire, checked
+    when the entry is written (rewriting an entry counts its new size only)."""
+    h.connect()
+    active = h.regions["active"][0]  # 248 bytes, the largest entry
+    _alloc(h, 2, 6)
+    _set_ptr(h, odt, 0)
+    room = MAX_DTO - 1 - (4 if odt == 0 else 0)
+    for _ in range(4):
+        assert _write_daq(h, active, 248) == b"\xff"
+    assert _write_daq(h, active, room - 4 * 248) == b"\xff"  # exactly full
+    assert _write_daq(h, active, 1) == err(ERR_DAQ_CONFIG)  # one byte more
+    _set_ptr(h, odt, 4)
+    assert _write_daq(h, active, room - 4 * 248 + 1) == err(ERR_DAQ_CONFIG)
+    _set_ptr(h, odt, 0)
+    assert _write_daq(h, active, 248) == b"\xff"  # same size again: still fits
+    _start(h, "start")
+    dtos = _event(h)
+    assert [len(d) for d in dtos] == ([MAX_DTO, 1] if odt == 0 else [5, MAX_DTO])
+
+
+@pytest.mark.parametrize("path", ["start", "select_synch"])
+def test_no_start_path_runs_an_odt_larger_than_a_dto(h: Harness, path: str) -> None:
     h.connect()
     active, size = h.regions["active"]  # 248 bytes; 5 of them exceed MAX_DTO = 1024
-    _daq_setup(h, [(active, size)] * 5)
-    assert h.xcp(b"\xde\x01\x00\x00") == err(ERR_DAQ_CONFIG)
+    _alloc(h, 1, 5)
+    _set_ptr(h, 0, 0)
+    assert [_write_daq(h, active, size) for _ in range(5)] == [b"\xff"] * 4 + [
+        err(ERR_DAQ_CONFIG)
+    ]
+    _start(h, path)
+    assert [len(d) for d in _event(h)] == [5 + 4 * 248]
+
+
+def test_the_issue_9_sequence_is_refused_and_streams_what_was_selected(h: Harness) -> None:
+    """Issue 9: select a list holding one small entry, then fill it with 19 x 248 bytes and
+    start it with START_STOP_SYNCH (pyxcp's path). Every write after the select is refused;
+    the list runs as it was when selected."""
+    packets = issue9_sequence(h.regions["counter"][0], h.regions["active"][0])
+    answers = [h.xcp(p) for p in packets]
+    assert answers[0] is not None and answers[0][0] == 0xFF  # CONNECT
+    assert answers[1:10] == [b"\xff"] * 7 + [b"\xff\x00", b"\xff"]  # select: FIRST_PID 0
+    assert answers[10:29] == [err(ERR_DAQ_ACTIVE)] * 19
+    assert answers[29:] == [b"\xff"]  # SYNCH starts the list as selected
+    assert _event(h) == [b"\x00" + struct.pack("<II", 1, 7)]  # PID, timestamp, counter
+
+
+@pytest.mark.parametrize("freeze", ["selected", "running"])
+def test_a_selected_or_running_list_cannot_change(h: Harness, freeze: str) -> None:
+    h.connect()
+    counter = h.regions["counter"][0]
+    _alloc(h, 1, 2)
+    assert h.xcp(b"\xd4\x00\x00\x00\x01") == err(ERR_SEQUENCE)  # no second ALLOC_ODT
+    _set_ptr(h, 0, 0)
+    assert _write_daq(h, counter, 4) == b"\xff"
+    assert h.xcp(SELECT if freeze == "selected" else b"\xde\x01\x00\x00") == b"\xff\x00"
+    assert _write_daq(h, counter, 4) == err(ERR_DAQ_ACTIVE)
+    stop = b"\xde\x00\x00\x00"  # START_STOP_DAQ_LIST stop: deselects too
+    assert h.xcp(stop) == b"\xff\x00"
+    assert _write_daq(h, counter, 4) == b"\xff"
+
+
+def test_entries_cannot_be_allocated_into_a_selected_list(h: Harness) -> None:
+    h.connect()
+    assert h.xcp(b"\xd6") == b"\xff"
+    assert h.xcp(b"\xd5\x00\x01\x00") == b"\xff"
+    assert h.xcp(b"\xd4\x00\x00\x00\x02") == b"\xff"
+    assert h.xcp(b"\xd3\x00\x00\x00\x00\x01") == b"\xff"  # ODT 0 only; ODT 1 empty
+    assert h.xcp(b"\xe0\x10" + struct.pack("<HHBB", 0, 0, 1, 0)) == b"\xff"
+    assert h.xcp(SELECT) == b"\xff\x00"
+    assert h.xcp(b"\xd3\x00\x00\x00\x01\x14") == err(ERR_DAQ_ACTIVE)
+    assert h.xcp(b"\xdd\x00") == b"\xff"  # SYNCH stop all: the selection is gone
+    assert h.xcp(b"\xd3\x00\x00\x00\x01\x14") == b"\xff"
+
+
+def test_send_odt_bounds_its_copy_whatever_the_list_says(h: Harness) -> None:
+    """Defence in depth: an ODT past MAX_DTO (set behind the protocol's back, which no
+    command can do) is dropped and counted, never copied past the DTO buffer."""
+    h.connect()
+    _alloc(h, 1, 1)
+    _set_ptr(h, 0, 0)
+    assert _write_daq(h, h.regions["counter"][0], 4) == b"\xff"
+    _start(h, "select_synch")
+    assert h.cmd("P 0 20 248") == ["P ok"]
+    assert _event(h) == []
+    assert h.stats()["dto_dropped"] == 1
+    assert h.cmd("P 0 4 248") == ["P ok"]  # 5 + 992 = 997 bytes: fits
+    assert [len(d) for d in _event(h)] == [997]
 
 
 def test_daq_info_commands(h: Harness) -> None:
@@ -588,35 +718,60 @@ def _mutations(rng: random.Random, n: int) -> Iterator[bytes]:
         yield struct.pack("<HH", ln & 0xFFFF, 0) + bytes(p)
 
 
-@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
-def test_sanitized_slave_survives_mutated_commands(
-    default_lib: ModelLibrary, default_layout: Layout, tmp_path: Path
-) -> None:
-    """AddressSanitizer + UBSan build of the harness, 20,000 near-miss datagrams, events and
-    commits in between: no report, no crash, and still answering."""
-    exe = build_xcp_program(
+@pytest.fixture(scope="module")
+def asan_exe(
+    default_lib: ModelLibrary, default_layout: Layout, tmp_path_factory: pytest.TempPathFactory
+) -> Path:
+    """The harness built with AddressSanitizer + UBSan, every report fatal."""
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler")
+    return build_xcp_program(
         HARNESS_C,
         default_layout.gen,
-        tmp_path,
+        tmp_path_factory.mktemp("xcp_asan"),
         extra_flags=["-fsanitize=address,undefined", "-fno-sanitize-recover=all"],
     )
-    rng = random.Random(20261212)
-    lines = ["D " + frame(b"\xff\x00").hex()]
-    for i, dgram in enumerate(_mutations(rng, 20000)):
-        lines.append("D " + dgram.hex())
-        if i % 50 == 0:
-            lines += [f"E {i * 1000000}", "C", "D " + frame(b"\xff\x00").hex()]
-    lines += ["D " + frame(b"\xff\x00").hex(), "D " + frame(b"\xfd").hex(), "S", "Q"]
+
+
+def _run_clean(exe: Path, lines: list[str]) -> list[str]:
+    """Feed the harness `lines`; it must exit 0 with no sanitizer report. Its stdout lines."""
     res = subprocess.run(
         [str(exe), SECRET.hex()],
-        input="\n".join(lines) + "\n",
+        input="\n".join([*lines, "Q"]) + "\n",
         capture_output=True,
         text=True,
         timeout=300,
     )
     assert res.returncode == 0, res.stderr[-2000:]
     assert "runtime error" not in res.stderr and "Sanitizer" not in res.stderr
-    out = res.stdout.strip().splitlines()
+    return res.stdout.strip().splitlines()
+
+
+def test_sanitized_slave_is_clean_on_the_issue_9_sequence(asan_exe: Path) -> None:
+    """The issue's exact sequence (and the white-box oversized ODT) under ASan/UBSan: on the
+    old code this is a global-buffer-overflow in send_odt."""
+    h = Harness(asan_exe)  # only for the addresses
+    active, counter = h.regions["active"][0], h.regions["counter"][0]
+    h.close()
+    lines = ["D " + frame(p).hex() for p in issue9_sequence(counter, active)]
+    lines += ["E 1000", "E 2000", "P 0 20 248", "E 3000", "S"]
+    out = _run_clean(asan_exe, lines)
+    stats = next(ln for ln in out if ln.startswith("S "))
+    assert "dto_sent=2 " in stats and "dto_dropped=1 " in stats
+
+
+def test_sanitized_slave_survives_mutated_commands(asan_exe: Path) -> None:
+    """AddressSanitizer + UBSan build of the harness, 20,000 near-miss datagrams, events and
+    commits in between: no report, no crash, and still answering."""
+    exe = asan_exe
+    rng = random.Random(20261212)
+    lines = ["D " + frame(b"\xff\x00").hex()]
+    for i, dgram in enumerate(_mutations(rng, 20000)):
+        lines.append("D " + dgram.hex())
+        if i % 50 == 0:
+            lines += [f"E {i * 1000000}", "C", "D " + frame(b"\xff\x00").hex()]
+    lines += ["D " + frame(b"\xff\x00").hex(), "D " + frame(b"\xfd").hex(), "S"]
+    out = _run_clean(exe, lines)
     stats = out[-2]
     assert stats.startswith("S ") and "connected=1" in stats
     assert out[-4].startswith("R ff")  # GET_STATUS answered after all of it

@@ -5,7 +5,15 @@
  * by absolute ODT number, so an ODT's PID is its index in the pool. Every entry's source
  * address was checked against the readable regions when it was written (WRITE_DAQ); the
  * event only copies from those checked pointers. The first ODT of a sample carries a 4-byte
- * timestamp in microseconds. */
+ * timestamp in microseconds.
+ *
+ * The size invariant: every ODT fits in one DTO (its PID, the first ODT's timestamp, its
+ * entries: odt_wire_size <= XCP_MAX_DTO). Entries start empty (ALLOC_ODT_ENTRY), WRITE_DAQ
+ * refuses a write that would break it, and a list that is selected or running cannot be
+ * written or allocated into (ERR_DAQ_ACTIVE); SET_DAQ_LIST_MODE changes no size. Select,
+ * start and SYNCH check it again (list_startable) before a list runs, and send_odt bounds its
+ * copy by the buffer whatever the list says: a DTO that would not fit is dropped, never
+ * written past x->dto. */
 #include "xcp_internal.h"
 
 #include <string.h>
@@ -42,6 +50,37 @@ void xcp_daq_free(xcp_slave_t *x)
     x->n_daq = x->n_odt = x->n_entry = 0u;
     x->ptr_valid = 0u;
     x->daq_state = XCP_DAQ_FREED;
+}
+
+/* A selected or running list is frozen: the invariant was checked when it was selected or
+ * started, and nothing may change it until it is stopped (or the lists are freed). */
+static int list_frozen(const xcp_daq_list_t *l)
+{
+    return l->running || l->selected;
+}
+
+/* Bytes one ODT puts on the wire: PID, timestamp in the first ODT, entries. */
+static uint32_t odt_wire_size(const xcp_slave_t *x, const xcp_odt_t *odt, int first)
+{
+    uint32_t n = 1u + (first ? TIMESTAMP_BYTES : 0u);
+    for (uint16_t e = 0u; e < odt->n_entries; ++e) {
+        n += x->entry[odt->first_entry + e].size;
+    }
+    return n;
+}
+
+/* The list may run: it has ODTs, an event, and every ODT fits in one DTO. */
+static int list_startable(const xcp_slave_t *x, const xcp_daq_list_t *l)
+{
+    if (l->n_odts == 0u || l->event >= x->n_events) {
+        return 0;
+    }
+    for (uint16_t k = 0u; k < l->n_odts; ++k) {
+        if (odt_wire_size(x, &x->odt[l->first_odt + k], k == 0u) > XCP_MAX_DTO) {
+            return 0;
+        }
+    }
+    return 1;
 }
 
 /* ---- allocation --------------------------------------------------------------------- */
@@ -95,12 +134,15 @@ static xcp_odt_t *find_odt(xcp_slave_t *x, uint16_t list, uint8_t odt)
 
 static void cmd_alloc_odt_entry(xcp_slave_t *x, const uint8_t *p)
 {
-    xcp_odt_t *odt = find_odt(x, xcp_get_u16(&p[2]), p[4]);
+    const uint16_t list = xcp_get_u16(&p[2]);
+    xcp_odt_t *odt = find_odt(x, list, p[4]);
     const uint8_t count = p[5];
     if (x->daq_state != XCP_DAQ_ODTS_ALLOCATED && x->daq_state != XCP_DAQ_ENTRIES_ALLOCATED) {
         xcp_send_err(x, XCP_ERR_SEQUENCE);
     } else if (odt == NULL) {
         xcp_send_err(x, XCP_ERR_OUT_OF_RANGE);
+    } else if (list_frozen(&x->daq[list])) {
+        xcp_send_err(x, XCP_ERR_DAQ_ACTIVE);
     } else if (odt->n_entries != 0u) {
         xcp_send_err(x, XCP_ERR_SEQUENCE);
     } else if ((uint32_t)x->n_entry + count > XCP_MAX_ODT_ENTRIES) {
@@ -134,20 +176,28 @@ static void cmd_set_daq_ptr(xcp_slave_t *x, const uint8_t *p)
     }
 }
 
+/* Why WRITE_DAQ `p` at the DAQ pointer must be refused, or 0: a frozen list, an entry past
+ * the ODT's end, bit entries, sizes, extensions, or an ODT that would no longer fit in one
+ * DTO (the entry rewritten counts with its new size only). */
 static uint8_t check_write_daq(const xcp_slave_t *x, const uint8_t *p, const xcp_odt_t **odt)
 {
+    const xcp_daq_list_t *l;
+    uint32_t others;
     if (!x->ptr_valid) {
         return XCP_ERR_SEQUENCE;
     }
-    if (x->daq[x->ptr_daq].running) {
+    l = &x->daq[x->ptr_daq];
+    if (list_frozen(l)) {
         return XCP_ERR_DAQ_ACTIVE;
     }
-    *odt = &x->odt[x->daq[x->ptr_daq].first_odt + x->ptr_odt];
+    *odt = &x->odt[l->first_odt + x->ptr_odt];
     if (x->ptr_entry >= (*odt)->n_entries || p[1] != ENTRY_NO_BIT || p[2] == 0u ||
         p[2] > XCP_MAX_ODT_ENTRY_SIZE || p[3] != 0u) {
-        return XCP_ERR_OUT_OF_RANGE; /* past the ODT's end, bit entries, sizes, extensions */
+        return XCP_ERR_OUT_OF_RANGE;
     }
-    return 0u;
+    others = odt_wire_size(x, *odt, x->ptr_odt == 0u) -
+             x->entry[(*odt)->first_entry + x->ptr_entry].size;
+    return others + p[2] > XCP_MAX_DTO ? XCP_ERR_DAQ_CONFIG : 0u;
 }
 
 static void cmd_write_daq(xcp_slave_t *x, const uint8_t *p)
@@ -191,30 +241,6 @@ static void cmd_set_daq_list_mode(xcp_slave_t *x, const uint8_t *p)
     }
 }
 
-/* Bytes one ODT puts on the wire: PID, timestamp in the first ODT, entries. */
-static uint32_t odt_wire_size(const xcp_slave_t *x, const xcp_odt_t *odt, int first)
-{
-    uint32_t n = 1u + (first ? TIMESTAMP_BYTES : 0u);
-    for (uint16_t e = 0u; e < odt->n_entries; ++e) {
-        n += x->entry[odt->first_entry + e].size;
-    }
-    return n;
-}
-
-/* A list may run if it has ODTs, an event, and each ODT fits in one DTO. */
-static int list_startable(const xcp_slave_t *x, const xcp_daq_list_t *l)
-{
-    if (l->n_odts == 0u || l->event >= x->n_events) {
-        return 0;
-    }
-    for (uint16_t k = 0u; k < l->n_odts; ++k) {
-        if (odt_wire_size(x, &x->odt[l->first_odt + k], k == 0u) > XCP_MAX_DTO) {
-            return 0;
-        }
-    }
-    return 1;
-}
-
 static void cmd_start_stop_daq_list(xcp_slave_t *x, const uint8_t *p)
 {
     const uint16_t list = xcp_get_u16(&p[2]);
@@ -230,6 +256,7 @@ static void cmd_start_stop_daq_list(xcp_slave_t *x, const uint8_t *p)
     }
     if (p[1] == 0u) {
         l->running = 0u;
+        l->selected = 0u; /* stopped: free to change again */
     } else if (p[1] == 1u) {
         l->running = 1u;
         l->prescaler_count = 0u;
@@ -240,11 +267,20 @@ static void cmd_start_stop_daq_list(xcp_slave_t *x, const uint8_t *p)
     xcp_send_res(x, 2u);
 }
 
+/* Mode 0 stops every list, 1 starts the selected ones, 2 stops the selected ones; the
+ * selection is cleared. A selected list that may not run refuses the whole command and
+ * changes nothing (all of the selection starts, or none of it). */
 static void cmd_start_stop_synch(xcp_slave_t *x, const uint8_t *p)
 {
     if (p[1] > 2u) {
         xcp_send_err(x, XCP_ERR_OUT_OF_RANGE);
         return;
+    }
+    for (uint16_t i = 0u; p[1] == 1u && i < x->n_daq; ++i) {
+        if (x->daq[i].selected && !list_startable(x, &x->daq[i])) {
+            xcp_send_err(x, XCP_ERR_DAQ_CONFIG);
+            return;
+        }
     }
     for (uint16_t i = 0u; i < x->n_daq; ++i) {
         xcp_daq_list_t *l = &x->daq[i];
@@ -353,6 +389,8 @@ void xcp_daq_handle(xcp_slave_t *x, const uint8_t *p, size_t size)
 
 /* ---- sampling ----------------------------------------------------------------------- */
 
+/* One DTO: PID, timestamp (first ODT), entries. The copy is bounded by the buffer itself,
+ * not by what the list says: an ODT that does not fit (the invariant broken) is dropped. */
 static void send_odt(xcp_slave_t *x, const xcp_odt_t *odt, uint16_t pid, int first,
                      uint32_t ts_us)
 {
@@ -364,6 +402,10 @@ static void send_odt(xcp_slave_t *x, const xcp_odt_t *odt, uint16_t pid, int fir
     }
     for (uint16_t e = 0u; e < odt->n_entries; ++e) {
         const xcp_odt_entry_t *en = &x->entry[odt->first_entry + e];
+        if (en->size > sizeof x->dto - n) {
+            x->stats.dto_dropped++;
+            return;
+        }
         if (en->size != 0u) { /* an entry never written is skipped */
             memcpy(&x->dto[n], en->src, en->size);
             n += en->size;

@@ -8,6 +8,9 @@
  *   T <now_ns>       link supervision at now_ns; prints "L <link_lost>"
  *   S                statistics as "S name=value ..."
  *   H <key> <msg>    HMAC-SHA256 (hex in, hex out): "H <mac>"  (key/msg "-" = empty)
+ *   P <odt> <n> <size>  white box, past every protocol check: ODT <odt> of the pool gets
+ *                    <n> entries of <size> bytes each (reading h_poke); prints "P ok". For
+ *                    send_odt's own bound, which no command sequence may reach any more
  *   Q                quit
  * At start it prints "M <name> <addr> <size>" for the regions it registered, then ".".
  * Seeds come from a counter, so a test can reproduce them; the secret is argv[1] (hex). */
@@ -28,6 +31,7 @@ sewt_model_params_t h_shadow;
 double h_signals[4] = {1.5, -2.25, 3.0, 4.0};
 uint32_t h_counter = 7u;
 double h_split[4] = {10.0, 20.0, 30.0, 40.0}; /* registered as two touching halves */
+static uint8_t h_poke[255];
 static xcp_slave_t g_x;
 static uint8_t g_seed_counter;
 
@@ -75,10 +79,10 @@ static void print_stats(void)
     const xcp_stats_t *s = &g_x.stats;
     printf("S rx_packets=%u rx_malformed=%u rx_unconnected=%u cmd_errors=%u cmd_unknown=%u "
            "cmd_syntax=%u unlock_failures=%u writes_rejected=%u writes_accepted=%u commits=%u "
-           "dto_sent=%u connected=%d protection=%u\n",
+           "dto_sent=%u dto_dropped=%u connected=%d protection=%u\n",
            s->rx_packets, s->rx_malformed, s->rx_unconnected, s->cmd_errors, s->cmd_unknown,
            s->cmd_syntax, s->unlock_failures, s->writes_rejected, s->writes_accepted, s->commits,
-           s->dto_sent, xcp_is_connected(&g_x), g_x.protection);
+           s->dto_sent, s->dto_dropped, xcp_is_connected(&g_x), g_x.protection);
 }
 
 static void hmac_cmd(char *args)
@@ -96,6 +100,28 @@ static void hmac_cmd(char *args)
     printf("H ");
     for (unsigned i = 0u; i < XCP_SHA256_BYTES; ++i) printf("%02x", mac[i]);
     printf("\n");
+}
+
+static void poke_cmd(const char *args)
+{
+    unsigned odt = 0u, n = 0u, size = 0u;
+    xcp_odt_t *o;
+    if (sscanf(args, "%u %u %u", &odt, &n, &size) != 3 || odt >= XCP_MAX_ODTS ||
+        n > XCP_MAX_ODT_ENTRIES || size > sizeof h_poke) {
+        printf("P error\n");
+        return;
+    }
+    o = &g_x.odt[odt];
+    if (o->first_entry + n > XCP_MAX_ODT_ENTRIES) {
+        printf("P error\n");
+        return;
+    }
+    o->n_entries = (uint16_t)n;
+    for (unsigned e = 0u; e < n; ++e) {
+        g_x.entry[o->first_entry + e].src = h_poke;
+        g_x.entry[o->first_entry + e].size = (uint8_t)size;
+    }
+    printf("P ok\n");
 }
 
 static int setup(const char *secret_hex)
@@ -139,6 +165,7 @@ static void command(char *line)
         break;
     case 'S': print_stats(); break;
     case 'H': hmac_cmd(line + 2); break;
+    case 'P': poke_cmd(line + 2); break;
     default: printf("X unknown\n"); break;
     }
 }
