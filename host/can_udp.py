@@ -123,18 +123,30 @@ class UdpCanBus(can.BusABC):
         return seq
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
-        self.send_batch([msg])
+        """One frame; while the socket's send buffer is full, wait up to `timeout` seconds
+        (None: as long as it takes, 0: not at all), then raise can.CanOperationError."""
+        self.send_batch([msg], timeout)
 
-    def send_batch(self, messages: Iterable[can.Message]) -> None:
+    def send_batch(self, messages: Iterable[can.Message], timeout: float | None = None) -> None:
         """Several frames in one datagram (as cannelloni batches them)."""
-        self.send_raw(encode_datagram(messages, self._next_seq()))
+        self.send_raw(encode_datagram(messages, self._next_seq()), timeout)
 
-    def send_raw(self, datagram: bytes) -> None:
-        """Any bytes as one datagram: for tests of the receiver's robustness."""
-        try:
-            self._sock.sendto(datagram, self._peer)
-        except OSError as exc:
-            raise can.CanOperationError(f"sewt-udp send to {self._peer}: {exc}") from exc
+    def send_raw(self, datagram: bytes, timeout: float | None = None) -> None:
+        """Any bytes as one datagram (also for tests of the receiver's robustness)."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            try:
+                self._sock.sendto(datagram, self._peer)
+                return
+            except BlockingIOError:
+                pass  # send buffer full: wait for room, within the timeout
+            except OSError as exc:
+                raise can.CanOperationError(f"sewt-udp send to {self._peer}: {exc}") from exc
+            wait = None if deadline is None else deadline - time.monotonic()
+            if wait is not None and wait <= 0:
+                raise can.CanOperationError(
+                    f"sewt-udp send to {self._peer}: send buffer still full after {timeout} s")
+            select.select([], [self._sock], [], wait)
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
         if self._pending:
@@ -145,7 +157,10 @@ class UdpCanBus(can.BusABC):
             ready, _, _ = select.select([self._sock], [], [], wait)
             if not ready:
                 return None, False
-            data = self._sock.recv(65536)
+            try:
+                data = self._sock.recv(65536)
+            except BlockingIOError:
+                data = b""  # readable, then nothing (e.g. a datagram dropped for its checksum)
             frames = decode_datagram(data, time.time(), str(self.channel_info))
             if frames:
                 self._pending.extend(frames[1:])

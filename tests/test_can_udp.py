@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import struct
 from collections.abc import Iterator
@@ -77,3 +78,91 @@ def test_malformed_datagram_on_the_wire_is_skipped(pair: tuple[can.BusABC, can.B
     got = rx.recv(2.0)
     assert got is not None and got.arbitration_id == 0x42
     assert rx.recv(0.05) is None
+
+
+class _UnixDatagramSocket:
+    """The bus's socket replaced by one end of an AF_UNIX datagram pair: unlike UDP on
+    loopback (which drops instead), its kernel queue fills and sendto gets a real EAGAIN."""
+
+    def __init__(self, sock: socket.socket) -> None:
+        self.sock = sock
+
+    def sendto(self, data: bytes, _addr: object) -> int:
+        return self.sock.send(data)
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def test_send_waits_its_timeout_for_a_full_buffer_then_raises() -> None:
+    bus = can.Bus(interface="sewt-udp", channel="127.0.0.1:9")
+    assert isinstance(bus, UdpCanBus)
+    mine, peer = socket.socketpair(socket.AF_UNIX, socket.SOCK_DGRAM)
+    mine.setblocking(False)
+    udp, bus._sock = bus._sock, _UnixDatagramSocket(mine)  # type: ignore[assignment]
+    msg = can.Message(arbitration_id=0x100, data=bytes(8), is_extended_id=False)
+    try:
+        sent = 0
+        with pytest.raises(can.CanOperationError, match=r"send buffer still full after 0\.05 s"):
+            for _ in range(100_000):  # the peer never reads: the queue fills
+                bus.send(msg, timeout=0.05)
+                sent += 1
+        assert sent > 0
+        # room again (the peer reads its queue): a send with a timeout waits for it
+        import threading
+
+        def drain() -> None:
+            peer.setblocking(False)
+            with contextlib.suppress(BlockingIOError):
+                while True:
+                    peer.recv(100)
+
+        threading.Timer(0.05, drain).start()
+        bus.send(msg, timeout=30.0)
+    finally:
+        bus.shutdown()
+        udp.close()
+        peer.close()
+
+
+class _DrainedAfterSelect:
+    """Readable for select, then empty for recv: another reader on the same socket took the
+    datagram in between (what Linux also does with a UDP datagram whose checksum fails)."""
+
+    def __init__(self, sock: socket.socket, thief: socket.socket) -> None:
+        self.sock, self.thief, self.stolen = sock, thief, 0
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def recv(self, size: int) -> bytes:
+        if self.stolen == 0:
+            self.thief.recv(size)
+            self.stolen += 1
+        return self.sock.recv(size)
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def test_a_spurious_eagain_after_select_is_not_an_error(
+    pair: tuple[can.BusABC, can.BusABC],
+) -> None:
+    tx, rx = pair
+    assert isinstance(rx, UdpCanBus)
+    real = rx._sock
+    thief = real.dup()
+    rx._sock = _DrainedAfterSelect(real, thief)  # type: ignore[assignment]
+    try:
+        tx.send(can.Message(arbitration_id=0x42, data=b"\x01", is_extended_id=False))
+        assert rx.recv(0.2) is None  # the only datagram was taken: a timeout, no exception
+        assert rx._sock.stolen == 1
+        tx.send(can.Message(arbitration_id=0x43, data=b"\x02", is_extended_id=False))
+        got = rx.recv(2.0)
+        assert got is not None and got.arbitration_id == 0x43
+    finally:
+        rx._sock = real
+        thief.close()
