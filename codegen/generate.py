@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import secrets
 import shutil
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,6 +22,7 @@ import jinja2
 from sewt import __version__
 from sewt.codegen.block import Block
 from sewt.codegen.chain import Definitions
+from sewt.errors import UserError
 from sewt.paths import CODEGEN, TEMPLATES
 
 MANIFEST = "manifest.json"
@@ -160,16 +164,83 @@ def _casadi_sources(blk: Block, out_dir: Path, real: str) -> list[str]:
 
 
 def generate(defs: Definitions, out_dir: Path, real: str = "double") -> Generated:
-    """Write the whole tree into `out_dir` (replaced), return the manifest.
+    """Write the whole tree into `out_dir`, return the manifest.
+
+    `out_dir` must be new, empty, or hold a previous generation and nothing else: the tree
+    is written beside it and swapped in, so a failed generation leaves the old one whole and
+    nothing that sewt did not write is ever deleted.
 
     `real="float"` is for MCUs without a double FPU: the same code in single precision.
     Only the double build is claimed bit-exact; a float build is verified with tolerances.
     """
     if real not in REAL_TYPES:
         raise ValueError(f"real type must be one of {sorted(REAL_TYPES)}, got {real!r}")
-    if out_dir.exists():
-        shutil.rmtree(out_dir)
-    out_dir.mkdir(parents=True)
+    target = out_dir.resolve() if out_dir.is_symlink() else out_dir
+    check_replaceable(target)
+    work = _sibling(target, "new")
+    try:
+        _mkdir(work)
+        manifest = _write_tree(defs, work, real)
+        _swap_in(work, target)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)  # only ever our own temporary tree
+    return Generated(out_dir, manifest)
+
+
+def _files_under(root: Path) -> Iterator[str]:
+    for path in sorted(root.rglob("*")):
+        if not path.is_dir():
+            yield path.relative_to(root).as_posix()
+
+
+def check_replaceable(out_dir: Path) -> None:
+    """UserError unless `out_dir` is absent, empty, or exactly a previous generation."""
+    if not out_dir.exists():
+        return
+    if not out_dir.is_dir():
+        raise UserError(f"{out_dir}: not a directory (--out takes a directory)")
+    present = list(_files_under(out_dir))
+    if not present:
+        return
+    previous = read_manifest(out_dir)
+    if previous is None or not isinstance(previous.get("files"), dict):
+        raise UserError(f"{out_dir}: not empty and holds no previous generation ({MANIFEST}); "
+                        "refusing to replace it: choose a new or empty directory")
+    foreign = [name for name in present if name != MANIFEST and name not in previous["files"]]
+    if foreign:
+        raise UserError(f"{out_dir}: holds {len(foreign)} file(s) sewt generate did not write "
+                        f"(first: {foreign[0]}); move them or choose another directory")
+
+
+def _sibling(out_dir: Path, what: str) -> Path:
+    return out_dir.parent / f".{out_dir.name}.{what}-{os.getpid()}-{secrets.token_hex(4)}"
+
+
+def _mkdir(path: Path) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.mkdir()
+    except OSError as exc:
+        raise UserError(f"{path.parent}: cannot write the generated code there "
+                        f"({exc.strerror or exc})") from None
+
+
+def _swap_in(work: Path, out_dir: Path) -> None:
+    """Two renames: `out_dir` is always either the old tree or the new one, never half."""
+    if not out_dir.exists():
+        os.rename(work, out_dir)
+        return
+    old = _sibling(out_dir, "old")
+    os.rename(out_dir, old)
+    try:
+        os.rename(work, out_dir)
+    except OSError:
+        os.rename(old, out_dir)
+        raise
+    shutil.rmtree(old)  # checked by check_replaceable: only what a generation wrote
+
+
+def _write_tree(defs: Definitions, out_dir: Path, real: str) -> dict[str, Any]:
     env = template_environment()
     defs_sha = definition_sha256(defs)
     ts_s = defs.config.timing.ts_s
@@ -212,7 +283,7 @@ def generate(defs: Definitions, out_dir: Path, real: str = "double") -> Generate
 
     manifest = {**_manifest(defs, defs_sha, out_dir, files), "real": real}
     (out_dir / MANIFEST).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-    return Generated(out_dir, manifest)
+    return manifest
 
 
 def _manifest(

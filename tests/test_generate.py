@@ -78,3 +78,74 @@ def test_a_different_config_changes_the_definition_hash(tmp_path) -> None:
     cfg = Config.model_validate({"reference": {"zeta": 0.7}})
     other = generate(build_definitions(cfg), tmp_path / "b")
     assert base.definition_sha256 != other.definition_sha256
+
+
+def _sewt(*argv: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "sewt.host.cli", *argv], capture_output=True,
+                          text=True, cwd=cwd)
+
+
+def _tree(root: Path) -> dict[str, bytes]:
+    return {p.relative_to(root).as_posix(): p.read_bytes() for p in root.rglob("*")
+            if p.is_file()}
+
+
+def test_generate_refuses_a_directory_that_is_not_a_previous_generation(tmp_path) -> None:
+    """`--out` pointed at a folder of one's own must not delete it (it used to: rmtree)."""
+    precious = tmp_path / "thesis"
+    (precious / "chapter").mkdir(parents=True)
+    (precious / "chapter" / "1.tex").write_text("years of work")
+    (precious / "notes.txt").write_text("more")
+    before = _tree(precious)
+    res = _sewt("generate", "--out", str(precious))
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
+    assert "holds no previous generation (manifest.json)" in res.stderr
+    assert _tree(precious) == before
+
+
+def test_generate_replaces_only_a_previous_generation(tmp_path) -> None:
+    out = tmp_path / "gen"
+    first = generate(build_definitions(Config()), out)
+    stale = out / "sewt_model.c"
+    stale.write_text("/* edited by hand */\n")
+    again = generate(build_definitions(Config()), out)  # a previous generation: replaced
+    assert again.manifest == first.manifest
+    assert stale.read_text() != "/* edited by hand */\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gen"]  # no temporaries left
+    # a file sewt did not write inside it: refused, nothing deleted
+    (out / "mine.c").write_text("int mine;\n")
+    before = _tree(out)
+    res = _sewt("generate", "--out", str(out))
+    assert res.returncode == 2 and "1 file(s) sewt generate did not write (first: mine.c)" in (
+        res.stderr)
+    assert _tree(out) == before
+
+
+def test_a_failed_generation_leaves_the_previous_tree_whole(tmp_path, monkeypatch) -> None:
+    import pytest
+
+    import sewt.codegen.interfaces as interfaces
+
+    out = tmp_path / "gen"
+    generate(build_definitions(Config()), out)
+    before = _tree(out)
+
+    def broken(*_: object) -> list[Path]:
+        raise RuntimeError("disk full, say")
+
+    monkeypatch.setattr(interfaces, "render_interfaces", broken)
+    with pytest.raises(RuntimeError, match="disk full"):
+        generate(build_definitions(Config()), out)
+    assert _tree(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gen"]
+
+
+def test_unwritable_or_non_directory_out_is_one_line(tmp_path) -> None:
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for out, says in ((afile, "not a directory"), (afile / "sub", "cannot write")):
+        res = _sewt("generate", "--out", str(out))
+        assert res.returncode == 2, (out, res.stderr)
+        assert res.stderr.count("\n") == 1 and says in res.stderr, res.stderr
+    assert afile.read_text() == "x"

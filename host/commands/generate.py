@@ -15,7 +15,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Generate CasADi C, glue from templates, and manifest.json.")
     add_config(p)
     p.add_argument("--out", metavar="DIR", type=Path, default=Path("build/gen"),
-                   help="output directory, replaced (default build/gen)")
+                   help="output directory: new, empty, or a previous generation, which is replaced "
+                   "(default build/gen)")
     p.set_defaults(func=run)
 
 
