@@ -9,8 +9,9 @@ non-PIE build (`-no-pie`, so symbol values are the absolute run-time addresses X
 * the DWARF debug information (`-g`), when present, must agree with that: every member's
   name, offset and size is checked, and a mismatch is an error, not a warning.
 
-The same manifest gives the slave its bounds table (`render_xcp_bounds`): the A2L limits
-and the limits the target enforces on DOWNLOAD are one set of numbers.
+The same manifest gives the slave its bounds tables (codegen/xcp_bounds.py): the A2L limits
+and the limits the target enforces on DOWNLOAD are one set of numbers. Building the
+executables themselves is codegen/xcp_program.py's (and codegen/toolchain.py's).
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ from typing import Any
 
 import jinja2
 
-from sewt import __version__
+from sewt import __version__, atomic
+from sewt.codegen.xcp_bounds import model_block
 from sewt.errors import UserError
 
 FLOAT64 = "FLOAT64_IEEE"
@@ -223,13 +225,6 @@ def _dwarf_variables(elf: Any, wanted: set[str]) -> dict[str, Member]:
 
 
 # ---- the manifest side -------------------------------------------------------------------
-
-
-def model_block(manifest: Mapping[str, Any]) -> dict[str, Any]:
-    try:
-        return dict(manifest["blocks"]["model"])
-    except KeyError as exc:
-        raise UserError("manifest: no 'blocks.model' entry (run 'sewt generate')") from exc
 
 
 def _limits(sig: Mapping[str, Any]) -> tuple[float, float]:
@@ -433,118 +428,8 @@ def generate_a2l(
     """Write the A2L for the executable at `elf_path`; return what it describes."""
     image = Image(elf_path)
     items = collect_items(manifest, image, symbols)
-    out_path.write_text(render_a2l(manifest, items, endpoint or XcpEndpoint()), encoding="ascii")
+    atomic.write_text(out_path, render_a2l(manifest, items, endpoint or XcpEndpoint()), "ascii")
     return items
-
-
-def render_xcp_bounds(manifest: Mapping[str, Any], out_dir: Path) -> list[Path]:
-    """Write sewt_xcp_bounds.{h,c}: the slave's [lo, hi] per parameter, from the manifest."""
-    from sewt.codegen.generate import c_double
-
-    model = model_block(manifest)
-    params = [
-        {"name": p["name"], "lo_c": c_double(float(p["lo"])), "hi_c": c_double(float(p["hi"]))}
-        for p in model["params"]
-    ]
-    env = _environment()
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    for template, target in (
-        ("xcp_bounds.h.j2", "sewt_xcp_bounds.h"),
-        ("xcp_bounds.c.j2", "sewt_xcp_bounds.c"),
-    ):
-        text = env.get_template(template).render(
-            template=template,
-            version=__version__,
-            definition_sha256=manifest.get("definition_sha256", ""),
-            params=params,
-        )
-        path = out_dir / target
-        path.write_text(text, encoding="utf-8")
-        written.append(path)
-    return written
-
-
-# ---- building an executable the A2L can describe -----------------------------------------
-
-# Non-PIE so symbol values are run-time addresses; -g so the layout can be verified. Neither
-# changes the generated arithmetic (the pinned flags stay as they are).
-NOPIE_FLAGS = ["-g", "-fno-pie", "-no-pie"]
-POSIX_FLAGS = ["-D_POSIX_C_SOURCE=200809L"]
-
-
-def compile_executable(
-    sources: Sequence[Path],
-    include_dirs: Sequence[Path],
-    out: Path,
-    cc: str | None = None,
-    extra_flags: Sequence[str] = (),
-) -> Path:
-    """Compile and link `sources` with the pinned flags into a non-PIE executable.
-
-    `extra_flags` go to every compile and the link (tests: sanitizers)."""
-    import subprocess
-    from concurrent.futures import ThreadPoolExecutor
-
-    from sewt.codegen.build import CASADI_EXTRA, PINNED_CFLAGS, default_cc
-
-    cc = cc or default_cc()
-    obj_dir = out.parent / f"{out.name}.obj"
-    obj_dir.mkdir(parents=True, exist_ok=True)
-    incs = [f"-I{d}" for d in include_dirs]
-
-    def one(src: Path) -> Path:
-        extra = CASADI_EXTRA if src.stem.endswith("_casadi") else []
-        obj = obj_dir / f"{src.parent.name}_{src.stem}.o"
-        cmd = [cc, *PINNED_CFLAGS, *extra, *POSIX_FLAGS, "-g", "-fno-pie", *extra_flags, *incs]
-        cmd += ["-c", str(src)]
-        res = subprocess.run([*cmd, "-o", str(obj)], capture_output=True, text=True, check=False)
-        if res.returncode != 0:
-            raise UserError(f"{src}: compilation failed:\n{res.stderr.strip()}")
-        return obj
-
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        objects = list(pool.map(one, sources))
-    link = [cc, *NOPIE_FLAGS, *extra_flags, "-o", str(out), *map(str, objects), "-lm"]
-    res = subprocess.run(link, capture_output=True, text=True, check=False)
-    if res.returncode != 0:
-        raise UserError(f"linking {out} failed:\n{res.stderr.strip()}")
-    return out
-
-
-def xcp_sources() -> list[Path]:
-    """The slave's C files (target_c/xcp)."""
-    from sewt.paths import TARGET_C
-
-    return sorted((TARGET_C / "xcp").glob("*.c"))
-
-
-def build_xcp_program(
-    main: Path,
-    gen_dir: Path,
-    out_dir: Path,
-    cc: str | None = None,
-    extra_flags: Sequence[str] = (),
-) -> Path:
-    """`main` linked with the generated model, the bounds table and the XCP slave, non-PIE.
-
-    The bounds table is rendered from gen_dir's manifest into out_dir first. Returns the
-    executable out_dir/<main stem>."""
-    import json
-
-    from sewt.paths import TARGET_C
-
-    manifest = json.loads((gen_dir / "manifest.json").read_text())
-    bounds = [p for p in render_xcp_bounds(manifest, out_dir) if p.suffix == ".c"]
-    sources = [
-        main,
-        gen_dir / "sewt_model.c",
-        gen_dir / "sewt_model_casadi.c",
-        *bounds,
-        *xcp_sources(),
-    ]
-    incs = [gen_dir, TARGET_C / "xcp", out_dir]
-    return compile_executable(sources, incs, out_dir / main.stem, cc, extra_flags)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -579,6 +464,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"{args.out}: {len(items)} measurements and characteristics")
     return 0
 
+
+# Moved by job; importable from here as before (tests and harnesses import them so).
+from sewt.codegen.toolchain import POSIX_FLAGS  # noqa: E402
+from sewt.codegen.xcp_bounds import render_xcp_bounds  # noqa: E402
+from sewt.codegen.xcp_program import (  # noqa: E402
+    NOPIE_FLAGS,
+    build_xcp_program,
+    compile_executable,
+    xcp_sources,
+)
+
+__all__ = ["NOPIE_FLAGS", "POSIX_FLAGS", "build_xcp_program", "compile_executable",
+           "render_xcp_bounds", "xcp_sources"]
 
 if __name__ == "__main__":
     raise SystemExit(main())

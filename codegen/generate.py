@@ -289,7 +289,7 @@ def _write_tree(defs: Definitions, out_dir: Path, real: str) -> dict[str, Any]:
 def _manifest(
     defs: Definitions, defs_sha: str, out_dir: Path, files: dict[str, str]
 ) -> dict[str, Any]:
-    from sewt.codegen.build import PINNED_CFLAGS, default_cc
+    from sewt.codegen.toolchain import PINNED_CFLAGS, default_cc
 
     d = defs.design
     return {

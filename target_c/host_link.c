@@ -7,6 +7,7 @@
 #include <time.h>
 
 #include "net_util.h"
+#include "sewt_host_cmd_bounds.h"
 #include "sewt_target_config.h"
 #include "sewt_xcp_bounds.h"
 #include "target.h"
@@ -20,17 +21,6 @@ static pthread_t sender;
 static volatile int sender_running;
 static int event_channel = -1;
 static bool enabled;
-
-static const xcp_bound_t host_cmd_bounds[] = {
-    {"arm_count", (uint32_t)offsetof(host_cmd_t, arm_count), 0.0, HOST_CMD_COUNT_MAX},
-    {"disarm_count", (uint32_t)offsetof(host_cmd_t, disarm_count), 0.0, HOST_CMD_COUNT_MAX},
-    {"ack_count", (uint32_t)offsetof(host_cmd_t, ack_count), 0.0, HOST_CMD_COUNT_MAX},
-    {"ctrl_enable", (uint32_t)offsetof(host_cmd_t, ctrl_enable), 0.0, 1.0},
-    {"gla_enable", (uint32_t)offsetof(host_cmd_t, gla_enable), 0.0, 1.0},
-    /* the pilot model saturates at the rate limit, half the supervisor's broken-link bound */
-    {"stick_roll_rate_rad_s", (uint32_t)offsetof(host_cmd_t, stick_roll_rate_rad_s),
-     -0.5 * SEWT_TARGET_STICK_MAX_RAD_S, 0.5 * SEWT_TARGET_STICK_MAX_RAD_S},
-};
 
 /* The deferred sender: the kernel's send path (which on loopback also runs the receiver's
  * half) stays out of the real-time step. Normal priority: started before SCHED_FIFO. */
@@ -109,8 +99,8 @@ static int register_memory(struct sewt_target *t)
     rc |= xcp_add_region(&sewt_xcp, t, (uint32_t)sizeof *t);
     rc |= xcp_add_region(&sewt_xcp, &sewt_xcp.stats, (uint32_t)sizeof sewt_xcp.stats);
     rc |= xcp_add_cal_segment(&sewt_xcp, &t->host_cmd, &t->host_cmd_shadow,
-                              (uint32_t)sizeof t->host_cmd, host_cmd_bounds,
-                              (uint16_t)(sizeof host_cmd_bounds / sizeof host_cmd_bounds[0]));
+                              (uint32_t)sizeof t->host_cmd, sewt_host_cmd_bounds,
+                              (uint16_t)SEWT_N_HOST_CMD_BOUNDS);
     event_channel = xcp_add_event(&sewt_xcp, "step_1kHz", (uint32_t)SEWT_TARGET_TS_NS);
     return rc != 0 || event_channel < 0 ? -1 : 0;
 }

@@ -19,7 +19,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
-/* The operator's inputs: a calibration segment of doubles (the slave bounds float64s). */
+/* The operator's inputs: a calibration segment of doubles (the slave bounds float64s).
+ * Their bounds are generated (sewt_host_cmd_bounds.c) from codegen/host_commands.py: a
+ * member added here needs its entry there, or the build fails. */
 typedef struct {
     double arm_count;             /* [1] incremented by the host: one arm request each */
     double disarm_count;          /* [1] one disarm request per increment */
@@ -28,8 +30,6 @@ typedef struct {
     double gla_enable;            /* [1] 0 or 1: gust load alleviation switch */
     double stick_roll_rate_rad_s; /* [rad/s] pilot stick (roll-rate command) */
 } host_cmd_t;
-
-#define HOST_CMD_COUNT_MAX 1.0e9 /* counters stay exact in a double far beyond a campaign */
 
 /* What the host monitors besides the model: one struct, one readable XCP region. */
 typedef struct {

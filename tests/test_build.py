@@ -57,3 +57,115 @@ def test_a_changed_can_layout_file_regenerates(tmp_path) -> None:
     assert again.regenerated and again.rebuilt
     assert "0x120" in (layout.gen / "sewt_can_daq.h").read_text().lower() or "288" in (
         layout.gen / "sewt_can_daq.h").read_text()
+
+
+def test_a_library_built_with_extra_flags_is_stale(tmp_path) -> None:
+    from sewt.codegen.build import build_library
+
+    layout = Layout(tmp_path)
+    ensure_built(Config(), layout)
+    fused = build_library(layout.gen, layout.lib, extra_cflags=["-ffp-contract=fast"])
+    assert fused.info["extra_cflags"] == ["-ffp-contract=fast"]
+    again = ensure_built(Config(), layout)
+    assert again.rebuilt and again.built.info["extra_cflags"] == []
+    assert not ensure_built(Config(), layout).rebuilt
+
+
+def _wrapper_cc(where, version: str):
+    """A compiler that reports `version` and compiles with the real cc."""
+    import os
+
+    where.mkdir(parents=True, exist_ok=True)
+    (where / "version.txt").write_text(version)
+    cc = where / "cc"
+    cc.write_text('#!/bin/sh\nif [ "$1" = "--version" ]; then cat "$(dirname "$0")/version.txt";'
+                  ' exit 0; fi\nexec cc "$@"\n')
+    os.chmod(cc, 0o755)
+    return cc
+
+
+def test_another_compiler_version_is_stale_and_the_record_says_what_ran(tmp_path) -> None:
+    cc = _wrapper_cc(tmp_path / "bin", "wrapcc 1.0\nTarget: x86_64-linux-gnu\n")
+    layout = Layout(tmp_path / "build")
+    first = ensure_built(Config(), layout, cc=str(cc))
+    assert first.rebuilt
+    info = first.built.info
+    assert info["cc_version_output"] == "wrapcc 1.0\nTarget: x86_64-linux-gnu"
+    assert info["cc_version"] == "wrapcc 1.0"
+    compiles = [c for c in info["commands"] if "-c" in c]
+    assert len(compiles) == len(list(layout.gen.glob("*.c")))
+    for cmd in compiles:
+        assert cmd[0] == str(cc) and cmd[1: 1 + len(PINNED_CFLAGS)] == PINNED_CFLAGS
+    assert info["commands"][-1][:3] == [str(cc), "-shared", "-o"]
+    assert not ensure_built(Config(), layout, cc=str(cc)).rebuilt
+    # the same name, another build of the compiler (only a later line differs): stale
+    (tmp_path / "bin" / "version.txt").write_text("wrapcc 1.0\nTarget: aarch64-linux-gnu\n")
+    assert ensure_built(Config(), layout, cc=str(cc)).rebuilt
+
+
+def test_build_json_is_replaced_not_rewritten_in_place(tmp_path) -> None:
+    """A reader holding the old build.json (here: a hard link to it) never sees it change
+    under it: the new record is written beside it and renamed over it."""
+    import os
+
+    layout = Layout(tmp_path)
+    ensure_built(Config(), layout)
+    record = layout.lib / "build.json"
+    old = record.read_text()
+    os.link(record, tmp_path / "held.json")
+    ensure_built(Config.model_validate({"pilot": {"blend_band_deg": 3.0}}), layout)
+    assert record.read_text() != old
+    assert (tmp_path / "held.json").read_text() == old
+    assert sorted(p.name for p in layout.lib.iterdir()) == ["build.json", "libsewt.so", "obj"]
+
+
+def _hanging_cc(where):
+    """Answers --version, then hangs in a child process (as cc1 would) on any compile."""
+    import os
+
+    where.mkdir(parents=True, exist_ok=True)
+    cc = where / "cc"
+    cc.write_text('#!/bin/sh\nif [ "$1" = "--version" ]; then echo "hangcc 1"; exit 0; fi\n'
+                  f'sleep 600 &\necho $! >> {where}/children\nwait\n')
+    os.chmod(cc, 0o755)
+    return cc
+
+
+@pytest.mark.parametrize("what", ["library", "runner", "target"])
+def test_a_hung_compiler_is_stopped_with_one_line(tmp_path, monkeypatch, default_layout,
+                                                   default_lib, what) -> None:
+    from sewt.codegen import toolchain
+    from sewt.codegen.build import build_library, build_runner
+    from sewt.codegen.build_target import build_target
+
+    cc = _hanging_cc(tmp_path / "bin")
+    monkeypatch.setattr(toolchain, "COMPILE_TIMEOUT_S", 1.0)
+    build = {"library": lambda: build_library(default_layout.gen, tmp_path / "lib", str(cc)),
+             "runner": lambda: build_runner(default_layout.gen, tmp_path / "run", str(cc)),
+             "target": lambda: build_target(default_layout.gen, tmp_path / "tgt", str(cc))}
+    with pytest.raises(UserError, match=r"compilation: '.*/cc' did not finish within 1 s"):
+        build[what]()
+    for pid in (tmp_path / "bin" / "children").read_text().split():
+        assert not _running(int(pid)), pid  # its children were stopped too
+
+
+def _running(pid: int) -> bool:
+    """Alive and not a zombie (a killed orphan waits for init to reap it)."""
+    try:
+        stat = open(f"/proc/{pid}/stat").read()
+    except FileNotFoundError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def test_a_hung_version_query_is_stopped(tmp_path, monkeypatch) -> None:
+    import os
+
+    from sewt.codegen import toolchain
+
+    cc = tmp_path / "cc"
+    cc.write_text("#!/bin/sh\nsleep 600\n")
+    os.chmod(cc, 0o755)
+    monkeypatch.setattr(toolchain, "VERSION_TIMEOUT_S", 0.5)
+    with pytest.raises(UserError, match=r"asking .*cc for its version: .* within 0\.5 s"):
+        ensure_built(Config(), Layout(tmp_path / "b"), cc=str(cc))

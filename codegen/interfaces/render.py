@@ -13,6 +13,7 @@ from typing import Any
 from sewt.codegen.chain import Definitions
 from sewt.codegen.config import DEG, Config
 from sewt.codegen.generate import template_environment
+from sewt.codegen.host_commands import stick_limit_rad_s
 from sewt.codegen.interfaces.can_daq import CanDaq, bus_load, timeout_steps
 from sewt.codegen.interfaces.defs import InterfaceDefs, build_interfaces
 
@@ -88,7 +89,7 @@ def render_interfaces(
         "channels": idefs.pwm,
         "ts_s": ts_s,
         "ts_ns": round(ts_s * 1e9),
-        "stick_max_rad_s": 2.0 * cfg.pilot.stick_rate_limit_deg_s * DEG,
+        "stick_max_rad_s": 2.0 * stick_limit_rad_s(cfg.pilot),
         "flap_limit_rad": cfg.inner_loop.flap_limit_deg * DEG,
         "flap_rate_limit_rad_s": cfg.inner_loop.flap_rate_limit_deg_s * DEG,
         "n_params": len(chain.model.params),
