@@ -7,18 +7,23 @@ counter between two DAQ samples is a sample lost on the way, and is counted and 
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import math
+import os
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 from xml.sax.saxutils import escape, unescape
 
 import numpy as np
 
+from sewt import atomic
 from sewt.errors import UserError
 from sewt.host.xcp_client import XcpClient
 
@@ -78,12 +83,14 @@ def record(client: XcpClient, names: Sequence[str], seconds: float,
            on_tick: Callable[[float], None] | None = None, tick_s: float = 0.02,
            keepalive_s: float = 0.1,
            live: Callable[[dict[str, float], LiveCount], None] | None = None,
-           keep: bool = True) -> Recording:
+           keep: bool = True,
+           on_interrupt: Callable[[Recording], None] | None = None) -> Recording:
     """DAQ of `names` on the step event for `seconds`; `on_tick(t)` runs every `tick_s`
     (t from the start) — how `scenario run` moves the stick and switches while recording.
     `live(latest, count)` gets the newest sample by name each tick; with `keep` False the
     samples are only counted (gaps too) and dropped. GET_STATUS every `keepalive_s` keeps
-    the target's link supervision satisfied."""
+    the target's link supervision satisfied. If the recording stops early (an error, ^C),
+    `on_interrupt` gets every sample taken so far before the error goes on."""
     names = list(names)
     if COUNTER not in names:
         names.insert(0, COUNTER)
@@ -103,15 +110,25 @@ def record(client: XcpClient, names: Sequence[str], seconds: float,
                 _keepalive(client)
                 last_keepalive = now
             time.sleep(min(tick_s, max(0.0, start + seconds - time.monotonic())))
-    finally:
-        client.stop_daq(stream)
+    except BaseException:
+        with contextlib.suppress(Exception):  # the link may be what failed
+            client.stop_daq(stream)
+        if keep and on_interrupt is not None:
+            on_interrupt(_collect(policy.rows, header, names, sigs))
+        raise
+    client.stop_daq(stream)
     if not keep:
         _live_step(policy.rows, header, count, None, keep)
         return Recording(names, {s.name: s.unit for s in sigs},
                          {n: np.zeros(0) for n in names},
                          {"samples": str(count.samples), "gaps": str(count.gaps),
                           "lost": str(count.lost)})
-    rows = np.asarray(policy.rows, dtype=float).reshape(-1, len(header))
+    return _collect(policy.rows, header, names, sigs)
+
+
+def _collect(raw: list[list[float]], header: list[str], names: list[str],
+             sigs: Sequence[Any]) -> Recording:
+    rows = np.asarray(raw[:len(raw)], dtype=float).reshape(-1, len(header))
     order: np.ndarray = (np.argsort(rows[:, header.index(COUNTER)], kind="stable") if rows.size
                          else np.zeros(0, dtype=int))
     data = {n: rows[order, header.index(n)] if rows.size else np.zeros(0) for n in names}
@@ -166,6 +183,42 @@ def _header_comment(meta: dict[str, str]) -> str:
             f"<common_properties>{props}</common_properties></HDcomment>")
 
 
+def check_writable(path: Path) -> None:
+    """UserError unless a file can be created at `path` (missing folders are made): asked
+    before a recording starts, not after it."""
+    if path.is_dir():
+        raise UserError(f"{path}: is a directory (give a file name)")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        probe = atomic.temporary_beside(path)
+        probe.touch(exist_ok=False)
+        probe.unlink()
+    except OSError as exc:
+        raise UserError(f"{path}: cannot write there ({exc.strerror or exc})") from None
+
+
+def _write_beside(path: Path, write: Callable[[IO[bytes]], None]) -> Path:
+    """Write into a temporary file beside `path`, then rename it to `path`: an existing file
+    is replaced only by a complete one. If that fails, the temporary (or, when even that
+    could not be made, one in the system's temporary folder) is kept and the error says
+    where: a recording never loses the data it has."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = atomic.temporary_beside(path, path.suffix)
+        fh = tmp.open("xb")
+    except OSError:
+        fd, name = tempfile.mkstemp(prefix=f"sewt-{path.stem}-", suffix=path.suffix)
+        tmp, fh = Path(name), os.fdopen(fd, "wb")
+    try:
+        with fh:
+            write(fh)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise UserError(f"{path}: cannot write the recording ({exc.strerror or exc}); it is "
+                        f"kept in {tmp}") from None
+    return path
+
+
 def write_mf4(rec: Recording, path: Path) -> Path:
     from asammdf import MDF, Signal
 
@@ -177,22 +230,25 @@ def write_mf4(rec: Recording, path: Path) -> Path:
                for n in rec.names]
     mdf.append(signals, comment="sewt-target step_1kHz DAQ")
     mdf.header.comment = _header_comment(rec.meta)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    mdf.save(path, overwrite=True)
-    mdf.close()
-    return path
+    try:
+        return _write_beside(path, lambda fh: mdf.save(fh, overwrite=True))
+    finally:
+        mdf.close()
 
 
 def write_csv(rec: Recording, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    t = rec.t_s
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
+    def rows(fh: IO[bytes]) -> None:
+        text = io.TextIOWrapper(fh, encoding="utf-8", newline="")
+        t = rec.t_s
+        w = csv.writer(text)
         w.writerow(["t_s", *rec.names])
         w.writerow(["s", *(rec.units.get(n, "") for n in rec.names)])
         for k in range(rec.samples):
             w.writerow([f"{t[k]:.3f}", *(repr(float(rec.data[n][k])) for n in rec.names)])
-    return path
+        text.flush()
+        text.detach()  # the caller closes the file
+
+    return _write_beside(path, rows)
 
 
 def read_mf4(path: Path) -> Recording:

@@ -33,27 +33,40 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run_record(args: argparse.Namespace) -> int:
     from sewt.host.link import Session, connect
-    from sewt.host.recording import (
-        gap_report,
-        measurements,
-        record,
-        run_metadata,
-        write_csv,
-        write_mf4,
-    )
+    from sewt.host.recording import Recording, check_writable, measurements, record
 
     if not args.seconds > 0:
         raise UserError("--seconds must be > 0")
+    for path in (args.out, args.csv):
+        if path is not None:
+            check_writable(path)  # now, not after the recording
     session = Session.load(args.build_dir)
+    target = f"{session.host}:{session.xcp_port}"
+
+    def save_partial(rec: Recording) -> None:
+        if rec.samples:
+            _save(args, rec, target, stopped_early=True)
+
     with connect(session) as xcp:
-        rec = record(xcp, measurements(xcp), args.seconds)
-    rec.meta = run_metadata(args.build_dir, target=f"{session.host}:{session.xcp_port}")
+        rec = record(xcp, measurements(xcp), args.seconds, on_interrupt=save_partial)
+    _save(args, rec, target)
+    return 0 if rec.gaps()[1] == 0 else 1
+
+
+def _save(args: argparse.Namespace, rec: object, target: str, stopped_early: bool = False
+          ) -> None:
+    from sewt.host.recording import Recording, gap_report, run_metadata, write_csv, write_mf4
+
+    assert isinstance(rec, Recording)
+    rec.meta = run_metadata(args.build_dir, target=target)
+    if stopped_early:
+        rec.meta["stopped_early"] = "1"
     write_mf4(rec, args.out)
-    print(f"wrote {args.out}: {len(rec.names)} signals, {gap_report(rec)}")
+    early = " (stopped early)" if stopped_early else ""
+    print(f"wrote {args.out}: {len(rec.names)} signals, {gap_report(rec)}{early}", flush=True)
     if args.csv:
         write_csv(rec, args.csv)
-        print(f"wrote {args.csv}")
-    return 0 if rec.gaps()[1] == 0 else 1
+        print(f"wrote {args.csv}", flush=True)
 
 
 def trace_of(rec: object) -> object:
