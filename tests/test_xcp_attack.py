@@ -14,7 +14,6 @@ import itertools
 import shutil
 import socket
 import struct
-import subprocess
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,32 +42,26 @@ def exe(default_lib: ModelLibrary, default_layout: Layout) -> Path:
 def asan_exe(
     default_lib: ModelLibrary, default_layout: Layout, tmp_path_factory: pytest.TempPathFactory
 ) -> Path:
-    """sewt-target itself, every runtime and XCP file, with ASan + UBSan (reports fatal)."""
-    from sewt.codegen.a2l import render_xcp_bounds
-    from sewt.codegen.build import CASADI_EXTRA, PINNED_CFLAGS
-    from sewt.codegen.build_target import (
-        ADDRESS_FLAGS,
-        LINK_FLAGS,
-        POSIX_DEFINES,
-        target_sources,
-    )
-    from sewt.paths import TARGET_C
+    """sewt-target itself, every runtime and XCP file, with ASan + UBSan (reports fatal):
+    the target's own build plan (codegen/toolchain.py), sanitizer flags added."""
+    import dataclasses
+
+    from sewt.codegen import toolchain
+    from sewt.codegen.build_target import _render_bounds, target_plan
 
     if shutil.which("clang") is None:
         pytest.skip("needs clang")
-    import json
-
     out = tmp_path_factory.mktemp("asan_target")
     gen = default_layout.gen
-    render_xcp_bounds(json.loads((gen / "manifest.json").read_text()), out)
-    incs = [f"-I{d}" for d in (gen, TARGET_C, TARGET_C / "xcp", out)]
-    san = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer"]
-    cmd = ["clang", *PINNED_CFLAGS, *POSIX_DEFINES, *ADDRESS_FLAGS, *CASADI_EXTRA, *san, *incs,
-           *map(str, target_sources(gen, out)), *LINK_FLAGS, *san, "-lm", "-o",
-           str(out / "sewt-target")]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    assert res.returncode == 0, res.stderr[-3000:]
-    return out / "sewt-target"
+    san = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+           "-fno-omit-frame-pointer")
+    plan = target_plan(gen, out, "clang", _render_bounds(gen, out))
+    plan = dataclasses.replace(
+        plan,
+        units=tuple(dataclasses.replace(u, flags=(*u.flags, *san)) for u in plan.units),
+        link_flags=(*plan.link_flags, *san),
+    )
+    return toolchain.execute(plan)
 
 
 def _target_symbol(exe: Path) -> tuple[int, int]:
