@@ -443,7 +443,8 @@ def render_xcp_bounds(manifest: Mapping[str, Any], out_dir: Path) -> list[Path]:
 
     model = model_block(manifest)
     params = [
-        {"name": p["name"], "lo_c": c_double(float(p["lo"])), "hi_c": c_double(float(p["hi"]))}
+        {"name": p["name"], "lo_c": c_double(float(p["lo"])), "hi_c": c_double(float(p["hi"])),
+         "switch": bool(p.get("switch", False))}  # a boolean parameter: exactly lo or hi
         for p in model["params"]
     ]
     env = _environment()

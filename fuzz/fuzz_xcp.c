@@ -84,7 +84,8 @@ static void setup(xcp_slave_t *x)
         cal.active[i] = 0.0;
         bound_names[i][0] = (char)('a' + i);
         bound_names[i][1] = '\0';
-        bounds[i] = (xcp_bound_t){bound_names[i], (uint32_t)(i * sizeof(double)), -1.0, 1.0};
+        bounds[i] = (xcp_bound_t){bound_names[i], (uint32_t)(i * sizeof(double)), -1.0, 1.0,
+                                 XCP_BOUND_RANGE};
     }
     const xcp_config_t cfg = {send_packet, NULL, fixed_random, NULL, fake_clock, NULL,
                               secret, sizeof secret - 1u, 100u};

@@ -5,6 +5,12 @@ Everything the client needs about the target comes from the A2L: the UDP endpoin
 and characteristic's address, type and limits. The seed & key secret comes from the key
 file written at deploy; the key for a seed is HMAC-SHA256(secret, seed).
 
+After `unlock()` the session is keyed (docs/xcp.md, "Authenticated commands"): every write
+goes out as an authenticated USER_CMD (counter + 16-byte tag from the session key), a
+heartbeat thread keeps the target's supervision fresh (`supervise=True`, the default), and
+`close()` ends the session with an authenticated DISCONNECT. Callers see the same
+read/write API as before.
+
     with XcpClient(A2l.load("sewt.a2l"), secret) as xcp:
         xcp.unlock()
         xcp.read("phi_rad")
@@ -41,6 +47,13 @@ _TYPES: dict[str, tuple[str, str]] = {
     "FLOAT64_IEEE": ("F64", "<d"),
 }
 RESOURCE_CAL_PAG = 0x01
+CMD_USER = 0xF1
+USER_AUTH_DOWNLOAD, USER_HEARTBEAT, USER_AUTH_DISCONNECT = 0x01, 0x02, 0x03
+USER_DISARM, USER_HELLO, USER_PREEMPT = 0x04, 0x05, 0x06
+TAG_BYTES = 16
+SESSION_LABEL = b"sewt-xcp-session-v1"
+PREEMPT_LABEL = b"sewt-xcp-preempt-v1"
+HEARTBEAT_S = 0.1
 
 
 class XcpClientError(RuntimeError):
@@ -184,14 +197,80 @@ def key_from_seed(secret: bytes, seed: bytes) -> bytes:
     return hmac.new(secret, seed, hashlib.sha256).digest()
 
 
-def seed_n_key(secret: bytes) -> Callable[[int, bytes], bytes]:
-    """pyxcp's `seed_n_key_function`: (resource, seed) → key."""
+def seed_n_key(secret: bytes, seen: dict[int, bytes] | None = None
+               ) -> Callable[[int, bytes], bytes]:
+    """pyxcp's `seed_n_key_function`: (resource, seed) → key. Each seed is kept in `seen`
+    by resource (the CAL/PAG seed is the input of the session key)."""
 
     def function(resource: int, seed: bytes) -> bytes:
-        del resource  # one secret for every resource
-        return key_from_seed(secret, bytes(seed))
+        if seen is not None:
+            seen[int(resource)] = bytes(seed)
+        return key_from_seed(secret, bytes(seed))  # one secret for every resource
 
     return function
+
+
+def session_key(secret: bytes, seed: bytes) -> bytes:
+    """The key of one unlocked session: HMAC-SHA256(secret, label ‖ CAL/PAG seed)."""
+    return hmac.new(secret, SESSION_LABEL + seed, hashlib.sha256).digest()
+
+
+def auth_tag(key: bytes, packet: bytes) -> bytes:
+    """The 16-byte tag of an authenticated command: HMAC-SHA256(session key, packet)."""
+    return hmac.new(key, packet, hashlib.sha256).digest()[:TAG_BYTES]
+
+
+def preempt_tag(secret: bytes, challenge: bytes) -> bytes:
+    return hmac.new(secret, PREEMPT_LABEL + challenge, hashlib.sha256).digest()[:TAG_BYTES]
+
+
+def raw_user_command(host: str, port: int, body: bytes, timeout_s: float = 1.0,
+                     sock: socket.socket | None = None) -> bytes | None:
+    """One USER_CMD over a plain UDP socket, outside any session (DISARM, HELLO): the
+    response packet, or None without an answer."""
+    own = sock is None
+    s = sock or socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        s.settimeout(timeout_s)
+        packet = bytes([CMD_USER]) + body
+        s.sendto(struct.pack("<HH", len(packet), 0) + packet, (host, port))
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            data = s.recv(2048)
+            if len(data) >= 5 and data[4] in (0xFF, 0xFE):  # RES or ERR, not an EV/DTO
+                return data[4 : 4 + struct.unpack_from("<H", data)[0]]
+        return None
+    except OSError:
+        return None
+    finally:
+        if own:
+            s.close()
+
+
+def send_disarm(host: str, port: int, timeout_s: float = 1.0, attempts: int = 3) -> bool:
+    """DISARM from any source: needs no session and no key (the safe direction). True when
+    the target acknowledged it."""
+    for _ in range(attempts):
+        res = raw_user_command(host, port, bytes([USER_DISARM]), timeout_s)
+        if res is not None:
+            return res[:1] == b"\xff"
+    return False
+
+
+@dataclass(frozen=True)
+class Hello:
+    challenge: bytes
+    keyed: bool  # the current session is keyed (a supervising master, maybe)
+    connected: bool
+
+
+def hello(host: str, port: int, timeout_s: float = 1.0) -> Hello | None:
+    """Ask the target (any source, any session state) for its pre-emption challenge; None
+    when nothing answers: no target on that port."""
+    res = raw_user_command(host, port, bytes([USER_HELLO]), timeout_s)
+    if res is None or res[:1] != b"\xff" or len(res) < 19:
+        return None
+    return Hello(res[1:17], bool(res[17]), bool(res[18]))
 
 
 def read_secret(path: Path | str) -> bytes:
@@ -218,7 +297,12 @@ class DaqResult:
 
 
 class XcpClient:
-    """pyxcp Master on the A2L's UDP endpoint. Use as a context manager."""
+    """pyxcp Master on the A2L's UDP endpoint. Use as a context manager.
+
+    `supervise`: after unlock, send the authenticated heartbeat every HEARTBEAT_S, making
+    this session the target's supervising session (arming needs one). `preempt`: when
+    another master holds the link, take it over with the key ("unkeyed": only from a
+    master that has not unlocked; "any": also from a keyed one, e.g. a crashed host)."""
 
     def __init__(
         self,
@@ -226,39 +310,83 @@ class XcpClient:
         secret: bytes | None = None,
         timeout_s: float = 2.0,
         host: str | None = None,
+        supervise: bool = True,
+        preempt: str = "unkeyed",
     ) -> None:
         from pyxcp import Master
         from pyxcp.config import create_application_from_config
 
         self.a2l = a2l
+        self.host = host or a2l.host
+        self.secret = secret
+        self.supervise = supervise
+        self.preempt = preempt
+        self._seeds: dict[int, bytes] = {}
         config: dict[str, Any] = {
             "Transport": {
-                "Eth": {"host": host or a2l.host, "port": a2l.port, "protocol": "UDP"},
+                "Eth": {"host": self.host, "port": a2l.port, "protocol": "UDP"},
             },
             # pyxcp's error handler retries and finally raises SystemExit; an XCP error is
             # an answer this client passes on as XcpTargetError.
             "General": {"disable_error_handling": True},
         }
         if secret is not None:
-            config["General"]["seed_n_key_function"] = seed_n_key(secret)
+            config["General"]["seed_n_key_function"] = seed_n_key(secret, self._seeds)
         self._app = create_application_from_config(config, log_level=logging.WARNING)
         self._app.transport.timeout = timeout_s
         self.master = Master("eth", config=self._app)
         _enlarge_receive_buffer(self.master.transport.sock)
-        self._lock = threading.Lock()
+        # one lock around every exchange, and around every sequence that depends on the
+        # slave's MTA, so a concurrent read cannot redirect a write
+        self._lock = threading.RLock()
+        self._session_key: bytes | None = None
+        self._counter = 0
+        self._stop = threading.Event()
+        self._heartbeat: threading.Thread | None = None
+        self.heartbeats_failed = 0
 
     def __enter__(self) -> XcpClient:
         self.master.transport.connect()  # the UDP socket (pyxcp's Master.__enter__ does this)
-        self.master.connect()
+        try:
+            self.master.connect()
+        except Exception:
+            if not self._take_over():
+                raise
+            self.master.connect()
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def _take_over(self) -> bool:
+        """Another master holds the link (the slave ignores our CONNECT): with the key,
+        pre-empt it if the policy allows (HELLO says whether it is keyed)."""
+        if self.secret is None or self.preempt == "never":
+            return False
+        info = hello(self.host, self.a2l.port)
+        if info is None or (info.keyed and self.preempt != "any"):
+            return False
+        with self._lock:
+            res = bytes(self.master.transport.request(
+                _user_command(), USER_PREEMPT, 0, 0, *preempt_tag(self.secret, info.challenge)))
+        del res  # a positive response; an ERR raised
+        return True
+
+    @property
+    def keyed(self) -> bool:
+        return self._session_key is not None
+
     def close(self) -> None:
+        self._stop.set()
+        if self._heartbeat is not None:
+            self._heartbeat.join(timeout=2.0)
         try:
             with self._lock:
-                self.master.disconnect()
+                if self._session_key is not None:
+                    self._authenticated(USER_AUTH_DISCONNECT, b"\x00\x00")
+                    self._session_key = None
+                else:
+                    self.master.disconnect()
         except Exception:  # the link may be gone already; closing must not fail
             pass
         finally:
@@ -270,11 +398,20 @@ class XcpClient:
         from pyxcp.types import XcpResponseError
 
         with self._lock:
+            self._drop_stale_responses()
             try:
                 return fn(*args)
             except XcpResponseError as exc:
                 code = exc.get_error_code()
                 raise XcpTargetError(int(code), getattr(code, "name", str(code)), service) from None
+
+    def _drop_stale_responses(self) -> None:
+        """Every exchange runs under the lock, so a response queued before a request is not
+        its answer: a late one after a timeout, or the answer to a packet someone else sent
+        in this session's name. Dropped, or pyxcp would pair it with the next request."""
+        transport = self.master.transport
+        with transport.resQueue_condition:
+            transport.resQueue.clear()
 
     def status(self) -> Any:
         return self._call("GET_STATUS", self.master.getStatus)
@@ -283,13 +420,57 @@ class XcpClient:
         return bool(self.status().resourceProtectionStatus.calpag)
 
     def unlock(self) -> None:
-        """GET_SEED / UNLOCK for CAL/PAG with the seed & key function."""
-        self._call("UNLOCK", self.master.cond_unlock, "calpag")
+        """GET_SEED / UNLOCK for every resource the slave protects (CONNECT says which it
+        supports, GET_STATUS which are locked); then the session key from the CAL/PAG seed,
+        and the heartbeat if this client supervises."""
+        with self._lock:
+            self._seeds.clear()
+            self._call("UNLOCK", self.master.cond_unlock)
+            seed = self._seeds.get(RESOURCE_CAL_PAG)
+            if seed is not None and self.secret is not None:
+                self._session_key = session_key(self.secret, seed)
+                self._counter = 0
+        if self.supervise and self.keyed and self._heartbeat is None:
+            self.heartbeat()  # supervised from now, not from the first tick
+            self._heartbeat = threading.Thread(target=self._beat, name="xcp-heartbeat",
+                                               daemon=True)
+            self._heartbeat.start()
+
+    def _authenticated(self, sub: int, body: bytes) -> bytes:
+        """USER_CMD `sub`: F1 sub body[0:2] counter:u32 body[2:] tag[16]."""
+        from pyxcp.types import XcpResponseError
+
+        assert self._session_key is not None
+        with self._lock:
+            self._counter += 1
+            head = bytes([CMD_USER, sub]) + body[:2] + struct.pack("<I", self._counter) + body[2:]
+            packet = head + auth_tag(self._session_key, head)
+            self._drop_stale_responses()
+            try:
+                return bytes(self.master.transport.request(_user_command(), *packet[1:]))
+            except XcpResponseError as exc:
+                code = exc.get_error_code()
+                raise XcpTargetError(int(code), getattr(code, "name", str(code)),
+                                     f"USER_CMD {sub:#04x}") from None
+
+    def heartbeat(self) -> None:
+        """One authenticated heartbeat: the target's supervision is fresh again."""
+        self._authenticated(USER_HEARTBEAT, b"\x00\x00")
+
+    def _beat(self) -> None:
+        while not self._stop.wait(HEARTBEAT_S):
+            try:
+                self.heartbeat()
+            except Exception:  # a lost response: the next beat retries; counted
+                self.heartbeats_failed += 1
 
     # -- memory ------------------------------------------------------------------------------
 
     def read_raw(self, address: int, size: int) -> bytes:
-        return bytes(self._call("SHORT_UPLOAD", self.master.shortUpload, size, address, 0))
+        data = bytes(self._call("SHORT_UPLOAD", self.master.shortUpload, size, address, 0))
+        if len(data) < size:  # a stray answer (to a packet sent in this session's name)
+            raise XcpClientError(f"SHORT_UPLOAD of {size} bytes answered with {len(data)}")
+        return data
 
     def read(self, name: str) -> float:
         sig = self.a2l[name]
@@ -307,8 +488,18 @@ class XcpClient:
     def write_unchecked(self, name: str, value: float) -> None:
         """Send the write even if the A2L limits say no (the target must refuse it)."""
         sig = self.a2l[name]
-        self._call("SET_MTA", self.master.setMta, sig.address, 0)
-        self._call("DOWNLOAD", self.master.download, sig.pack(value))
+        self.write_raw(sig.address, sig.pack(value))
+
+    def write_raw(self, address: int, data: bytes) -> None:
+        """Authenticated download in a keyed session (the address travels in the packet, no
+        MTA); otherwise SET_MTA + DOWNLOAD under one lock."""
+        if self._session_key is not None:
+            self._authenticated(USER_AUTH_DOWNLOAD,
+                                bytes([len(data), 0]) + struct.pack("<I", address) + data)
+            return
+        with self._lock:
+            self._call("SET_MTA", self.master.setMta, address, 0)
+            self._call("DOWNLOAD", self.master.download, data)
 
     # -- DAQ ---------------------------------------------------------------------------------
 
@@ -366,6 +557,12 @@ class XcpClient:
         finally:
             self.stop_daq(stream)
         return DaqResult(stream.header, stream.policy.timestamps, stream.policy.rows)
+
+
+def _user_command() -> Any:
+    from pyxcp.types import Command
+
+    return Command.USER_CMD
 
 
 @dataclass

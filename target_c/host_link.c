@@ -20,26 +20,47 @@ static pthread_t sender;
 static volatile int sender_running;
 static int event_channel = -1;
 static bool enabled;
+static uint64_t step_now_ns; /* the time of this step's poll: supervision is judged at it */
 
 static const xcp_bound_t host_cmd_bounds[] = {
-    {"arm_count", (uint32_t)offsetof(host_cmd_t, arm_count), 0.0, HOST_CMD_COUNT_MAX},
-    {"disarm_count", (uint32_t)offsetof(host_cmd_t, disarm_count), 0.0, HOST_CMD_COUNT_MAX},
-    {"ack_count", (uint32_t)offsetof(host_cmd_t, ack_count), 0.0, HOST_CMD_COUNT_MAX},
-    {"ctrl_enable", (uint32_t)offsetof(host_cmd_t, ctrl_enable), 0.0, 1.0},
-    {"gla_enable", (uint32_t)offsetof(host_cmd_t, gla_enable), 0.0, 1.0},
+    {"arm_count", (uint32_t)offsetof(host_cmd_t, arm_count), 0.0, HOST_CMD_COUNT_MAX,
+     XCP_BOUND_RANGE},
+    {"disarm_count", (uint32_t)offsetof(host_cmd_t, disarm_count), 0.0, HOST_CMD_COUNT_MAX,
+     XCP_BOUND_RANGE},
+    {"ack_count", (uint32_t)offsetof(host_cmd_t, ack_count), 0.0, HOST_CMD_COUNT_MAX,
+     XCP_BOUND_RANGE},
+    {"ctrl_enable", (uint32_t)offsetof(host_cmd_t, ctrl_enable), 0.0, 1.0, XCP_BOUND_SWITCH},
+    {"gla_enable", (uint32_t)offsetof(host_cmd_t, gla_enable), 0.0, 1.0, XCP_BOUND_SWITCH},
     /* the pilot model saturates at the rate limit, half the supervisor's broken-link bound */
     {"stick_roll_rate_rad_s", (uint32_t)offsetof(host_cmd_t, stick_roll_rate_rad_s),
-     -0.5 * SEWT_TARGET_STICK_MAX_RAD_S, 0.5 * SEWT_TARGET_STICK_MAX_RAD_S},
+     -0.5 * SEWT_TARGET_STICK_MAX_RAD_S, 0.5 * SEWT_TARGET_STICK_MAX_RAD_S, XCP_BOUND_RANGE},
 };
 
 /* The deferred sender: the kernel's send path (which on loopback also runs the receiver's
  * half) stays out of the real-time step. Normal priority: started before SCHED_FIFO. */
+/* DISARM is accepted from anyone: say who, outside the real-time thread. */
+static void log_disarms(uint32_t *seen)
+{
+    const uint32_t n = __atomic_load_n(&sewt_xcp.stats.disarms, __ATOMIC_RELAXED);
+    if (n != *seen) {
+        struct in_addr a;
+        char ip[INET_ADDRSTRLEN];
+        a.s_addr = sewt_xcp.stats.disarm_source_ip;
+        fprintf(stderr, "sewt-target: DISARM over XCP from %s:%u (%u in total)\n",
+                inet_ntop(AF_INET, &a, ip, sizeof ip) ? ip : "?",
+                (unsigned)sewt_xcp.stats.disarm_source_port, (unsigned)n);
+        *seen = n;
+    }
+}
+
 static void *sender_main(void *arg)
 {
     const struct timespec pause = {0, 200000L};
+    uint32_t disarms_seen = 0u;
     (void)arg;
     while (sender_running) {
         (void)xcp_udp_flush(&sewt_xcp_udp);
+        log_disarms(&disarms_seen);
         nanosleep(&pause, NULL);
     }
     (void)xcp_udp_flush(&sewt_xcp_udp);
@@ -57,7 +78,8 @@ static int hex_digit(int c)
     return c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
 }
 
-/* The key file: hex digits, whitespace ignored. 0, or -1 (missing, odd, too long, empty). */
+/* The key file: hex digits, whitespace ignored. 0, or -1 (missing, odd, too long, shorter
+ * than XCP_SECRET_MIN bytes). */
 static int read_key(const char *path, uint8_t *out, size_t max, size_t *size)
 {
     FILE *f = fopen(path, "r");
@@ -84,7 +106,7 @@ static int read_key(const char *path, uint8_t *out, size_t max, size_t *size)
             break;
         }
     }
-    const int ok = c == EOF && high < 0 && *size > 0u;
+    const int ok = c == EOF && high < 0 && *size >= XCP_SECRET_MIN; /* short: guessable */
     fclose(f);
     return ok ? 0 : -1;
 }
@@ -123,8 +145,9 @@ int host_link_initialize(struct sewt_target *t, char *err, size_t err_size)
     memset(&cfg, 0, sizeof cfg);
     if (t->opt.key_file == NULL
         || read_key(t->opt.key_file, secret, sizeof secret, &secret_size) != 0) {
-        snprintf(err, err_size, "--key %s: expected a file of 2..%u hex digits (the deploy key)",
-                 t->opt.key_file ? t->opt.key_file : "(missing)", 2u * XCP_SECRET_MAX);
+        snprintf(err, err_size, "--key %s: expected a file of %u..%u hex digits (the deploy "
+                 "key, at least %u bytes)", t->opt.key_file ? t->opt.key_file : "(missing)",
+                 2u * XCP_SECRET_MIN, 2u * XCP_SECRET_MAX, XCP_SECRET_MIN);
         return -1;
     }
     if (open_socket(t, err, err_size) != 0) {
@@ -134,6 +157,7 @@ int host_link_initialize(struct sewt_target *t, char *err, size_t err_size)
     cfg.secret = secret;
     cfg.secret_size = secret_size;
     cfg.link_timeout_ms = t->opt.link_timeout_ms;
+    cfg.auth_writes = 1u; /* flap-moving writes need the session key (docs/xcp.md) */
     const int rc = xcp_initialize(&sewt_xcp, &cfg);
     memset(secret, 0, sizeof secret); /* the slave keeps its own copy */
     if (rc != 0 || register_memory(t) != 0) {
@@ -197,13 +221,17 @@ void host_link_begin_step(struct sewt_target *t, uint64_t now_ns)
     if (!enabled) {
         return;
     }
-    const int was_lost = xcp_link_lost(&sewt_xcp);
+    const int was_supervised = xcp_supervised(&sewt_xcp, step_now_ns);
+    step_now_ns = now_ns;
     xcp_udp_poll(&sewt_xcp_udp, &sewt_xcp, now_ns);
     if (xcp_commit_at_step_boundary(&sewt_xcp) > 0) {
         t->tm.commits++;
         apply_commands(t);
     }
-    if (!was_lost && xcp_link_lost(&sewt_xcp)) {
+    if (xcp_take_disarm(&sewt_xcp) > 0u) {
+        t->disarm_request = true; /* from any source: the safe direction */
+    }
+    if (was_supervised && !xcp_supervised(&sewt_xcp, now_ns)) {
         forget_levels(t);
     }
 }
@@ -224,7 +252,7 @@ static void fill_telemetry(struct sewt_target *t)
     m->consecutive_overruns = t->sched.consecutive_overruns;
     m->daq_fresh = sewt_can_daq_all_fresh(&t->daq) ? 1u : 0u;
     m->daq_age_steps = oldest;
-    m->host_link_lost = enabled && xcp_link_lost(&sewt_xcp) ? 1u : 0u;
+    m->host_link_lost = host_link_lost(t) ? 1u : 0u;
     m->arm_rejects = t->sup.arm_rejects;
     m->params_match = t->params_match ? 1u : 0u;
     m->flap1_rad = t->flap_rad[0];
@@ -241,10 +269,12 @@ void host_link_end_step(struct sewt_target *t, uint64_t now_ns)
     }
 }
 
+/* No supervising session (a keyed master whose authenticated heartbeat is fresh): arming
+ * is refused, and in ARMED/ACTIVE it is the HOST_LINK fault. */
 bool host_link_lost(const struct sewt_target *t)
 {
     (void)t;
-    return enabled && xcp_link_lost(&sewt_xcp) != 0;
+    return enabled && xcp_supervised(&sewt_xcp, step_now_ns) == 0;
 }
 
 bool host_link_connected(const struct sewt_target *t)

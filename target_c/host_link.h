@@ -9,9 +9,12 @@
  * `arm_count` to ask for one arming. A level flag would re-trigger at every commit (any
  * parameter write) and could not express "arm again after a fault".
  *
- * A link loss (connected master silent for the link timeout) in ARMED or ACTIVE is the
- * HOST_LINK fault: neutral in the step it is seen, latched; `ack` is refused while the
- * link is still lost, i.e. until a master CONNECTs again. */
+ * Supervision: the target arms only while a supervising session exists, i.e. a keyed
+ * master (UNLOCKed, session key) whose last authenticated heartbeat is at most
+ * --link-timeout-ms old. Its loss in ARMED or ACTIVE (heartbeat stale, an authenticated
+ * DISCONNECT, a pre-emption) is the HOST_LINK fault: neutral in the step it is seen,
+ * latched; `ack` is refused until a supervising session exists again. DISARM is taken from
+ * any source that reaches the port (logged with its address). */
 #ifndef HOST_LINK_H
 #define HOST_LINK_H
 
@@ -64,7 +67,7 @@ int host_link_initialize(struct sewt_target *t, char *err, size_t err_size);
 void host_link_begin_step(struct sewt_target *t, uint64_t now_ns);
 /* Step end: telemetry, then sample the DAQ lists of the step event. */
 void host_link_end_step(struct sewt_target *t, uint64_t now_ns);
-/* True while a link loss is latched (until a master connects again). */
+/* True while there is no supervising session (see above). */
 bool host_link_lost(const struct sewt_target *t);
 bool host_link_connected(const struct sewt_target *t);
 uint16_t host_link_port(const struct sewt_target *t);

@@ -155,7 +155,8 @@ def test_bounds_table_is_the_manifest(built: tuple[Path, dict], tmp_path: Path) 
     _, manifest = built
     (_, c_file) = render_xcp_bounds(manifest, tmp_path)
     rows = re.findall(
-        r'\{"(\w+)", \(uint32_t\)offsetof\(sewt_model_params_t, (\w+)\), (\S+), (\S+)\},',
+        r'\{"(\w+)", \(uint32_t\)offsetof\(sewt_model_params_t, (\w+)\), (\S+), (\S+), '
+        r'XCP_BOUND_RANGE\},',
         c_file.read_text(),
     )
     params = manifest["blocks"]["model"]["params"]

@@ -7,6 +7,7 @@ No wall-clock thresholds are asserted: timeouts below only guard against a hung 
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import queue
@@ -20,6 +21,7 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -145,9 +147,10 @@ class Slave:
                 return line
         raise AssertionError(f"slave never printed {prefix!r}")
 
-    def client(self, secret: bytes | None = None) -> XcpClient:
+    def client(self, secret: bytes | None = None, **kw: Any) -> XcpClient:
         """A pyxcp master configured from nothing but the A2L (and the key file)."""
-        return XcpClient(A2l.load(self.a2l_path), self.secret if secret is None else secret)
+        return XcpClient(A2l.load(self.a2l_path), self.secret if secret is None else secret,
+                         **kw)
 
     def stop(self) -> None:
         self.proc.terminate()
@@ -369,23 +372,194 @@ def test_foreign_packets_do_not_disturb_the_connected_master(slave: Slave) -> No
         assert xcp.read("xcp.rx_foreign") == 2
 
 
-def test_link_loss_sets_the_flag_after_the_timeout(built: Built, tmp_path: Path) -> None:
+def test_heartbeat_loss_sets_the_flag_and_a_silent_keyed_session_is_kept(
+        built: Built, tmp_path: Path) -> None:
     slave = Slave(built, tmp_path, link_timeout_ms=200)
     try:
-        xcp = slave.client()
+        xcp = slave.client(supervise=False)  # heartbeats by hand: then they stop (a crash)
         with xcp:
             xcp.unlock()
+            xcp.heartbeat()
             xcp.write("cmd.arm_request", 1.0)
             line = slave.wait_for("LINK_LOST")  # the master goes quiet
-        assert int(line.split("=")[1]) > 0
-        with slave.client() as again:  # a new CONNECT clears the latch, the fault stays counted
-            assert again.read("link_faults") == 1
-            assert again.read("xcp.link_losses") == 1
-            assert again.calibration_locked()  # the lost session's unlock did not survive
+            assert int(line.split("=")[1]) > 0
+            assert xcp.read("armed") == 0  # armed only while supervised
+            assert xcp.read("xcp.link_losses") == 1
+            xcp.heartbeat()  # silent, not gone: the session is still there, keyed
+            # a plain CONNECT from elsewhere is ignored; an unkeyed client cannot take over
+            with pytest.raises(Exception), slave.client(secret=b"", timeout_s=0.5):
+                pass
+        with slave.client(preempt="never", timeout_s=0.5) as again:
+            # the authenticated DISCONNECT of close() ended it: a new session, locked
+            assert again.calibration_locked()
+            assert again.read("link_faults") == 2  # the stale heartbeat, then the DISCONNECT
             assert again.read("armed") == 0  # a lost host link disarmed the target
             assert again.read("cmd.arm_request") == 0.0
     finally:
         slave.stop()
+
+
+# ---- authenticated commands (docs/xcp.md) -----------------------------------------------------
+
+ERR_ACCESS_DENIED, ERR_ACCESS_LOCKED, ERR_BACKOFF = 0x24, 0x25, 0x33
+
+
+def _spoof(src_port: int, dst_port: int, payload: bytes) -> None:
+    """One UDP datagram 127.0.0.1:src_port → 127.0.0.1:dst_port from a raw socket: the
+    forger uses the connected master's own address and port (root only)."""
+    udp = struct.pack("!HHHH", src_port, dst_port, 8 + len(payload), 0) + payload
+    ip = struct.pack("!BBHHHBBH4s4s", 0x45, 0, 20 + len(udp), 0, 0, 64, socket.IPPROTO_UDP, 0,
+                     socket.inet_aton("127.0.0.1"), socket.inet_aton("127.0.0.1"))
+    with socket.socket(socket.AF_INET, socket.SOCK_RAW, socket.IPPROTO_RAW) as raw:
+        raw.sendto(ip + udp, ("127.0.0.1", 0))
+
+
+def _frame(*packets: bytes) -> bytes:
+    return b"".join(struct.pack("<HH", len(p), 0) + p for p in packets)
+
+
+def _auth_download(key: bytes, counter: int, addr: int, data: bytes, tag: bytes | None = None
+                   ) -> bytes:
+    from sewt.host.xcp_client import auth_tag
+
+    head = bytes([0xF1, 0x01, len(data), 0]) + struct.pack("<II", counter, addr) + data
+    return head + (auth_tag(key, head) if tag is None else tag)
+
+
+def _wait_value(xcp: XcpClient, name: str, want: float, timeout_s: float = 10.0) -> float:
+    end = time.monotonic() + timeout_s  # a guard only: the next step applies a write
+    v = xcp.read(name)
+    while v != want and time.monotonic() < end:
+        v = xcp.read(name)
+    return v
+
+
+@pytest.mark.skipif(not hasattr(socket, "SOCK_RAW"), reason="raw sockets")
+def test_forged_writes_in_an_unlocked_session_are_refused(slave: Slave) -> None:
+    """The issue's attack: a keyed host is connected and unlocked; packets with its source
+    address and port try to arm: a plain DOWNLOAD, the authenticated form with a wrong tag,
+    and a valid packet replayed (a stale counter). All refused, nothing armed; the host's
+    own authenticated write still works."""
+    with slave.client() as xcp:
+        xcp.unlock()
+        port = xcp.master.transport.sock.getsockname()[1]
+        addr = xcp.a2l["cmd.arm_request"].address
+        one = struct.pack("<d", 1.0)
+        key = xcp._session_key
+        assert key is not None
+        before = {n: xcp.read(f"xcp.{n}") for n in ("plain_writes_refused", "auth_rejected")}
+        set_mta = b"\xf6\x00\x00\x00" + struct.pack("<I", addr)
+        forged = [
+            _frame(set_mta, b"\xf0\x08" + one),  # plain SET_MTA + DOWNLOAD
+            _frame(b"\xed\x08\x00\x00" + struct.pack("<I", addr) + one),  # SHORT_DOWNLOAD
+            _frame(_auth_download(key[::-1], 10**6, addr, one)),  # a tag from a wrong key
+            _frame(_auth_download(key, 10**6, addr, one, tag=bytes(16))),  # no valid tag
+            _frame(_auth_download(key, 1, addr, one)),  # a valid tag, counter already used
+        ]
+        for datagram in forged:
+            _spoof(port, slave.port, datagram)
+        # the refusals (ERR packets) come to the host's socket too, and an answer arriving
+        # while a request waits is taken as its answer: read until all five were counted
+        # (FIFO: then every refusal has arrived, and the next request drops what is left)
+        want = (before["plain_writes_refused"] + 2, before["auth_rejected"] + 3)
+        got = (-1.0, -1.0)
+        end = time.monotonic() + 10.0  # a guard only
+        while got != want and time.monotonic() < end:
+            with contextlib.suppress(XcpTargetError, XcpClientError):
+                got = (xcp.read("xcp.plain_writes_refused"), xcp.read("xcp.auth_rejected"))
+        assert got == want
+        assert xcp.read("armed") == 0 and xcp.read("cmd.arm_request") == 0.0
+        xcp.write("cmd.stick_roll_rate_rad_s", 0.125)  # after them: the host's own write
+        assert _wait_value(xcp, "stick_roll_rate_rad_s", 0.125) == 0.125
+
+
+def test_a_forged_disconnect_does_not_end_a_keyed_session(slave: Slave) -> None:
+    with slave.client() as xcp:
+        xcp.unlock()
+        with pytest.raises(XcpTargetError, match="ACCESS_LOCKED"):
+            xcp._call("DISCONNECT", xcp.master.disconnect)  # plain: refused, session kept
+        xcp.write("cmd.arm_request", 1.0)
+        assert _wait_value(xcp, "armed", 1) == 1  # still keyed and supervised
+        assert xcp.read("xcp.disconnects_refused") == 1
+
+
+def test_disarm_is_taken_from_any_source(slave: Slave) -> None:
+    from sewt.host.xcp_client import hello, send_disarm
+
+    a2l = A2l.load(slave.a2l_path)
+    with slave.client() as host:
+        host.unlock()
+        host.write("cmd.arm_request", 1.0)
+        assert _wait_value(host, "armed", 1) == 1
+        # from a socket that never connected and has no key, while the host is connected
+        assert send_disarm(a2l.host, a2l.port)
+        assert _wait_value(host, "cmd.arm_request", 0.0) == 0.0
+        assert host.read("armed") == 0
+        assert host.read("xcp.disarms") == 1
+        assert host.read("xcp.disarm_source_port") not in (0, slave.port)
+        info = hello(a2l.host, a2l.port)
+        assert info is not None and info.keyed and info.connected
+
+
+def test_a_keyed_master_preempts_an_unkeyed_squatter(slave: Slave) -> None:
+    a2l = A2l.load(slave.a2l_path)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as squatter:
+        squatter.settimeout(2.0)
+        squatter.sendto(_frame(b"\xff\x00"), (a2l.host, a2l.port))
+        assert squatter.recv(64)[4] == 0xFF
+        with pytest.raises(Exception):  # without the key: no answer, no take-over
+            with slave.client(secret=b"", timeout_s=0.5):
+                pass
+        with slave.client(timeout_s=1.0) as keyed:
+            keyed.unlock()
+            assert keyed.read("xcp.preemptions") == 1
+            assert squatter.recv(64)[4:6] == b"\xfd\x07"  # told: EV_SESSION_TERMINATED
+            squatter.sendto(_frame(b"\xff\x00"), (a2l.host, a2l.port))  # tries to come back
+            keyed.write("cmd.arm_request", 1.0)
+            assert _wait_value(keyed, "armed", 1) == 1
+
+
+def test_brute_force_is_slowed_down_and_counted(slave: Slave) -> None:
+    """Wrong keys one by one: after XCP_UNLOCK_FREE_FAILURES the target answers GET_SEED
+    with ERR_RESOURCE_TEMPORARY_NOT_ACCESSIBLE until the back-off has passed; packed
+    GET_SEEDs get one answer per datagram."""
+    a2l = A2l.load(slave.a2l_path)
+    answers: list[int] = []
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as m:
+        m.settimeout(2.0)
+        for _ in range(12):  # as fast as the target answers
+            m.sendto(_frame(b"\xff\x00"), (a2l.host, a2l.port))
+            m.recv(64)
+            m.sendto(_frame(b"\xf8\x00\x01", b"\xf8\x00\x01", b"\xf8\x00\x01"),
+                     (a2l.host, a2l.port))
+            seed = m.recv(64)
+            answers.append(seed[4] if seed[4] == 0xFE and seed[5] == ERR_BACKOFF else 0xFF)
+            if seed[4] == 0xFF:
+                m.sendto(_frame(b"\xf7\x20" + bytes(32)), (a2l.host, a2l.port))
+                assert m.recv(64)[5] == ERR_ACCESS_LOCKED
+            else:
+                m.sendto(_frame(b"\xfe"), (a2l.host, a2l.port))
+                m.recv(64)
+            m.settimeout(0.05)
+            with pytest.raises(TimeoutError):  # one answer per datagram: the rest dropped
+                m.recv(64)
+            m.settimeout(2.0)
+    with slave.client() as xcp:
+        failures = xcp.read("xcp.unlock_failures")
+        backoffs = xcp.read("xcp.unlock_backoffs")
+        dropped = xcp.read("xcp.key_cmds_dropped")
+    assert answers[:3] == [0xFF] * 3  # the free attempts
+    assert backoffs >= 1 and 0xFE in answers  # then the back-off refuses seeds
+    assert failures == answers.count(0xFF) and failures < 12
+    assert dropped == 12  # counted once per datagram: the rest of it is dropped
+
+
+def test_a_switch_takes_exactly_0_or_1(slave: Slave) -> None:
+    with slave.client() as xcp:
+        xcp.unlock()
+        with pytest.raises(XcpTargetError, match="OUT_OF_RANGE"):
+            xcp.write("cmd.arm_request", 0.5)  # inside [0, 1], but no switch position
+        assert xcp.read("cmd.arm_request") == 0.0
 
 
 def test_command_line_reads_and_writes(

@@ -373,7 +373,7 @@ def test_two_packets_in_one_datagram_are_both_answered(h: Harness) -> None:
     [
         (b"\x00", ERR_CMD_UNKNOWN),
         (b"\xc0\x01", ERR_CMD_UNKNOWN),
-        (b"\xf1", ERR_CMD_UNKNOWN),  # USER_CMD: not implemented
+        (b"\xf1", ERR_CMD_SYNTAX),  # USER_CMD without its sub-command
         (b"\xf6\x00\x00", ERR_CMD_SYNTAX),  # SET_MTA without an address
         (b"\xf8", ERR_CMD_SYNTAX),  # GET_SEED without mode/resource
         (b"\xed\x08\x00\x00\x00\x00\x00\x00\x00", ERR_CMD_SYNTAX),  # 8 announced, 1 there
@@ -550,15 +550,14 @@ def test_daq_info_commands(h: Harness) -> None:
 # ---- link supervision -------------------------------------------------------------------------
 
 
-def test_link_loss_latches_and_disconnects(h: Harness) -> None:
+def test_a_silent_master_keeps_its_session(h: Harness) -> None:
+    """Silence alone ends nothing (issue 10): only a supervised (keyed, heartbeating)
+    session can be lost, which tests/test_xcp.py shows with the session key."""
     assert h.cmd("T 1000000000") == ["L 0"]  # not connected: nothing to lose
     h.connect()  # at t = 0
-    assert h.cmd("T 100000000") == ["L 0"]  # exactly the 100 ms timeout: not yet
-    assert h.cmd("T 100000001") == ["L 1"]
-    assert h.xcp(b"\xfd") is None  # the session ended
-    assert h.cmd("T 200000000") == ["L 1"]  # latched
-    h.connect()
-    assert h.cmd("T 0") == ["L 0"]  # cleared by the next CONNECT
+    assert h.cmd("T 100000001") == ["L 0"]  # silent past the link timeout
+    status = h.xcp(b"\xfd")
+    assert status is not None and status[:1] == b"\xff"  # still connected
 
 
 # ---- the C itself -----------------------------------------------------------------------------
@@ -617,9 +616,10 @@ def test_sanitized_slave_survives_mutated_commands(
     assert res.returncode == 0, res.stderr[-2000:]
     assert "runtime error" not in res.stderr and "Sanitizer" not in res.stderr
     out = res.stdout.strip().splitlines()
-    stats = out[-2]
+    at = max(i for i, line in enumerate(out) if line.startswith("S "))  # Q: EV, session end
+    stats = out[at]
     assert stats.startswith("S ") and "connected=1" in stats
-    assert out[-4].startswith("R ff")  # GET_STATUS answered after all of it
+    assert out[at - 2].startswith("R ff")  # GET_STATUS answered after all of it
     # unlocked: near-miss writes around the calibration shadow, committed as they come
     h = Harness(exe)
     try:

@@ -40,6 +40,16 @@ void xcp_send_err(xcp_slave_t *x, uint8_t code);
  * registered regions and calibration shadows. */
 const uint8_t *xcp_resolve_read(const xcp_slave_t *x, uint32_t addr, uint32_t size);
 
+/* Session and calibration helpers shared with xcp_auth.c. */
+void xcp_end_session(xcp_slave_t *x);       /* silently: the master asked for it */
+void xcp_terminate_session(xcp_slave_t *x); /* EV_SESSION_TERMINATED to the master first */
+/* Bounded write into a calibration shadow, answered (RES or ERR) and counted. */
+void xcp_download_to(xcp_slave_t *x, uint32_t addr, const uint8_t *data, uint32_t n);
+int xcp_unlock_blocked(xcp_slave_t *x); /* 1 (ERR sent) while in the unlock back-off */
+void xcp_count_unlock_failure(xcp_slave_t *x);
+/* USER_CMD (xcp_auth.c): authenticated download, heartbeat, disconnect; DISARM, HELLO. */
+void xcp_user_command(xcp_slave_t *x, const uint8_t *p, size_t size);
+
 /* DAQ command handlers (xcp_daq.c); `p` has at least the command's minimum length. */
 void xcp_daq_handle(xcp_slave_t *x, const uint8_t *p, size_t size);
 void xcp_daq_free(xcp_slave_t *x);

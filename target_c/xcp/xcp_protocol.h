@@ -20,6 +20,7 @@
 #define XCP_CMD_SET_MTA 0xF6u
 #define XCP_CMD_UPLOAD 0xF5u
 #define XCP_CMD_SHORT_UPLOAD 0xF4u
+#define XCP_CMD_USER 0xF1u
 #define XCP_CMD_DOWNLOAD 0xF0u
 #define XCP_CMD_SHORT_DOWNLOAD 0xEDu
 #define XCP_CMD_SET_DAQ_PTR 0xE2u
@@ -50,6 +51,20 @@
 #define XCP_ERR_DAQ_CONFIG 0x2Au
 #define XCP_ERR_MEMORY_OVERFLOW 0x30u
 #define XCP_ERR_GENERIC 0x31u
+#define XCP_ERR_RESOURCE_TEMPORARY_NOT_ACCESSIBLE 0x33u
+
+/* Event codes (second byte of an EV packet). */
+#define XCP_EV_SESSION_TERMINATED 0x07u
+
+/* USER_CMD sub-commands of this slave (docs/xcp.md, "Authenticated commands"). The first
+ * three need the session key of an UNLOCKed session; the last three are answered to any
+ * source, connected or not. */
+#define XCP_USER_AUTH_DOWNLOAD 0x01u   /* F1 01 n 00 ctr:u32 addr:u32 data[n] tag[16] */
+#define XCP_USER_HEARTBEAT 0x02u       /* F1 02 00 00 ctr:u32 tag[16] */
+#define XCP_USER_AUTH_DISCONNECT 0x03u /* F1 03 00 00 ctr:u32 tag[16] */
+#define XCP_USER_DISARM 0x04u          /* F1 04: no key needed, any source */
+#define XCP_USER_HELLO 0x05u           /* F1 05 -> FF challenge[16] keyed connected */
+#define XCP_USER_PREEMPT 0x06u         /* F1 06 00 00 tag[16], any source */
 
 /* Resource bits (CONNECT, GET_STATUS, GET_SEED, UNLOCK). */
 #define XCP_RES_CAL_PAG 0x01u

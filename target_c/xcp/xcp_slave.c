@@ -35,8 +35,9 @@ void xcp_send_err(xcp_slave_t *x, uint8_t code)
 
 int xcp_initialize(xcp_slave_t *x, const xcp_config_t *cfg)
 {
-    if (cfg == NULL || cfg->send == NULL || cfg->secret_size > XCP_SECRET_MAX) {
-        return -1;
+    if (cfg == NULL || cfg->send == NULL || cfg->secret_size > XCP_SECRET_MAX
+        || (cfg->secret_size > 0u && cfg->secret_size < XCP_SECRET_MIN)) {
+        return -1; /* a short secret is brute-forced in seconds */
     }
     memset(x, 0, sizeof *x);
     x->cfg = *cfg;
@@ -46,6 +47,9 @@ int xcp_initialize(xcp_slave_t *x, const xcp_config_t *cfg)
     }
     x->cfg.secret = NULL; /* the copy above is the only one the slave keeps */
     x->protection = XCP_RES_CAL_PAG;
+    if (x->cfg.random != NULL) {
+        (void)x->cfg.random(x->cfg.random_ctx, x->challenge, XCP_CHALLENGE_BYTES);
+    }
     return 0;
 }
 
@@ -200,6 +204,9 @@ static uint8_t check_cal_write(const xcp_cal_segment_t *c, uint32_t off, const u
         if (!(v >= b->lo && v <= b->hi)) {
             return XCP_ERR_OUT_OF_RANGE; /* also catches NaN */
         }
+        if (b->kind == XCP_BOUND_SWITCH && v != b->lo && v != b->hi) {
+            return XCP_ERR_OUT_OF_RANGE; /* a switch is off or on, never in between */
+        }
         covered += (uint32_t)sizeof(double);
     }
     return covered == size ? ACCESS_OK : XCP_ERR_WRITE_PROTECTED;
@@ -242,21 +249,41 @@ int xcp_commit_at_step_boundary(xcp_slave_t *x)
 
 /* ---- session ------------------------------------------------------------------------ */
 
-static void end_session(xcp_slave_t *x)
+static void forget_session_key(xcp_slave_t *x)
+{
+    memset(x->session_key, 0, sizeof x->session_key);
+    x->keyed = 0u;
+    x->auth_counter = 0u;
+    x->last_heartbeat_ns = 0u;
+}
+
+void xcp_end_session(xcp_slave_t *x)
 {
     xcp_daq_free(x);
     x->connected = 0u;
     x->protection = XCP_RES_CAL_PAG;
     x->seed_resource = 0u;
+    forget_session_key(x);
+}
+
+/* The slave ends a session the master did not ask to end: tell it first (XCP event). */
+void xcp_terminate_session(xcp_slave_t *x)
+{
+    if (x->connected) {
+        x->res[0] = XCP_PID_EV;
+        x->res[1] = XCP_EV_SESSION_TERMINATED;
+        (void)x->cfg.send(x->cfg.send_ctx, x->res, 2u);
+        x->stats.sessions_terminated++;
+    }
+    xcp_end_session(x);
 }
 
 static void cmd_connect(xcp_slave_t *x)
 {
     uint8_t *r = x->res;
     if (!x->connected) {
-        end_session(x); /* a fresh session: locked, no DAQ lists, no stale seed */
+        xcp_end_session(x); /* a fresh session: locked, no DAQ lists, no stale seed */
         x->connected = 1u;
-        x->link_lost = 0u;
     }
     r[1] = XCP_RES_CAL_PAG | XCP_RES_DAQ;
     r[2] = COMM_MODE_BASIC_OPTIONAL; /* Intel byte order, byte granularity */
@@ -265,6 +292,18 @@ static void cmd_connect(xcp_slave_t *x)
     r[6] = XCP_PROTOCOL_VERSION;
     r[7] = XCP_TRANSPORT_VERSION;
     xcp_send_res(x, 8u);
+}
+
+/* A keyed session ends only by an authenticated DISCONNECT: a forged one is refused. */
+static void cmd_disconnect(xcp_slave_t *x)
+{
+    if (x->keyed) {
+        x->stats.disconnects_refused++;
+        xcp_send_err(x, XCP_ERR_ACCESS_LOCKED);
+        return;
+    }
+    xcp_end_session(x);
+    xcp_send_res(x, 1u);
 }
 
 static void cmd_get_status(xcp_slave_t *x)
@@ -292,6 +331,30 @@ static int single_resource(uint8_t r)
     return r == XCP_RES_CAL_PAG || r == XCP_RES_DAQ || r == XCP_RES_STIM || r == XCP_RES_PGM;
 }
 
+/* After XCP_UNLOCK_FREE_FAILURES failed unlocks in a row, each further attempt waits
+ * 100 ms, 200 ms, ... (up to 12.8 s) after the last failure: guessing stays slow. */
+int xcp_unlock_blocked(xcp_slave_t *x)
+{
+    if (x->now_ns < x->unlock_blocked_until_ns) {
+        x->stats.unlock_backoffs++;
+        xcp_send_err(x, XCP_ERR_RESOURCE_TEMPORARY_NOT_ACCESSIBLE);
+        return 1;
+    }
+    return 0;
+}
+
+void xcp_count_unlock_failure(xcp_slave_t *x)
+{
+    x->stats.unlock_failures++;
+    x->unlock_fail_streak++;
+    if (x->unlock_fail_streak > XCP_UNLOCK_FREE_FAILURES) {
+        uint32_t shift = x->unlock_fail_streak - XCP_UNLOCK_FREE_FAILURES - 1u;
+        shift = shift > XCP_UNLOCK_BACKOFF_MAX_SHIFT ? XCP_UNLOCK_BACKOFF_MAX_SHIFT : shift;
+        x->unlock_blocked_until_ns =
+            x->now_ns + ((uint64_t)XCP_UNLOCK_BACKOFF_MS * 1000000u << shift);
+    }
+}
+
 static void cmd_get_seed(xcp_slave_t *x, const uint8_t *p)
 {
     const uint8_t mode = p[1];
@@ -314,6 +377,9 @@ static void cmd_get_seed(xcp_slave_t *x, const uint8_t *p)
         xcp_send_res(x, 2u);
         return;
     }
+    if (xcp_unlock_blocked(x)) {
+        return;
+    }
     if (x->cfg.random == NULL || x->cfg.random(x->cfg.random_ctx, x->seed, XCP_SEED_BYTES)) {
         xcp_send_err(x, XCP_ERR_GENERIC);
         return;
@@ -324,6 +390,20 @@ static void cmd_get_seed(xcp_slave_t *x, const uint8_t *p)
     x->res[1] = (uint8_t)XCP_SEED_BYTES;
     memcpy(&x->res[2], x->seed, XCP_SEED_BYTES);
     xcp_send_res(x, (uint16_t)(2u + XCP_SEED_BYTES));
+}
+
+/* The session key: HMAC-SHA256(secret, label || seed of this CAL/PAG unlock). Fresh per
+ * session, known only to whoever knows the secret and saw the seed. */
+static void derive_session_key(xcp_slave_t *x)
+{
+    static const char label[] = "sewt-xcp-session-v1";
+    uint8_t msg[sizeof label - 1u + XCP_SEED_BYTES];
+    memcpy(msg, label, sizeof label - 1u);
+    memcpy(&msg[sizeof label - 1u], x->seed, XCP_SEED_BYTES);
+    xcp_hmac_sha256(x->secret, x->secret_size, msg, sizeof msg, x->session_key);
+    x->keyed = 1u;
+    x->auth_counter = 0u;
+    x->last_heartbeat_ns = 0u;
 }
 
 /* Verify the collected key; the seed is single-use either way. A wrong key ends the session
@@ -339,10 +419,14 @@ static void finish_unlock(xcp_slave_t *x)
     }
     x->seed_resource = 0u;
     if (!ok) {
-        x->stats.unlock_failures++;
+        xcp_count_unlock_failure(x);
         xcp_send_err(x, XCP_ERR_ACCESS_LOCKED);
-        end_session(x);
+        xcp_end_session(x);
         return;
+    }
+    x->unlock_fail_streak = 0u;
+    if (resource == XCP_RES_CAL_PAG && x->cfg.auth_writes) {
+        derive_session_key(x);
     }
     x->protection &= (uint8_t)~resource;
     x->res[1] = x->protection;
@@ -399,17 +483,36 @@ static void upload_from(xcp_slave_t *x, uint32_t addr, uint32_t n)
     xcp_send_res(x, (uint16_t)(1u + n));
 }
 
-static void download_to(xcp_slave_t *x, uint32_t addr, const uint8_t *data, uint32_t n)
+static void reply_to_write(xcp_slave_t *x, uint32_t addr, uint32_t n, uint8_t err)
 {
-    const uint8_t err = n == 0u ? XCP_ERR_OUT_OF_RANGE : cal_write(x, addr, data, n);
     if (err != ACCESS_OK) {
         x->stats.writes_rejected++;
         xcp_send_err(x, err);
         return;
     }
-    x->stats.writes_accepted++;
     x->mta = addr + n;
     xcp_send_res(x, 1u);
+}
+
+void xcp_download_to(xcp_slave_t *x, uint32_t addr, const uint8_t *data, uint32_t n)
+{
+    const uint8_t err = n == 0u ? XCP_ERR_OUT_OF_RANGE : cal_write(x, addr, data, n);
+    if (err == ACCESS_OK) {
+        x->stats.writes_accepted++;
+    }
+    reply_to_write(x, addr, n, err);
+}
+
+/* Plain DOWNLOAD/SHORT_DOWNLOAD: refused once the session is keyed (auth_writes). */
+static void plain_download(xcp_slave_t *x, uint32_t addr, const uint8_t *data, uint32_t n)
+{
+    if (x->keyed) {
+        x->stats.plain_writes_refused++;
+        x->stats.writes_rejected++;
+        xcp_send_err(x, XCP_ERR_ACCESS_DENIED);
+        return;
+    }
+    xcp_download_to(x, addr, data, n);
 }
 
 /* Address extension 0 is the only address space. */
@@ -445,7 +548,7 @@ static void cmd_download(xcp_slave_t *x, const uint8_t *p, size_t size)
         xcp_send_err(x, XCP_ERR_CMD_SYNTAX); /* announces more data than the packet has */
         return;
     }
-    download_to(x, x->mta, &p[2], p[1]);
+    plain_download(x, x->mta, &p[2], p[1]);
 }
 
 static void cmd_short_download(xcp_slave_t *x, const uint8_t *p, size_t size)
@@ -456,7 +559,7 @@ static void cmd_short_download(xcp_slave_t *x, const uint8_t *p, size_t size)
         return;
     }
     if (!bad_extension(x, p[3])) {
-        download_to(x, xcp_get_u32(&p[4]), &p[8], p[1]);
+        plain_download(x, xcp_get_u32(&p[4]), &p[8], p[1]);
     }
 }
 
@@ -481,6 +584,8 @@ static size_t min_length(uint8_t cmd)
         return 5u;
     case XCP_CMD_SET_DAQ_PTR: case XCP_CMD_ALLOC_ODT_ENTRY:
         return 6u;
+    case XCP_CMD_USER:
+        return 2u;
     case XCP_CMD_SET_MTA: case XCP_CMD_SHORT_UPLOAD: case XCP_CMD_SHORT_DOWNLOAD:
     case XCP_CMD_WRITE_DAQ: case XCP_CMD_SET_DAQ_LIST_MODE:
         return 8u;
@@ -493,7 +598,7 @@ static void dispatch(xcp_slave_t *x, const uint8_t *p, size_t size)
 {
     switch (p[0]) {
     case XCP_CMD_CONNECT: cmd_connect(x); break;
-    case XCP_CMD_DISCONNECT: end_session(x); xcp_send_res(x, 1u); break;
+    case XCP_CMD_DISCONNECT: cmd_disconnect(x); break;
     case XCP_CMD_GET_STATUS: cmd_get_status(x); break;
     case XCP_CMD_SYNCH: xcp_send_err(x, XCP_ERR_CMD_SYNCH); break;
     case XCP_CMD_GET_COMM_MODE_INFO: cmd_get_comm_mode_info(x); break;
@@ -504,6 +609,7 @@ static void dispatch(xcp_slave_t *x, const uint8_t *p, size_t size)
     case XCP_CMD_SHORT_UPLOAD: cmd_short_upload(x, p); break;
     case XCP_CMD_DOWNLOAD: cmd_download(x, p, size); break;
     case XCP_CMD_SHORT_DOWNLOAD: cmd_short_download(x, p, size); break;
+    case XCP_CMD_USER: xcp_user_command(x, p, size); break;
     default: xcp_daq_handle(x, p, size); break;
     }
 }
@@ -517,7 +623,9 @@ void xcp_handle_packet(xcp_slave_t *x, const uint8_t *packet, size_t size, uint6
     }
     x->now_ns = now_ns;
     if (!x->connected && packet[0] != XCP_CMD_CONNECT) {
-        x->stats.rx_unconnected++; /* the standard: a disconnected slave stays silent */
+        if (!xcp_handle_foreign(x, packet, size, now_ns)) {
+            x->stats.rx_unconnected++; /* the standard: a disconnected slave stays silent */
+        }
         return;
     }
     x->stats.rx_packets++;
@@ -536,20 +644,50 @@ void xcp_handle_packet(xcp_slave_t *x, const uint8_t *packet, size_t size, uint6
 
 /* ---- link supervision --------------------------------------------------------------- */
 
-void xcp_link_check(xcp_slave_t *x, uint64_t now_ns)
+int xcp_supervised(const xcp_slave_t *x, uint64_t now_ns)
 {
     const uint64_t timeout_ns = (uint64_t)x->cfg.link_timeout_ms * 1000000u;
-    if (x->connected && timeout_ns > 0u && now_ns > x->last_rx_ns &&
-        now_ns - x->last_rx_ns > timeout_ns) {
-        end_session(x);
+    if (!x->connected || !x->keyed || x->last_heartbeat_ns == 0u) {
+        return 0;
+    }
+    return timeout_ns == 0u || now_ns <= x->last_heartbeat_ns
+           || now_ns - x->last_heartbeat_ns <= timeout_ns;
+}
+
+/* Silence no longer ends a session (a silent master keeps it, DAQ included): it only
+ * marks a supervised session as lost, which the runtime turns into HOST_LINK if armed. */
+void xcp_link_check(xcp_slave_t *x, uint64_t now_ns)
+{
+    const int supervised = xcp_supervised(x, now_ns);
+    if (!supervised && x->was_supervised) {
         x->link_lost = 1u;
         x->stats.link_losses++;
+    } else if (supervised) {
+        x->link_lost = 0u;
     }
+    x->was_supervised = (uint8_t)supervised;
 }
 
 int xcp_link_lost(const xcp_slave_t *x)
 {
     return x->link_lost != 0u;
+}
+
+uint32_t xcp_take_disarm(xcp_slave_t *x)
+{
+    const uint32_t n = x->disarm_pending;
+    x->disarm_pending = 0u;
+    return n;
+}
+
+int xcp_take_preempted(xcp_slave_t *x)
+{
+    const int p = x->preempted != 0u;
+    x->preempted = 0u;
+    if (p) {
+        xcp_terminate_session(x);
+    }
+    return p;
 }
 
 int xcp_is_connected(const xcp_slave_t *x)
@@ -564,7 +702,7 @@ void xcp_count_malformed(xcp_slave_t *x)
 
 void xcp_terminate(xcp_slave_t *x)
 {
-    end_session(x);
+    xcp_terminate_session(x);
     memset(x->secret, 0, sizeof x->secret);
     x->secret_size = 0u;
 }

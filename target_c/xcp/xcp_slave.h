@@ -20,7 +20,11 @@
  *    active in one go between two steps.
  *  - one resource bit protects every write: CAL/PAG. Parameters, arming requests and
  *    references are all calibration segments, so none of them can change before UNLOCK.
- *    DAQ (measurement) is not protected. */
+ *  - with cfg.auth_writes, an UNLOCK of CAL/PAG also derives a session key; from then on a
+ *    write is accepted only as an authenticated USER_CMD (counter + truncated HMAC), plain
+ *    DOWNLOADs are refused, and only an authenticated DISCONNECT ends the session. The
+ *    supervising host proves it is alive with authenticated heartbeats (xcp_supervised).
+ *  - DISARM (USER_CMD) is accepted from any source, keyed or not: the safe direction. */
 #ifndef XCP_SLAVE_H
 #define XCP_SLAVE_H
 
@@ -39,6 +43,12 @@
 #define XCP_SEED_BYTES 32u
 #define XCP_KEY_BYTES 32u           /* HMAC-SHA256 */
 #define XCP_SECRET_MAX 64u
+#define XCP_SECRET_MIN 16u          /* shorter secrets are refused at init */
+#define XCP_TAG_BYTES 16u           /* truncated HMAC-SHA256 of authenticated commands */
+#define XCP_CHALLENGE_BYTES 16u     /* pre-emption challenge (HELLO) */
+#define XCP_UNLOCK_FREE_FAILURES 3u /* failed unlocks before the back-off starts */
+#define XCP_UNLOCK_BACKOFF_MS 100u  /* first back-off; doubles per failure ... */
+#define XCP_UNLOCK_BACKOFF_MAX_SHIFT 7u /* ... up to 100 ms << 7 = 12.8 s */
 
 #define XCP_REGION_READ 0x01u
 
@@ -59,8 +69,12 @@ typedef struct {
     void *clock_ctx;
     const uint8_t *secret; /* seed & key secret, copied at init; size 0 = never unlocks */
     size_t secret_size;
-    uint32_t link_timeout_ms; /* connected and silent this long → link lost; 0 = off */
+    uint32_t link_timeout_ms; /* supervision: heartbeat older than this → not supervised */
+    uint8_t auth_writes; /* 1: after UNLOCK only authenticated writes (USER_CMD) count */
 } xcp_config_t;
+
+#define XCP_BOUND_RANGE 0u  /* any value in [lo, hi] */
+#define XCP_BOUND_SWITCH 1u /* exactly lo or hi (a boolean: 0 or 1) */
 
 /* One writable float64 inside a calibration segment, with its allowed range. */
 typedef struct {
@@ -68,6 +82,7 @@ typedef struct {
     uint32_t offset; /* bytes from the start of the segment */
     double lo;
     double hi;
+    uint8_t kind; /* XCP_BOUND_RANGE (0, the default of older tables) or XCP_BOUND_SWITCH */
 } xcp_bound_t;
 
 /* Counters for diagnostics; all wrap at 2^32. Register &slave->stats as a read region to
@@ -86,7 +101,18 @@ typedef struct {
     uint32_t commits; /* shadow → active copies at a step boundary */
     uint32_t dto_sent;
     uint32_t dto_dropped; /* DTOs the transport could not send */
-    uint32_t link_losses;
+    uint32_t link_losses;      /* a supervised session's heartbeat went stale */
+    uint32_t auth_accepted;    /* authenticated commands with a valid, fresh tag */
+    uint32_t auth_rejected;    /* bad tag, stale counter, or no session key */
+    uint32_t plain_writes_refused;     /* DOWNLOADs after the scheme is in force */
+    uint32_t disconnects_refused;      /* unauthenticated DISCONNECT of a keyed session */
+    uint32_t disarms;          /* DISARM requests, any source */
+    uint32_t disarm_source_ip; /* network byte order, of the last DISARM (transport) */
+    uint32_t disarm_source_port;
+    uint32_t preemptions;      /* sessions ended by a keyed master's PREEMPT */
+    uint32_t unlock_backoffs;  /* GET_SEED/PREEMPT refused during the back-off */
+    uint32_t key_cmds_dropped; /* a second GET_SEED/UNLOCK/PREEMPT in one datagram */
+    uint32_t sessions_terminated; /* EV_SESSION_TERMINATED sent */
 } xcp_stats_t;
 
 typedef struct {
@@ -146,7 +172,8 @@ typedef struct {
 
     uint8_t connected;
     uint8_t protection; /* resource bits still locked */
-    uint8_t link_lost;  /* latched until the next CONNECT */
+    uint8_t link_lost;  /* a supervised session went stale; cleared by a fresh heartbeat */
+    uint8_t was_supervised;
     uint64_t last_rx_ns;
     uint64_t now_ns;    /* time of the packet being handled */
 
@@ -155,6 +182,17 @@ typedef struct {
     uint8_t key[XCP_KEY_BYTES];
     uint8_t key_expected_total;
     uint8_t key_received;
+
+    /* authenticated commands (cfg.auth_writes) */
+    uint8_t keyed;        /* a session key exists: the scheme is in force */
+    uint8_t session_key[32];
+    uint32_t auth_counter; /* last accepted counter: the next must be larger */
+    uint64_t last_heartbeat_ns; /* 0 = none in this session */
+    uint8_t challenge[XCP_CHALLENGE_BYTES];
+    uint8_t preempted;     /* set by a successful PREEMPT; the transport takes it */
+    uint32_t disarm_pending; /* DISARM requests not yet taken by the runtime */
+    uint32_t unlock_fail_streak;
+    uint64_t unlock_blocked_until_ns;
 
     uint32_t mta;
 
@@ -181,7 +219,7 @@ typedef struct {
 } xcp_slave_t;
 
 /* Reset the slave and take the configuration. 0, or -1 if it is unusable (no send, secret
- * longer than XCP_SECRET_MAX). */
+ * longer than XCP_SECRET_MAX or shorter than XCP_SECRET_MIN). */
 int xcp_initialize(xcp_slave_t *x, const xcp_config_t *cfg);
 
 /* Register a readable region (measurements). Returns 0, or -1 if the table is full or
@@ -207,17 +245,33 @@ int xcp_commit_at_step_boundary(xcp_slave_t *x);
 /* Sample and send every running DAQ list bound to `channel`; call after the step. */
 void xcp_event(xcp_slave_t *x, uint16_t channel, uint64_t timestamp_ns);
 
-/* Link supervision: connected and nothing received for link_timeout_ms → the slave
- * disconnects (stops DAQ, locks) and latches link_lost. Called by the transport poll. */
+/* Link supervision: a supervised session whose heartbeat is older than link_timeout_ms
+ * latches link_lost (counted) until the next fresh heartbeat. The session itself is kept:
+ * a silent master keeps its session and DAQ. Called by the transport poll. */
 void xcp_link_check(xcp_slave_t *x, uint64_t now_ns);
 
-/* 1 after a link loss until the next CONNECT: the supervisor turns it into a fault. */
+/* 1 after a supervised session's heartbeat went stale, until a fresh one. */
 int xcp_link_lost(const xcp_slave_t *x);
+/* 1 while a keyed session's last authenticated heartbeat is at most link_timeout_ms old:
+ * the runtime arms only then, and its loss while armed is the HOST_LINK fault. */
+int xcp_supervised(const xcp_slave_t *x, uint64_t now_ns);
+/* DISARM requests received since the last call (any source); the runtime disarms on > 0. */
+uint32_t xcp_take_disarm(xcp_slave_t *x);
+/* Answer a packet from a source that is not the session's master: DISARM, HELLO and
+ * PREEMPT are served (responses go through cfg.send, which the transport points at that
+ * source); anything else is ignored. 1 if the packet was one of those three. */
+int xcp_handle_foreign(xcp_slave_t *x, const uint8_t *packet, size_t size, uint64_t now_ns);
+/* 1 once after a PREEMPT succeeded, and then the pre-empted session is ended here
+ * (EV_SESSION_TERMINATED through cfg.send: call it with the old master as destination);
+ * the transport then reserves the next CONNECT for the pre-empting source. */
+int xcp_take_preempted(xcp_slave_t *x);
+/* GET_SEED, UNLOCK or PREEMPT: the transport lets at most one through per datagram. */
+int xcp_is_key_command(const uint8_t *packet, size_t size);
 int xcp_is_connected(const xcp_slave_t *x);
 /* Count a transport-level framing error (used by the transport). */
 void xcp_count_malformed(xcp_slave_t *x);
 
-/* Disconnect (stops DAQ) and forget the secret. */
+/* End the session (EV_SESSION_TERMINATED first, stops DAQ) and forget the secret. */
 void xcp_terminate(xcp_slave_t *x);
 
 #endif /* XCP_SLAVE_H */

@@ -20,22 +20,34 @@ static void put_u16(uint8_t *p, uint16_t v)
     p[1] = (uint8_t)(v >> 8);
 }
 
-int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t now_ns)
+typedef void (*packet_fn)(xcp_slave_t *x, const uint8_t *p, size_t size, uint64_t now_ns);
+
+/* Split one datagram into packets for `handle`. At most one GET_SEED/UNLOCK/PREEMPT per
+ * datagram: a second one and everything after it are dropped (counted), so guesses cannot
+ * be packed. */
+static int dispatch_frames(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t now_ns,
+                           packet_fn handle)
 {
     size_t pos = 0u;
     int n = 0;
+    int key_commands = 0;
     if (size < XCP_UDP_HEADER) {
         xcp_count_malformed(x);
         return 0;
     }
     while (size - pos >= XCP_UDP_HEADER) {
         const uint16_t len = get_u16(&dgram[pos]);
+        const uint8_t *packet = &dgram[pos + XCP_UDP_HEADER];
         if (len == 0u || len > size - pos - XCP_UDP_HEADER) {
             xcp_count_malformed(x);
             return n;
         }
+        if (xcp_is_key_command(packet, len) && key_commands++ > 0) {
+            x->stats.key_cmds_dropped++;
+            return n;
+        }
         /* A LEN above MAX_CTO is well framed but too long: the slave answers CMD_SYNTAX. */
-        xcp_handle_packet(x, &dgram[pos + XCP_UDP_HEADER], len, now_ns);
+        handle(x, packet, len, now_ns);
         pos += XCP_UDP_HEADER + len;
         n++;
     }
@@ -43,6 +55,16 @@ int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t
         xcp_count_malformed(x); /* 1..3 stray bytes after the last message */
     }
     return n;
+}
+
+int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t now_ns)
+{
+    return dispatch_frames(x, dgram, size, now_ns, xcp_handle_packet);
+}
+
+static void handle_foreign(xcp_slave_t *x, const uint8_t *p, size_t size, uint64_t now_ns)
+{
+    (void)xcp_handle_foreign(x, p, size, now_ns);
 }
 
 /* Producer side of the deferred ring (real-time thread). The release store of tx_head
@@ -58,7 +80,7 @@ static int enqueue(xcp_udp_t *u, const uint8_t *packet, uint16_t size)
         return -1;
     }
     slot = &u->ring[head % XCP_UDP_TX_SLOTS];
-    slot->to = u->peer;
+    slot->to = u->reply_override ? u->reply_to : u->peer;
     slot->size = (uint16_t)(XCP_UDP_HEADER + size);
     put_u16(&slot->frame[0], size);
     put_u16(&slot->frame[2], u->ctr++);
@@ -96,7 +118,8 @@ static int udp_send(void *ctx, const uint8_t *packet, uint16_t size)
 {
     xcp_udp_t *u = (xcp_udp_t *)ctx;
     ssize_t sent;
-    if (!u->have_peer || size > XCP_MAX_DTO) {
+    const struct sockaddr_in *to = u->reply_override ? &u->reply_to : &u->peer;
+    if ((!u->have_peer && !u->reply_override) || size > XCP_MAX_DTO) {
         return -1;
     }
     if (u->deferred) {
@@ -108,7 +131,7 @@ static int udp_send(void *ctx, const uint8_t *packet, uint16_t size)
     /* MSG_DONTWAIT: a full socket buffer drops this packet (counted) instead of blocking
      * the step. */
     sent = sendto(u->fd, u->tx, XCP_UDP_HEADER + (size_t)size, MSG_DONTWAIT,
-                  (const struct sockaddr *)&u->peer, sizeof u->peer);
+                  (const struct sockaddr *)to, sizeof *to);
     return sent == (ssize_t)(XCP_UDP_HEADER + size) ? 0 : -1;
 }
 
@@ -199,11 +222,16 @@ static int same_peer(const struct sockaddr_in *a, const struct sockaddr_in *b)
     return a->sin_addr.s_addr == b->sin_addr.s_addr && a->sin_port == b->sin_port;
 }
 
-/* While connected only the connected master is heard; otherwise the sender of the latest
+/* While connected only the connected master is heard; right after a PREEMPT only the
+ * pre-empting source may CONNECT (for a second); otherwise the sender of the latest
  * datagram becomes the peer that responses go to. */
-static int accept_source(xcp_udp_t *u, const xcp_slave_t *x, const struct sockaddr_in *from)
+static int accept_source(xcp_udp_t *u, const xcp_slave_t *x, const struct sockaddr_in *from,
+                         uint64_t now_ns)
 {
     if (xcp_is_connected(x) && u->have_peer && !same_peer(&u->peer, from)) {
+        return 0;
+    }
+    if (!xcp_is_connected(x) && now_ns < u->reserved_until_ns && !same_peer(&u->peer, from)) {
         return 0;
     }
     if (!same_peer(&u->peer, from) || !u->have_peer) {
@@ -212,6 +240,36 @@ static int accept_source(xcp_udp_t *u, const xcp_slave_t *x, const struct sockad
         u->ctr = 0u;
     }
     return 1;
+}
+
+static void take_preemption(xcp_udp_t *u, xcp_slave_t *x, const struct sockaddr_in *from,
+                            uint64_t now_ns);
+
+/* DISARM, HELLO and PREEMPT from a source that is not the master: answered to that source.
+ * A DISARM's source is recorded (stats); a successful PREEMPT ends the master's session
+ * (told to the old master) and keeps the next CONNECT for the new one. */
+static void serve_foreign(xcp_udp_t *u, xcp_slave_t *x, const struct sockaddr_in *from,
+                          size_t n, uint64_t now_ns)
+{
+    const uint32_t malformed = x->stats.rx_malformed;
+    x->stats.rx_foreign++; /* counted per datagram; only those three commands are served */
+    u->reply_to = *from;
+    u->reply_override = 1u;
+    (void)dispatch_frames(x, u->rx, n, now_ns, handle_foreign);
+    x->stats.rx_malformed = malformed; /* another peer's garbage is not the link's */
+    u->reply_override = 0u;
+    take_preemption(u, x, from, now_ns);
+}
+
+static void take_preemption(xcp_udp_t *u, xcp_slave_t *x, const struct sockaddr_in *from,
+                            uint64_t now_ns)
+{
+    if (xcp_take_preempted(x)) { /* the EV went to the old peer */
+        u->peer = *from;
+        u->have_peer = 1u;
+        u->ctr = 0u;
+        u->reserved_until_ns = now_ns + 1000000000u;
+    }
 }
 
 void xcp_udp_poll(xcp_udp_t *u, xcp_slave_t *x, uint64_t now_ns)
@@ -227,11 +285,17 @@ void xcp_udp_poll(xcp_udp_t *u, xcp_slave_t *x, uint64_t now_ns)
         if (from_len != sizeof from || from.sin_family != AF_INET) {
             continue;
         }
-        if (!accept_source(u, x, &from)) {
-            x->stats.rx_foreign++;
-            continue;
+        const uint32_t disarms = x->stats.disarms;
+        if (!accept_source(u, x, &from, now_ns)) {
+            serve_foreign(u, x, &from, (size_t)n, now_ns);
+        } else {
+            (void)xcp_eth_dispatch(x, u->rx, (size_t)n, now_ns);
+            take_preemption(u, x, &from, now_ns);
         }
-        (void)xcp_eth_dispatch(x, u->rx, (size_t)n, now_ns);
+        if (x->stats.disarms != disarms) { /* who disarmed: kept for the log and the A2L */
+            x->stats.disarm_source_ip = from.sin_addr.s_addr;
+            x->stats.disarm_source_port = ntohs(from.sin_port);
+        }
     }
     xcp_link_check(x, now_ns);
 }

@@ -36,6 +36,10 @@ typedef struct {
     struct sockaddr_in peer;
     uint8_t have_peer;
     uint16_t ctr;
+    /* while serving a foreign source (DISARM, HELLO, PREEMPT) responses go to it */
+    struct sockaddr_in reply_to;
+    uint8_t reply_override;
+    uint64_t reserved_until_ns; /* after a PREEMPT: only `peer` may CONNECT until then */
     uint8_t rx[XCP_UDP_MAX_DATAGRAM];
     uint8_t tx[XCP_UDP_HEADER + XCP_MAX_DTO];
     /* Deferred sending: a single-producer (real-time thread) single-consumer (flush)
@@ -76,8 +80,9 @@ void xcp_udp_poll(xcp_udp_t *u, xcp_slave_t *x, uint64_t now_ns);
 
 /* Split one datagram into XCP packets and hand each to the slave. Framing errors (shorter
  * than a header, LEN 0, LEN past the end of the datagram) are counted and the rest of the
- * datagram dropped: after a bad LEN nothing that follows can be trusted. Returns the number
- * of packets handed on. No socket involved, so tests can feed it directly. */
+ * datagram dropped: after a bad LEN nothing that follows can be trusted. A second
+ * GET_SEED/UNLOCK/PREEMPT in one datagram is dropped with the rest of it (counted in
+ * key_cmds_dropped). Returns the number of packets handed on. No socket involved, so tests can feed it directly. */
 int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t now_ns);
 
 /* CLOCK_MONOTONIC in ns. */

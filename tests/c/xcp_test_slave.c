@@ -7,7 +7,8 @@
  *
  * usage: xcp_test_slave --secret-file PATH [--port N] [--link-timeout-ms T] [--tx-thread 1]
  * --tx-thread 1 sends through the transport's deferred ring, flushed by a second thread.
- * Prints "READY port=N" once bound, "LINK_LOST step=N" when the link supervision trips,
+ * Prints "READY port=N" once bound, "LINK_LOST step=N" when a supervised session's
+ * heartbeat goes stale (armed only while supervised, as the runtime),
  * and exits on SIGINT/SIGTERM. Inputs are constant: balance_mx_raw = 1000 counts. */
 #include "sewt_model.h"
 #include "sewt_xcp_bounds.h"
@@ -48,11 +49,12 @@ typedef struct {
 } sewt_xcp_host_cmd_t;
 sewt_xcp_host_cmd_t sewt_xcp_host_cmd;
 sewt_xcp_host_cmd_t sewt_xcp_host_cmd_shadow;
-uint32_t sewt_xcp_armed; /* supervisor stand-in: armed while requested and the link is up */
+uint32_t sewt_xcp_armed; /* supervisor stand-in: armed while requested and supervised */
 static const xcp_bound_t host_cmd_bounds[] = {
-    {"arm_request", (uint32_t)offsetof(sewt_xcp_host_cmd_t, arm_request), 0.0, 1.0},
+    {"arm_request", (uint32_t)offsetof(sewt_xcp_host_cmd_t, arm_request), 0.0, 1.0,
+     XCP_BOUND_SWITCH},
     {"stick_roll_rate_rad_s", (uint32_t)offsetof(sewt_xcp_host_cmd_t, stick_roll_rate_rad_s),
-     -0.5, 0.5},
+     -0.5, 0.5, XCP_BOUND_RANGE},
 };
 
 static xcp_udp_t g_udp;
@@ -137,6 +139,7 @@ static int setup(uint16_t port, const uint8_t *secret, size_t secret_size, uint3
     cfg.secret = secret;
     cfg.secret_size = secret_size;
     cfg.link_timeout_ms = timeout_ms;
+    cfg.auth_writes = 1u; /* as the runtime: writes need the session key after UNLOCK */
     if (xcp_initialize(&sewt_xcp_slave, &cfg) != 0 ||
         sewt_xcp_attach_model(&sewt_xcp_slave, &sewt_xcp_model, &sewt_xcp_params_shadow) != 0 ||
         xcp_add_region(&sewt_xcp_slave, &sewt_xcp_in, sizeof sewt_xcp_in) != 0 ||
@@ -171,7 +174,7 @@ static void step(uint64_t now_ns)
     if (!was_lost && xcp_link_lost(&sewt_xcp_slave)) {
         sewt_xcp_link_faults++;
         sewt_xcp_host_cmd_shadow.arm_request = 0.0; /* a lost host disarms; re-arm needs */
-        sewt_xcp_host_cmd.arm_request = 0.0;        /* a new, unlocked session */
+        sewt_xcp_host_cmd.arm_request = 0.0;        /* a supervising session again */
         printf("LINK_LOST step=%u\n", (unsigned)sewt_xcp_step_counter);
         fflush(stdout);
     }
@@ -179,7 +182,11 @@ static void step(uint64_t now_ns)
         sewt_xcp_commit_step = sewt_xcp_step_counter + 1u; /* the step that first uses it */
     }
     sewt_xcp_in.stick_roll_rate_rad_s = sewt_xcp_host_cmd.stick_roll_rate_rad_s;
-    sewt_xcp_armed = sewt_xcp_host_cmd.arm_request >= 0.5 && !xcp_link_lost(&sewt_xcp_slave);
+    if (xcp_take_disarm(&sewt_xcp_slave) > 0u) {
+        sewt_xcp_host_cmd.arm_request = sewt_xcp_host_cmd_shadow.arm_request = 0.0;
+    }
+    sewt_xcp_armed = sewt_xcp_host_cmd.arm_request >= 0.5
+                     && xcp_supervised(&sewt_xcp_slave, now_ns);
     sewt_model_step(&sewt_xcp_model, &sewt_xcp_in, &sewt_xcp_out);
     sewt_xcp_step_counter++;
     t0 = xcp_udp_now_ns();
