@@ -366,10 +366,14 @@ class XcpClient:
         info = hello(self.host, self.a2l.port)
         if info is None or (info.keyed and self.preempt != "any"):
             return False
+        from pyxcp.types import XcpResponseError
+
         with self._lock:
-            res = bytes(self.master.transport.request(
-                _user_command(), USER_PREEMPT, 0, 0, *preempt_tag(self.secret, info.challenge)))
-        del res  # a positive response; an ERR raised
+            try:
+                self.master.transport.request(_user_command(), USER_PREEMPT, 0, 0,
+                                              *preempt_tag(self.secret, info.challenge))
+            except XcpResponseError:  # a wrong key, or the unlock back-off
+                return False
         return True
 
     @property

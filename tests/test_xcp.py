@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from pyxcp.types import XcpTimeoutError
 
 from sewt.codegen.a2l import (
     Command,
@@ -387,7 +388,7 @@ def test_heartbeat_loss_sets_the_flag_and_a_silent_keyed_session_is_kept(
             assert xcp.read("xcp.link_losses") == 1
             xcp.heartbeat()  # silent, not gone: the session is still there, keyed
             # a plain CONNECT from elsewhere is ignored; an unkeyed client cannot take over
-            with pytest.raises(Exception), slave.client(secret=b"", timeout_s=0.5):
+            with pytest.raises(XcpTimeoutError), slave.client(secret=b"", timeout_s=0.5):
                 pass
         with slave.client(preempt="never", timeout_s=0.5) as again:
             # the authenticated DISCONNECT of close() ended it: a new session, locked
@@ -507,8 +508,8 @@ def test_a_keyed_master_preempts_an_unkeyed_squatter(slave: Slave) -> None:
         squatter.settimeout(2.0)
         squatter.sendto(_frame(b"\xff\x00"), (a2l.host, a2l.port))
         assert squatter.recv(64)[4] == 0xFF
-        with pytest.raises(Exception):  # without the key: no answer, no take-over
-            with slave.client(secret=b"", timeout_s=0.5):
+        with pytest.raises(XcpTimeoutError):  # without the key: no answer, no take-over
+            with slave.client(secret=b"wrong" * 4, timeout_s=0.5):
                 pass
         with slave.client(timeout_s=1.0) as keyed:
             keyed.unlock()
