@@ -7,8 +7,11 @@ from __future__ import annotations
 import socket
 import struct
 import subprocess
+import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import can
 import pytest
@@ -19,6 +22,9 @@ from sewt.codegen.interfaces import build_interfaces
 from sewt.codegen.library import ModelLibrary
 from sewt.codegen.pipeline import Layout
 from sewt.host.target_lockstep import TargetProcess, daq_frames, free_udp_port, make_sysfs_tree
+from sewt.host.xcp_client import A2l, XcpClient
+
+T = TypeVar("T")
 
 NEUTRAL = [760000] * 4
 CHANNELS = ["balance_mx", "acc1", "acc2", "acc3", "acc4"]
@@ -44,7 +50,13 @@ def test_xcp_needs_a_key_and_a_readable_one(exe: Path, tmp_path: Path) -> None:
     bad.write_text("not hex\n")
     res = subprocess.run([str(exe), "--xcp", "0", "--key", str(bad), "--pwm", "udp:127.0.0.1:9",
                           "--lockstep", *ports], capture_output=True, text=True, timeout=10)
-    assert res.returncode == 1 and "expected a file of 2..128 hex digits" in res.stderr
+    assert res.returncode == 1 and "expected a file of 32..128 hex digits" in res.stderr
+    short = tmp_path / "short.key"
+    short.write_text("ab" * 15 + "\n")  # 15 bytes: brute-forced in seconds
+    res = subprocess.run([str(exe), "--xcp", "0", "--key", str(short), "--pwm",
+                          "udp:127.0.0.1:9", "--lockstep", *ports], capture_output=True,
+                         text=True, timeout=10)
+    assert res.returncode == 1 and "at least 16 bytes" in res.stderr
 
 
 def test_the_build_is_non_pie_with_an_a2l(exe: Path) -> None:
@@ -57,45 +69,70 @@ def test_the_build_is_non_pie_with_an_a2l(exe: Path) -> None:
         assert f" {name} " in a2l or f" {name}\n" in a2l, name
 
 
-def test_silent_master_while_active_is_host_link_neutral_in_that_step(
+def _while_ticking(t: TargetProcess, fn: Callable[[], T]) -> T:
+    """Run an XCP exchange while the lockstep target steps (its poll answers it)."""
+    out: list[T] = []
+    worker = threading.Thread(target=lambda: out.append(fn()))
+    worker.start()
+    while worker.is_alive():
+        t.send_frames(_frames())
+        t.tick()
+    assert out, "the XCP exchange failed"
+    return out[0]
+
+
+def _client(exe: Path, port: int, secret: bytes) -> XcpClient:
+    a2l = A2l.load(exe.parent / "sewt-target.a2l")
+    a2l.port = port
+    return XcpClient(a2l, secret, supervise=False)
+
+
+def test_arming_needs_a_supervising_session_and_its_loss_is_host_link_in_that_step(
         exe: Path, tmp_path: Path) -> None:
+    """Arming is refused without a supervising session (the text port's arm is allowed
+    here, the supervision is still required); with one it arms; when its authenticated
+    heartbeat goes stale (the host stops: a crash) the flaps are neutral in the first step
+    after the link timeout, latched. A plain CONNECT from elsewhere changes nothing."""
+    secret = bytes(range(32))
     key = tmp_path / "xcp.key"
-    key.write_text("ab" * 32)
+    key.write_text(secret.hex())
     port = free_udp_port()
     pwm = make_sysfs_tree(tmp_path / "pwm")
     args = ["--xcp", f"127.0.0.1:{port}", "--key", str(key), "--link-timeout-ms", "50",
             "--allow-cmd-port-control"]
     with TargetProcess(exe, f"sysfs:{pwm}", lockstep=True, extra_args=args) as t, \
-            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as master:
+            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as squatter:
         t.set_operator(0.2617993877991494, 1.0, 1.0)  # text port allowed explicitly
         t.send_frames(_frames())
         t.command("arm")
         r = t.tick()
+        assert r.state == "DISARMED" and t.status()["reject"] == "host_link_lost"
+        host = _client(exe, port, secret)
+        _while_ticking(t, host.__enter__)
+        _while_ticking(t, host.unlock)
+        _while_ticking(t, host.heartbeat)
+        t.command("arm")
         for _ in range(30):
             t.send_frames(_frames())
             r = t.tick()
+            if r.state == "ACTIVE":
+                _while_ticking(t, host.heartbeat)
         assert r.state == "ACTIVE" and r.pulse_ns != NEUTRAL
-        master.settimeout(2.0)
-        master.sendto(CONNECT, ("127.0.0.1", port))
-        t.send_frames(_frames())
-        r = t.tick()  # the step's poll answers CONNECT
-        assert master.recv(512)[4] == 0xFF  # positive response
-        assert r.state == "ACTIVE" and t.status()["xcp_connected"] == "1"
-        time.sleep(0.3)  # silent for longer than the 50 ms link timeout
+        squatter.sendto(CONNECT, ("127.0.0.1", port))  # ignored: a master is connected
+        time.sleep(0.3)  # no heartbeat for longer than the 50 ms link timeout
         t.send_frames(_frames())
         r = t.tick()
         assert r.state == "FAULT" and r.pulse_ns == NEUTRAL and r.flap_rad == [0.0] * 4
         st = t.status()
         assert st["faults"] == "HOST_LINK" and st["host_link_lost"] == "1"
-        t.command("ack")  # refused: no master has connected since
+        t.command("ack")  # refused: no supervising session
         t.send_frames(_frames())
         assert t.tick().state == "FAULT"
-        master.sendto(CONNECT, ("127.0.0.1", port))  # the host is back
-        t.send_frames(_frames())
-        t.tick()
+        _while_ticking(t, host.heartbeat)  # the host is back (the same keyed session)
         t.command("ack")
         t.send_frames(_frames())
         assert t.tick().state == "DISARMED"
+        _while_ticking(t, host.close)
 
 
 def test_without_allow_the_text_port_moves_nothing(exe: Path, tmp_path: Path) -> None:
