@@ -27,6 +27,7 @@ class HostCommand:
     hi: float
     unit: str
     doc: str
+    switch: bool = False  # a boolean: the slave accepts exactly lo or hi
 
     @property
     def a2l_name(self) -> str:
@@ -49,8 +50,9 @@ def host_commands(pilot: Pilot) -> list[HostCommand]:
                     "disarm requests: the host increments it"),
         HostCommand("ack_count", 0.0, COUNT_MAX, "",
                     "fault acknowledgements: the host increments it"),
-        HostCommand("ctrl_enable", 0.0, 1.0, "", "controller switch, 0 or 1"),
-        HostCommand("gla_enable", 0.0, 1.0, "", "gust load alleviation switch, 0 or 1"),
+        HostCommand("ctrl_enable", 0.0, 1.0, "", "controller switch, 0 or 1", switch=True),
+        HostCommand("gla_enable", 0.0, 1.0, "", "gust load alleviation switch, 0 or 1",
+                    switch=True),
         HostCommand("stick_roll_rate_rad_s", -stick, stick, "rad/s",
                     "pilot stick: roll-rate command"),
     ]

@@ -47,7 +47,8 @@ def render_xcp_bounds(manifest: Mapping[str, Any], out_dir: Path) -> list[Path]:
     from sewt.codegen.generate import c_double
 
     params = [
-        {"name": p["name"], "lo_c": c_double(float(p["lo"])), "hi_c": c_double(float(p["hi"]))}
+        {"name": p["name"], "lo_c": c_double(float(p["lo"])), "hi_c": c_double(float(p["hi"])),
+         "switch": bool(p.get("switch", False))}  # a boolean parameter: exactly lo or hi
         for p in model_block(manifest)["params"]
     ]
     return _render(manifest, out_dir, "xcp_bounds", "params", params)
@@ -59,5 +60,6 @@ def render_host_cmd_bounds(manifest: Mapping[str, Any], out_dir: Path) -> list[P
     from sewt.codegen.host_commands import host_commands_of
 
     commands = [{"member": c.member, "lo_c": c_double(c.lo), "hi_c": c_double(c.hi),
-                 "unit": c.unit or "1", "doc": c.doc} for c in host_commands_of(manifest)]
+                 "unit": c.unit or "1", "doc": c.doc, "switch": c.switch}
+                for c in host_commands_of(manifest)]
     return _render(manifest, out_dir, "host_cmd_bounds", "commands", commands)
