@@ -43,7 +43,8 @@ def test_missing_generated_code_is_a_user_error(tmp_path: Path) -> None:
         build_target(tmp_path, tmp_path, "cc")
 
 
-_ROW = re.compile(r'\{"(\w+)", \(uint32_t\)offsetof\(host_cmd_t, (\w+)\), (\S+), (\S+)\},')
+_ROW = re.compile(
+    r'\{"(\w+)", \(uint32_t\)offsetof\(host_cmd_t, (\w+)\), (\S+), (\S+), (XCP_BOUND_\w+)\},')
 
 
 def test_host_command_bounds_have_one_definition(tmp_path: Path) -> None:
@@ -62,8 +63,9 @@ def test_host_command_bounds_have_one_definition(tmp_path: Path) -> None:
     defined = host_commands(cfg.pilot)
     assert [(r[0], r[1]) for r in rows] == [(c.member, c.member) for c in defined]
     a2l = A2l.load(exe.with_suffix(".a2l"))
-    for (_, _, lo, hi), c in zip(rows, defined, strict=True):
+    for (_, _, lo, hi, kind), c in zip(rows, defined, strict=True):
         assert (float(lo), float(hi)) == (c.lo, c.hi), c.member
+        assert (kind == "XCP_BOUND_SWITCH") == c.switch, c.member
         assert (a2l[c.a2l_name].lo, a2l[c.a2l_name].hi) == (c.lo, c.hi), c.member
     assert a2l["cmd_stick_roll_rate_rad_s"].hi == 10.0 * DEG
 
