@@ -198,6 +198,9 @@ void host_link_begin_step(struct sewt_target *t, uint64_t now_ns)
         return;
     }
     const int was_lost = xcp_link_lost(&sewt_xcp);
+    /* the link's age in time BEFORE the queue is read: packets that waited out a freeze in
+     * the socket must not make a silent host look alive */
+    xcp_link_check(&sewt_xcp, now_ns);
     xcp_udp_poll(&sewt_xcp_udp, &sewt_xcp, now_ns);
     if (xcp_commit_at_step_boundary(&sewt_xcp) > 0) {
         t->tm.commits++;

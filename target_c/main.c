@@ -31,7 +31,8 @@ static void print_help(FILE *out)
         "Starts DISARMED with the flaps at neutral; see docs/supervisor.md.\n"
         "\n"
         "options:\n"
-        "  --can SPEC          DAQ input: udp:[ADDR:]PORT (cannelloni format) or\n"
+        "  --can SPEC          DAQ input: udp:[ADDR:]PORT[=PEER[:PORT]] (cannelloni format;\n"
+        "                      only PEER may feed it, else the first sender) or\n"
         "                      socketcan:IFNAME (default udp:127.0.0.1:20000)\n"
         "  --pwm SPEC          servo output: sysfs[:ROOT] (ROOT default /sys/class/pwm) or\n"
         "                      udp:HOST:PORT (default sysfs)\n"
@@ -41,6 +42,12 @@ static void print_help(FILE *out)
         "  --duration S        free run: stop after S seconds (default 0: until quit/signal)\n"
         "  --steps N           stop after N steps (default 0: unlimited)\n"
         "  --overrun-limit N   FAULT after N consecutive overruns (default 5; 0: never)\n"
+        "  --max-step-gap-ms T free run: a step starting more than T ms after the previous\n"
+        "                      one (a freeze, a stall) is the STEP_GAP fault (default 3\n"
+        "                      periods; independent of --overrun-limit)\n"
+        "  --watchdog-ms T     free run: a watchdog process drives every PWM output neutral\n"
+        "                      when the loop is silent for T ms or the target dies (default\n"
+        "                      20; 0: no watchdog)\n"
         "  --priority P        SCHED_FIFO priority (default 80)\n"
         "  --no-rt             do not try mlockall / SCHED_FIFO\n"
         "  --params-sha256 H   expected parameter hash (default: the manifest's,\n"
@@ -91,6 +98,8 @@ static int parse_options(int argc, char **argv, target_options_t *o)
     o->priority = 80;
     o->overrun_limit = 5u;
     o->link_timeout_ms = 500u;
+    o->max_step_gap_us = (uint32_t)(3 * SEWT_TARGET_TS_NS / 1000);
+    o->watchdog_ms = 20u;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -125,6 +134,16 @@ static int parse_options(int argc, char **argv, target_options_t *o)
                 return bad_option(a, "expected 1..60000 ms");
             }
             o->link_timeout_ms = (uint32_t)x;
+        } else if (strcmp(a, "--max-step-gap-ms") == 0) {
+            if (!parse_number(v, 0.001, 60000, &x)) {
+                return bad_option(a, "expected 0.001..60000 ms");
+            }
+            o->max_step_gap_us = (uint32_t)(x * 1000.0);
+        } else if (strcmp(a, "--watchdog-ms") == 0) {
+            if (!parse_number(v, 0, 60000, &x)) {
+                return bad_option(a, "expected 0..60000 ms");
+            }
+            o->watchdog_ms = (uint32_t)x;
         } else if (strcmp(a, "--params-sha256") == 0) {
             if (strlen(v) != 64u) {
                 return bad_option(a, "expected 64 hex digits");
@@ -199,7 +218,7 @@ static bool operator_command(cmd_kind_t kind)
 /* Commands that need an answer get it at once; the rest wait for the next step. */
 static void handle_command(sewt_target_t *t, const cmd_t *cmd)
 {
-    char line[1024];
+    static char line[3072]; /* static: the status line is long, the loop's stack stays small */
     if (t->opt.xcp_endpoint != NULL && !t->opt.allow_cmd_port_control
         && operator_command(cmd->kind)) {
         t->cmd.bad++;

@@ -61,6 +61,44 @@ int pwm_hal_write(pwm_hal_t *h, const uint32_t duty_ns[PWM_HAL_N_CHANNELS])
     return rc;
 }
 
+int pwm_hal_rewrite(pwm_hal_t *h, const uint32_t duty_ns[PWM_HAL_N_CHANNELS])
+{
+    h->written_once = false; /* sysfs writes only changes otherwise */
+    const int rc = pwm_hal_write(h, duty_ns);
+    h->written_once = true;
+    return rc;
+}
+
+static int count_refresh(pwm_hal_t *h, int rc)
+{
+    h->refreshes++;
+    if (rc != 0) {
+        h->refresh_errors++;
+        h->last_errno = -rc;
+    }
+    return rc;
+}
+
+int pwm_hal_refresh(pwm_hal_t *h)
+{
+    if (h->kind != PWM_HAL_SYSFS) {
+        return 0;
+    }
+    const uint32_t i = h->refresh_next;
+    h->refresh_next = (i + 1u) % PWM_HAL_N_CHANNELS;
+    return count_refresh(h, pwm_hal_sysfs_refresh_channel(h, i));
+}
+
+int pwm_hal_check_all(pwm_hal_t *h)
+{
+    int first_error = 0;
+    for (uint32_t i = 0u; h->kind == PWM_HAL_SYSFS && i < PWM_HAL_N_CHANNELS; ++i) {
+        const int rc = count_refresh(h, pwm_hal_sysfs_refresh_channel(h, i));
+        first_error = first_error != 0 ? first_error : rc;
+    }
+    return first_error;
+}
+
 void pwm_hal_close(pwm_hal_t *h)
 {
     for (uint32_t i = 0u; i < PWM_HAL_N_CHANNELS; ++i) {

@@ -1,5 +1,8 @@
 /* PWM output HAL: Linux sysfs (`pwmchipN/pwmM/{period,duty_cycle,enable}`, ns) or UDP
- * (the virtual wind tunnel). Duty cycles are written only when they change. */
+ * (the virtual wind tunnel). Sysfs duty cycles are written when they change, and each
+ * channel is also re-opened by its path, re-written and read back at a fixed rate
+ * (pwm_hal_refresh): a channel that dies while its duty is constant is seen within that
+ * time, not at the next change. */
 #ifndef PWM_HAL_H
 #define PWM_HAL_H
 
@@ -21,6 +24,11 @@ typedef struct {
     uint32_t period_ns;
     int duty_fd[PWM_HAL_N_CHANNELS]; /* sysfs: kept open, rewritten in place */
     bool duty_seekable[PWM_HAL_N_CHANNELS];
+    bool duty_fifo[PWM_HAL_N_CHANNELS]; /* a test tap: written, never read back */
+    char duty_path[PWM_HAL_N_CHANNELS][PWM_HAL_PATH_MAX];
+    uint32_t refresh_next; /* the channel the next refresh checks */
+    uint64_t refreshes;
+    uint64_t refresh_errors;
     uint32_t last_duty_ns[PWM_HAL_N_CHANNELS];
     bool written_once;
     int udp_fd;
@@ -43,11 +51,20 @@ int pwm_hal_open(pwm_hal_t *h, const char *spec, const pwm_hal_setup_t *setup, c
                  size_t err_size);
 /* 0, or -errno of the first channel that failed (the rest are still attempted). */
 int pwm_hal_write(pwm_hal_t *h, const uint32_t duty_ns[PWM_HAL_N_CHANNELS]);
+/* Write every channel, changed or not (neutral on a fault, the watchdog). */
+int pwm_hal_rewrite(pwm_hal_t *h, const uint32_t duty_ns[PWM_HAL_N_CHANNELS]);
+/* Sysfs: re-open the next channel by its path, write its duty, read it back. 0, or -errno
+ * (the channel is dead: removed, unwritable, or reading back another value). UDP: 0, it
+ * sends every step anyway. */
+int pwm_hal_refresh(pwm_hal_t *h);
+/* Sysfs: refresh every channel now (readiness at arming). */
+int pwm_hal_check_all(pwm_hal_t *h);
 void pwm_hal_close(pwm_hal_t *h);
 
 int pwm_hal_sysfs_open(pwm_hal_t *h, const char *root, const pwm_hal_setup_t *setup, char *err,
                        size_t err_size);
 int pwm_hal_sysfs_write(pwm_hal_t *h, const uint32_t duty_ns[PWM_HAL_N_CHANNELS]);
+int pwm_hal_sysfs_refresh_channel(pwm_hal_t *h, uint32_t i);
 int pwm_hal_udp_open(pwm_hal_t *h, const char *endpoint, char *err, size_t err_size);
 int pwm_hal_udp_write(pwm_hal_t *h, const uint32_t duty_ns[PWM_HAL_N_CHANNELS]);
 

@@ -85,13 +85,16 @@ static int setup_channel(pwm_hal_t *h, uint32_t i, const char *dir, const pwm_ha
     if (join_path(path, sizeof path, dir, "duty_cycle") != 0) {
         return -ENAMETOOLONG;
     }
+    memcpy(h->duty_path[i], path, sizeof path);
     /* O_NONBLOCK: a FIFO without reader (a test tap) fails now instead of hanging */
     h->duty_fd[i] = open(path, O_WRONLY | O_NONBLOCK);
     if (h->duty_fd[i] < 0) {
         return -errno;
     }
     struct stat st;
-    h->duty_seekable[i] = fstat(h->duty_fd[i], &st) == 0 && S_ISREG(st.st_mode);
+    const bool known = fstat(h->duty_fd[i], &st) == 0;
+    h->duty_seekable[i] = known && S_ISREG(st.st_mode);
+    h->duty_fifo[i] = known && S_ISFIFO(st.st_mode);
     rc = write_duty(h, i, s->initial_duty_ns[i]);
     if (rc != 0) {
         return rc;
@@ -135,4 +138,55 @@ int pwm_hal_sysfs_write(pwm_hal_t *h, const uint32_t duty_ns[PWM_HAL_N_CHANNELS]
         }
     }
     return first_error;
+}
+
+/* The first unsigned number in `text` (sysfs answers "760000\n"); -1 if there is none. */
+static long long parse_duty(const char *text)
+{
+    long long v = -1;
+    for (const char *p = text; *p >= '0' && *p <= '9'; ++p) {
+        v = (v < 0 ? 0 : v * 10) + (*p - '0');
+    }
+    return v;
+}
+
+static int read_back(const char *path, uint32_t expected_ns)
+{
+    char text[24];
+    const int fd = open(path, O_RDONLY | O_NONBLOCK);
+    if (fd < 0) {
+        return -errno;
+    }
+    const ssize_t n = pread(fd, text, sizeof text - 1u, 0);
+    const int saved = errno;
+    close(fd);
+    if (n < 0) {
+        return -saved;
+    }
+    text[n] = '\0';
+    return parse_duty(text) == (long long)expected_ns ? 0 : -EIO;
+}
+
+int pwm_hal_sysfs_refresh_channel(pwm_hal_t *h, uint32_t i)
+{
+    char text[24];
+    const uint32_t duty_ns = h->last_duty_ns[i];
+    const int n = snprintf(text, sizeof text, "%u\n", (unsigned)duty_ns);
+    /* by its path, not the kept descriptor: an unlinked or replaced attribute still takes
+     * writes through an old descriptor */
+    const int fd = open(h->duty_path[i], O_WRONLY | O_NONBLOCK);
+    if (fd < 0) {
+        return -errno;
+    }
+    const ssize_t w = h->duty_seekable[i] ? pwrite(fd, text, (size_t)n, 0) : write(fd, text, (size_t)n);
+    const int saved = errno;
+    if (w == n && h->duty_seekable[i] && ftruncate(fd, (off_t)n) != 0) {
+        /* sysfs attributes cannot be truncated, and need not be */
+    }
+    close(fd);
+    if (w != n) {
+        return -(w < 0 ? saved : EIO);
+    }
+    /* a FIFO tap would lose what its reader expects: written, not read back */
+    return h->duty_fifo[i] ? 0 : read_back(h->duty_path[i], duty_ns);
 }

@@ -81,3 +81,30 @@ void rt_series_print(const rt_series_t *s, FILE *out)
     }
     fprintf(out, "\n");
 }
+
+int64_t rt_series_percentile_ns(const rt_series_t *s, double q)
+{
+    if (s->count == 0u || s->bin_width_ns <= 0) {
+        return 0;
+    }
+    const double need = q * (double)s->count;
+    uint64_t seen = 0u;
+    for (uint32_t i = 0u; i < RT_STATS_N_BINS; ++i) {
+        seen += s->bins[i];
+        if ((double)seen >= need) {
+            return (int64_t)(i + 1u) * s->bin_width_ns; /* the bin's upper edge */
+        }
+    }
+    return s->max_ns; /* beyond the histogram: the maximum bounds it */
+}
+
+void rt_series_bins_text(const rt_series_t *s, char *buf, size_t size)
+{
+    size_t used = 0u;
+    buf[0] = '\0';
+    for (uint32_t i = 0u; i <= RT_STATS_N_BINS && used < size; ++i) {
+        const int n = snprintf(buf + used, size - used, "%s%llu", i ? "," : "",
+                               (unsigned long long)s->bins[i]);
+        used += n > 0 ? (size_t)n : 0u;
+    }
+}

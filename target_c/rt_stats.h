@@ -3,6 +3,7 @@
 #ifndef RT_STATS_H
 #define RT_STATS_H
 
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 
@@ -24,5 +25,10 @@ void rt_series_add(rt_series_t *s, int64_t value_ns);
 double rt_series_mean_ns(const rt_series_t *s);
 double rt_series_std_ns(const rt_series_t *s);
 void rt_series_print(const rt_series_t *s, FILE *out);
+/* The q-quantile (0..1) from the histogram: the upper edge of its bin (the maximum when it
+ * lies beyond the last bin); 0 without samples or histogram. */
+int64_t rt_series_percentile_ns(const rt_series_t *s, double q);
+/* The histogram's counts, comma-separated (the last: everything beyond). */
+void rt_series_bins_text(const rt_series_t *s, char *buf, size_t size);
 
 #endif /* RT_STATS_H */

@@ -28,6 +28,9 @@ static uint32_t present_faults(const sup_inputs_t *in)
     f |= in->overrun_limit ? SUP_FAULT_OVERRUN : 0u;
     f |= in->pwm_ok ? 0u : SUP_FAULT_PWM_WRITE;
     f |= in->host_link_lost ? SUP_FAULT_HOST_LINK : 0u;
+    f |= in->step_gap ? SUP_FAULT_STEP_GAP : 0u;
+    f |= in->watchdog_tripped ? SUP_FAULT_WATCHDOG : 0u;
+    f |= in->daq_integrity ? SUP_FAULT_DAQ_INTEGRITY : 0u;
     return f;
 }
 
@@ -53,6 +56,12 @@ static const char *arm_refusal(const sup_inputs_t *in)
     }
     if (in->host_link_lost) {
         return "host link lost";
+    }
+    if (in->daq_integrity) {
+        return "DAQ integrity (second stream)";
+    }
+    if (in->model_state_bad) {
+        return "model state not finite or out of range";
     }
     return NULL;
 }
@@ -161,11 +170,12 @@ const char *supervisor_state_name(sup_state_t state)
 
 const char *supervisor_fault_names(uint32_t causes, char *buf, uint32_t size)
 {
-    static const char *const names[] = {"DAQ_TIMEOUT", "NONFINITE", "OUT_OF_RANGE", "OVERRUN",
-                                        "PWM_WRITE", "HOST_LINK"};
+    static const char *const names[SUP_N_FAULTS] = {
+        "DAQ_TIMEOUT", "NONFINITE", "OUT_OF_RANGE", "OVERRUN", "PWM_WRITE", "HOST_LINK",
+        "STEP_GAP", "WATCHDOG", "DAQ_INTEGRITY"};
     buf[0] = '\0';
     size_t used = 0u;
-    for (uint32_t i = 0u; i < sizeof names / sizeof names[0]; ++i) {
+    for (uint32_t i = 0u; i < SUP_N_FAULTS; ++i) {
         if ((causes & (1u << i)) != 0u && used + strlen(names[i]) + 2u < size) {
             used += (size_t)snprintf(buf + used, size - used, "%s%s", used ? "|" : "", names[i]);
         }

@@ -28,8 +28,12 @@ enum {
     SUP_FAULT_OUT_OF_RANGE = 1u << 2,
     SUP_FAULT_OVERRUN = 1u << 3,
     SUP_FAULT_PWM_WRITE = 1u << 4,
-    SUP_FAULT_HOST_LINK = 1u << 5 /* the XCP master went silent in ARMED/ACTIVE */
+    SUP_FAULT_HOST_LINK = 1u << 5, /* the XCP master went silent in ARMED/ACTIVE */
+    SUP_FAULT_STEP_GAP = 1u << 6, /* a step started too long after the previous one */
+    SUP_FAULT_WATCHDOG = 1u << 7, /* the watchdog process found the loop silent */
+    SUP_FAULT_DAQ_INTEGRITY = 1u << 8 /* a second DAQ stream interleaved with the peer's */
 };
+#define SUP_N_FAULTS (9u)
 
 /* What the supervisor sees this step. */
 typedef struct {
@@ -46,6 +50,10 @@ typedef struct {
     bool ack_request;
     /* last, and true = bad, so callers that zero the struct (tests) keep their meaning */
     bool host_link_lost; /* the host link timed out and no master has connected since */
+    bool step_gap; /* this step started more than the gap limit after the previous one */
+    bool watchdog_tripped; /* the watchdog drove the outputs neutral since the last step */
+    bool daq_integrity; /* cannelloni sequence anomalies: a second stream interleaves */
+    bool model_state_bad; /* a model state not finite or outside its range (arming only) */
 } sup_inputs_t;
 
 typedef struct {

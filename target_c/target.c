@@ -9,6 +9,15 @@
 #include "sewt_pwm_channels.h"
 #include "sewt_target_config.h"
 #include "sewt_target_params.h"
+#include "watchdog.h"
+
+/* Each sysfs channel is re-written and read back every PWM_REFRESH_STEPS x 4 steps (8 ms at
+ * 1 kHz): a channel that dies while its duty is constant is a fault within that time. */
+#define PWM_REFRESH_STEPS (2u)
+/* The roll simulation's documented range (docs/supervisor.md): beyond a half turn or a
+ * full turn per second the linearised roll dynamics mean nothing; arming is refused. */
+#define ROLL_SIM_PHI_MAX_RAD (3.14159265358979323846)
+#define ROLL_SIM_P_MAX_RAD_S (6.28318530717958647692)
 
 /* ---------------------------------------------------------------- initialization */
 
@@ -54,6 +63,15 @@ static int open_pwm(sewt_target_t *t, char *err, size_t err_size)
     return pwm_hal_open(&t->pwm, t->opt.pwm_spec, &setup, err, err_size);
 }
 
+static int start_watchdog(sewt_target_t *t, char *err, size_t err_size)
+{
+    if (t->opt.lockstep || t->opt.watchdog_ms == 0u) {
+        return 0;
+    }
+    const watchdog_config_t cfg = {t->opt.watchdog_ms, t->opt.realtime, t->opt.priority};
+    return watchdog_start(&t->pwm, t->neutral_ns, &cfg, err, err_size);
+}
+
 int sewt_target_initialize(sewt_target_t *t, const target_options_t *opt, char *err,
                            size_t err_size)
 {
@@ -69,7 +87,15 @@ int sewt_target_initialize(sewt_target_t *t, const target_options_t *opt, char *
                            SEWT_TARGET_FLAP_RATE_LIMIT_RAD_S, SEWT_TARGET_TS_S);
     compute_neutral(t);
     refresh_params_hash(t);
-    if (open_pwm(t, err, err_size) != 0 || can_hal_open(&t->can, opt->can_spec, err, err_size) != 0
+    for (uint32_t i = 0u; i < SEWT_CAN_DAQ_N_MESSAGES; ++i) {
+        t->daq_timeout_ns[i] = (int64_t)sewt_can_daq_timeout_steps(i) * SEWT_TARGET_TS_NS;
+    }
+    if (open_pwm(t, err, err_size) != 0) {
+        return -1;
+    }
+    /* forked now: it inherits the PWM outputs and nothing else */
+    if (start_watchdog(t, err, err_size) != 0
+        || can_hal_open(&t->can, opt->can_spec, err, err_size) != 0
         || cmd_port_open(&t->cmd, opt->cmd_endpoint, err, err_size) != 0) {
         return -1;
     }
@@ -93,7 +119,14 @@ static void daq_sink(void *ctx, const can_frame_t *f)
         t->daq.bad_dlc++; /* a DAQ sends classic data frames only */
         return;
     }
-    (void)sewt_can_daq_receive(&t->daq, f->id, f->extended, f->data, f->len);
+    if (sewt_can_daq_receive(&t->daq, f->id, f->extended, f->data, f->len) != 0) {
+        return;
+    }
+    for (uint32_t i = 0u; i < SEWT_CAN_DAQ_N_MESSAGES; ++i) {
+        if (t->daq.msg[i].frames_step != 0u) {
+            t->daq_rx_ns[i] = t->rx_now_ns; /* the message this frame belongs to */
+        }
+    }
 }
 
 static bool finite_inputs(const sewt_model_in_t *in)
@@ -123,6 +156,7 @@ static bool flaps_at_zero(const sewt_model_out_t *out)
 
 void sewt_target_receive(sewt_target_t *t)
 {
+    t->rx_now_ns = rt_now_ns();
     (void)can_hal_poll(&t->can, daq_sink, t);
 }
 
@@ -137,13 +171,42 @@ static void read_inputs(sewt_target_t *t, sewt_model_in_t *in)
     in->gla_enable = t->gla;
 }
 
+/* Arming check: every model state finite, the roll simulation inside its range. */
+static void check_model_state(sewt_target_t *t)
+{
+    const double *x = (const double *)&t->model.x;
+    const uint32_t n = (uint32_t)(sizeof t->model.x / sizeof x[0]);
+    t->model_state_bad = false;
+    t->bad_state[0] = '\0';
+    for (uint32_t i = 0u; i < n; ++i) {
+        if (!isfinite(x[i])) {
+            snprintf(t->bad_state, sizeof t->bad_state, "state[%u]=%a", (unsigned)i, x[i]);
+            t->model_state_bad = true;
+            return;
+        }
+    }
+    if (!(fabs(t->model.x.roll_sim_phi_rad) <= ROLL_SIM_PHI_MAX_RAD)) {
+        snprintf(t->bad_state, sizeof t->bad_state, "roll_sim_phi_rad=%a",
+                 t->model.x.roll_sim_phi_rad);
+        t->model_state_bad = true;
+    } else if (!(fabs(t->model.x.roll_sim_p_rad_s) <= ROLL_SIM_P_MAX_RAD_S)) {
+        snprintf(t->bad_state, sizeof t->bad_state, "roll_sim_p_rad_s=%a",
+                 t->model.x.roll_sim_p_rad_s);
+        t->model_state_bad = true;
+    }
+}
+
 static void supervise(sewt_target_t *t, const sewt_model_in_t *in)
 {
     if (t->arm_request) {
         refresh_params_hash(t); /* parameters may have been changed since start */
+        check_model_state(t);
+        /* "PWM ready" is measured now, not remembered from the last write */
+        t->pwm_ok = t->pwm_ok && pwm_hal_check_all(&t->pwm) == 0;
     }
     sup_inputs_t s;
-    s.daq_fresh = sewt_can_daq_all_fresh(&t->daq);
+    memset(&s, 0, sizeof s);
+    s.daq_fresh = sewt_can_daq_all_fresh(&t->daq) && !t->daq_stale_in_time;
     s.inputs_finite = finite_inputs(in);
     s.inputs_in_range = s.inputs_finite && inputs_in_range(t, in);
     s.overrun_limit = t->opt.overrun_limit > 0u
@@ -156,6 +219,12 @@ static void supervise(sewt_target_t *t, const sewt_model_in_t *in)
     s.disarm_request = t->disarm_request;
     s.ack_request = t->ack_request;
     s.host_link_lost = host_link_lost(t);
+    s.step_gap = t->step_gap;
+    s.watchdog_tripped = watchdog_trips() != t->watchdog_trips_seen;
+    t->watchdog_trips_seen = watchdog_trips();
+    s.daq_integrity = t->can.udp_peer.anomaly_step;
+    t->can.udp_peer.anomaly_step = false;
+    s.model_state_bad = t->model_state_bad;
     t->arm_request = t->disarm_request = t->ack_request = false;
     (void)supervisor_step(&t->sup, &s);
 }
@@ -205,6 +274,9 @@ static void drive_servos(sewt_target_t *t)
         t->pulse_ns[i] = (uint32_t)pulse[i];
     }
     t->pwm_ok = pwm_hal_write(&t->pwm, t->pulse_ns) == 0;
+    if (t->step % PWM_REFRESH_STEPS == 0u && pwm_hal_refresh(&t->pwm) != 0) {
+        t->pwm_ok = false; /* a dead channel, though its duty did not change */
+    }
     if (!t->pwm_ok && supervisor_flaps_follow_model(&t->sup)) {
         supervisor_raise(&t->sup, SUP_FAULT_PWM_WRITE);
         flap_limits_neutral(&t->limits, t->flap_rad);
@@ -215,9 +287,47 @@ static void drive_servos(sewt_target_t *t)
     }
 }
 
+/* Free run: the time since the previous step's start, on CLOCK_MONOTONIC. A step that
+ * starts too late (a freeze, a stall) is a fault in this very step, whatever the overrun
+ * counters say: a stopped process counts no overruns. */
+static void check_step_gap(sewt_target_t *t, int64_t now_ns)
+{
+    t->step_gap = false;
+    if (t->opt.lockstep || t->prev_step_ns == 0) {
+        t->prev_step_ns = now_ns;
+        return;
+    }
+    const int64_t gap_us = (now_ns - t->prev_step_ns) / 1000;
+    t->prev_step_ns = now_ns;
+    t->last_gap_us = (uint32_t)(gap_us < 0xffffffffLL ? gap_us : 0xffffffffLL);
+    t->max_gap_us = t->last_gap_us > t->max_gap_us ? t->last_gap_us : t->max_gap_us;
+    if (t->opt.max_step_gap_us > 0u && t->last_gap_us > t->opt.max_step_gap_us) {
+        t->step_gap = true;
+        t->fault_gap_us = t->last_gap_us;
+    }
+}
+
+/* Free run: each DAQ message's age in time, measured BEFORE this step drains the input, so
+ * frames queued during a freeze cannot make a stale feed look fresh. */
+static void check_daq_age(sewt_target_t *t, int64_t now_ns)
+{
+    t->daq_stale_in_time = false;
+    int64_t oldest_ns = 0;
+    for (uint32_t i = 0u; i < SEWT_CAN_DAQ_N_MESSAGES && !t->opt.lockstep; ++i) {
+        const int64_t age_ns = now_ns - t->daq_rx_ns[i];
+        oldest_ns = age_ns > oldest_ns ? age_ns : oldest_ns;
+        t->daq_stale_in_time |= age_ns > t->daq_timeout_ns[i];
+    }
+    oldest_ns /= 1000;
+    t->daq_age_us = (uint32_t)(oldest_ns < 0xffffffffLL ? oldest_ns : 0xffffffffLL);
+}
+
 void sewt_target_step(sewt_target_t *t)
 {
     const uint64_t now_ns = (uint64_t)rt_now_ns();
+    t->step_start_ns = (int64_t)now_ns;
+    check_step_gap(t, (int64_t)now_ns);
+    check_daq_age(t, (int64_t)now_ns);
     /* the host's writes take effect here, between two steps, before the model sees them */
     host_link_begin_step(t, now_ns);
     read_inputs(t, &t->in);
@@ -229,6 +339,7 @@ void sewt_target_step(sewt_target_t *t)
         rt_busy_wait_ns(t->slow_step_ns);
     }
     t->step++;
+    watchdog_kick();
     host_link_end_step(t, now_ns); /* DAQ samples this step, complete */
 }
 
@@ -282,10 +393,32 @@ static void underscore_spaces(const char *in, char *out, size_t size)
     }
 }
 
+/* The supervision-in-time, watchdog, input-budget and PWM-refresh figures: appended to the
+ * status line (keys added, never renamed). */
+static void timing_status(const sewt_target_t *t, char *buf, size_t size)
+{
+    char hist[256];
+    rt_series_bins_text(&t->tet, hist, sizeof hist);
+    snprintf(buf, size,
+             " last_gap_us=%u max_gap_us=%u fault_gap_us=%u daq_age_us=%u watchdog_trips=%u "
+             "watchdog_silence_us=%u can_foreign=%llu seq_anomalies=%llu oversize=%llu "
+             "budget_hits=%llu can_bytes=%llu pwm_refreshes=%llu pwm_refresh_errors=%llu "
+             "bad_state=%s tet_p99_us=%lld tet_max_us=%lld tet_hist=%s",
+             t->last_gap_us, t->max_gap_us, t->fault_gap_us, t->daq_age_us, watchdog_trips(),
+             watchdog_last_silence_us(), (unsigned long long)t->can.udp_peer.foreign_datagrams,
+             (unsigned long long)t->can.udp_peer.seq_anomalies,
+             (unsigned long long)t->can.oversize_datagrams,
+             (unsigned long long)t->can.budget_exhausted, (unsigned long long)t->can.bytes_in,
+             (unsigned long long)t->pwm.refreshes, (unsigned long long)t->pwm.refresh_errors,
+             t->bad_state[0] ? t->bad_state : "-",
+             (long long)(rt_series_percentile_ns(&t->tet, 0.99) / 1000),
+             (long long)(t->tet.count ? t->tet.max_ns / 1000 : 0), hist);
+}
+
 void sewt_target_status(const sewt_target_t *t, char *buf, size_t size)
 {
-    char faults[96];
-    char last[96];
+    char faults[160];
+    char last[160];
     char reject[64];
     underscore_spaces(t->sup.last_reject, reject, sizeof reject);
     snprintf(buf, size,
@@ -312,15 +445,20 @@ void sewt_target_status(const sewt_target_t *t, char *buf, size_t size)
              t->pulse_ns[2], t->pulse_ns[3], t->params_match,
              (unsigned long long)t->sup.fault_count, (unsigned)host_link_port(t),
              host_link_connected(t), host_link_lost(t), SEWT_TARGET_DEFINITION_SHA256);
+    const size_t used = strlen(buf);
+    if (used + 1u < size) {
+        timing_status(t, buf + used, size - used);
+    }
 }
 
 void sewt_target_terminate(sewt_target_t *t)
 {
     /* leave the servos holding neutral, not limp: the output stays enabled */
     if (t->pwm.kind != PWM_HAL_NONE) {
-        (void)pwm_hal_write(&t->pwm, t->neutral_ns);
+        (void)pwm_hal_rewrite(&t->pwm, t->neutral_ns);
         memcpy(t->pulse_ns, t->neutral_ns, sizeof t->pulse_ns);
     }
+    watchdog_stop(); /* after the neutral write: never a moment unguarded */
     pwm_hal_close(&t->pwm);
     can_hal_close(&t->can);
     cmd_port_close(&t->cmd);
@@ -331,7 +469,7 @@ void sewt_target_terminate(sewt_target_t *t)
 
 void sewt_target_print_stats(const sewt_target_t *t, FILE *out)
 {
-    char faults[96];
+    char faults[160];
     fprintf(out, "sewt-target: %llu steps, %llu overruns (max %u consecutive), %llu periods "
             "skipped, state %s, last faults %s, %llu CAN frames (%u unknown id, %u bad DLC), "
             "%llu PWM write errors\n",

@@ -36,6 +36,9 @@ typedef struct {
     const char *key_file;     /* hex seed & key secret, created at deploy */
     uint32_t link_timeout_ms;
     bool allow_cmd_port_control; /* with --xcp: still accept arm/stick/... on the text port */
+    /* free run only (lockstep has no clock): supervision in time, CLOCK_MONOTONIC */
+    uint32_t max_step_gap_us; /* a step starting later than this after the previous: fault */
+    uint32_t watchdog_ms;     /* heartbeat silent this long: the watchdog drives neutral */
 } target_options_t;
 
 /* Members are what the A2L names (target.in, target.model.x, ...): keep them here, not in
@@ -61,6 +64,21 @@ typedef struct sewt_target {
     rt_series_t wake_latency;
     rt_series_t period_error;
     int64_t last_start_ns;
+    /* supervision in time (free run) */
+    int64_t step_start_ns;    /* CLOCK_MONOTONIC start of the current step */
+    int64_t prev_step_ns;     /* start of the previous step; 0 before the first */
+    uint32_t last_gap_us;     /* start-to-start of the current step */
+    uint32_t max_gap_us;      /* largest start-to-start seen */
+    uint32_t fault_gap_us;    /* the gap that raised the last STEP_GAP fault */
+    bool step_gap;
+    int64_t rx_now_ns;        /* when the input being drained was polled */
+    int64_t daq_rx_ns[SEWT_CAN_DAQ_N_MESSAGES];      /* when each message was last taken in */
+    int64_t daq_timeout_ns[SEWT_CAN_DAQ_N_MESSAGES];
+    uint32_t daq_age_us;      /* oldest message's age at the start of this step */
+    bool daq_stale_in_time;   /* some message older than its timeout, measured before the drain */
+    uint32_t watchdog_trips_seen;
+    bool model_state_bad;
+    char bad_state[96];       /* which state, which value, when arming was refused for it */
     /* operator inputs, as last commanded */
     double stick_rad_s;
     double ctrl;

@@ -5,8 +5,10 @@ The build here uses a DAQ timeout of 1 s instead of 5 ms (a CAN layout file with
 timeout_ms = 1000): the virtual wind tunnel is a Python process at 3 kHz, and on this shared
 2-core VM it stalls for up to ~0.3 s, which with the real 5 ms is (correctly) a DAQ_TIMEOUT
 fault that would end the scenario. The target runs with --overrun-limit 0 for the same
-reason (VM stalls, not the step, overrun). Neither changes the dynamics the SIL computes:
-`sewt sil 3` with the same configuration is the reference. No timing is asserted; only
+reason (VM stalls, not the step, overrun), and with a step-gap limit and a watchdog time of
+1 s instead of 3 ms and 20 ms (tests/test_target_timing.py tests those). None of these
+changes the dynamics the SIL computes: `sewt sil 3` with the same configuration is the
+reference. No timing is asserted; only
 counts and states.
 """
 
@@ -97,7 +99,8 @@ def rig(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Rig]:
     r = Rig(root, config, can, pwm, ctl, cmd, xcp, vwt)
     rc = main(["load", *r.args(), "--can", f"udp:127.0.0.1:{can}", "--pwm",
                f"udp:127.0.0.1:{pwm}", "--cmd-port", str(cmd), "--xcp-port", str(xcp),
-               "--overrun-limit", "0", "--no-rt"])
+               "--overrun-limit", "0", "--max-step-gap-ms", "1000", "--watchdog-ms", "1000",
+               "--no-rt"])
     assert rc == 0
     assert _wait(lambda: r.target()["fresh"] == "1,1")  # the tunnel's DAQ reaches the target
     try:

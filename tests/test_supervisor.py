@@ -93,6 +93,6 @@ def test_documented_table_matches_the_code() -> None:
     for s in set(states):
         assert f"| {s} |" in doc, s
     faults = re.findall(r"SUP_FAULT_([A-Z_]+) = 1u << (\d)", code)
-    assert len(faults) == 6  # HOST_LINK joined with the XCP host link (issue 5)
+    assert len(faults) == 9  # STEP_GAP, WATCHDOG, DAQ_INTEGRITY: supervision in time (issue 10)
     for name, bit in faults:
         assert re.search(rf"\| {name} \|.*\| 0x{1 << int(bit):02x} \|", doc), name

@@ -2,7 +2,9 @@
 
 No wall-clock figure is asserted (this is a shared VM); the checks count steps, overruns and
 skipped periods. The DAQ feeder is a Python thread, so this build gives the DAQ messages a
-500 ms timeout: a scheduling hiccup of the feeder must not be what the test measures.
+500 ms timeout: a scheduling hiccup of the feeder must not be what the test measures. For the
+same reason the step-gap limit and the watchdog get 1 s here (tests/test_target_timing.py
+tests them at their own limits).
 """
 
 from __future__ import annotations
@@ -70,7 +72,8 @@ class Feeder:
 def running(exe: Path, slow_daq_cfg: Config, tmp_path: Path) -> Iterator[TargetProcess]:
     root = make_sysfs_tree(tmp_path / "pwm")
     t = TargetProcess(exe, f"sysfs:{root}", lockstep=False,
-                      extra_args=["--allow-inject", "--overrun-limit", "20"])
+                      extra_args=["--allow-inject", "--overrun-limit", "20",
+                                  "--max-step-gap-ms", "1000", "--watchdog-ms", "1000"])
     t.start()
     feeder = Feeder(t, build_interfaces(slow_daq_cfg).can)
     feeder.thread.start()

@@ -43,6 +43,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--link-timeout-ms", type=int, default=500,
                    help="host link loss while armed → HOST_LINK fault (default 500)")
     p.add_argument("--overrun-limit", type=int, help="target's --overrun-limit (default 5)")
+    p.add_argument("--max-step-gap-ms", type=float,
+                   help="target's --max-step-gap-ms (default 3 periods)")
+    p.add_argument("--watchdog-ms", type=int, help="target's --watchdog-ms (default 20)")
     p.add_argument("--no-rt", action="store_true", help="target without mlockall/SCHED_FIFO")
     p.add_argument("--remote", metavar="USER@HOST", default="",
                    help="deploy over ssh/scp to this machine instead of locally")
@@ -58,6 +61,9 @@ def _target_args(args: argparse.Namespace, exe: str, key: str) -> list[str]:
            "--key", key, "--link-timeout-ms", str(args.link_timeout_ms)]
     if args.overrun_limit is not None:
         cmd += ["--overrun-limit", str(args.overrun_limit)]
+    for flag, value in (("--max-step-gap-ms", args.max_step_gap_ms),
+                        ("--watchdog-ms", args.watchdog_ms)):
+        cmd += [flag, str(value)] if value is not None else []
     return cmd + (["--no-rt"] if args.no_rt else [])
 
 
