@@ -151,6 +151,7 @@ COMMANDS = [  # name, member of host_cmd_t, lo, hi, unit, doc — the bounds of 
     ("ack_count", 0.0, 1.0e9, "", "fault acknowledgements: the host increments it"),
     ("ctrl_enable", 0.0, 1.0, "", "controller switch, 0 or 1"),
     ("gla_enable", 0.0, 1.0, "", "gust load alleviation switch, 0 or 1"),
+    ("reset_count", 0.0, 1.0e9, "", "model-state resets (DISARMED only): the host increments it"),
 ]
 
 

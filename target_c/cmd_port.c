@@ -64,7 +64,8 @@ cmd_kind_t cmd_parse(const char *text, size_t size, cmd_t *cmd)
         const char *word;
         cmd_kind_t kind;
     } bare[] = {{"arm", CMD_ARM}, {"disarm", CMD_DISARM}, {"ack", CMD_ACK},
-                {"status", CMD_STATUS}, {"quit", CMD_QUIT}};
+                {"status", CMD_STATUS}, {"quit", CMD_QUIT},
+                {"reset", CMD_RESET}};
     for (size_t i = 0u; i < sizeof bare / sizeof bare[0]; ++i) {
         if (strcmp(line, bare[i].word) == 0 && args == NULL) {
             return cmd->kind = bare[i].kind;

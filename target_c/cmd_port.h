@@ -2,6 +2,7 @@
  * issue 5 replaces it. Minimal on purpose; the parser is pure and separate from the socket.
  *
  *   arm | disarm | ack                 requests, evaluated by the supervisor next step
+ *   reset                              model states to their initial values (DISARMED only)
  *   stick <rad/s> | ctrl <0|1> | gla <0|1>   operator inputs (C99 strtod: hex floats, nan, inf)
  *   tick [frames]                      lockstep: run one step once `frames` CAN frames are in
  *   status                             reply with one key=value line
@@ -27,6 +28,7 @@ typedef enum {
     CMD_STATUS,
     CMD_INJECT_SLOW,
     CMD_QUIT,
+    CMD_RESET,
     CMD_BAD
 } cmd_kind_t;
 

@@ -30,6 +30,7 @@ static const xcp_bound_t host_cmd_bounds[] = {
     /* the pilot model saturates at the rate limit, half the supervisor's broken-link bound */
     {"stick_roll_rate_rad_s", (uint32_t)offsetof(host_cmd_t, stick_roll_rate_rad_s),
      -0.5 * SEWT_TARGET_STICK_MAX_RAD_S, 0.5 * SEWT_TARGET_STICK_MAX_RAD_S},
+    {"reset_count", (uint32_t)offsetof(host_cmd_t, reset_count), 0.0, HOST_CMD_COUNT_MAX},
 };
 
 /* The deferred sender: the kernel's send path (which on loopback also runs the receiver's
@@ -176,6 +177,7 @@ static void apply_commands(struct sewt_target *t)
     t->arm_request |= counter_moved(c->arm_count, &seen->arm_count);
     t->disarm_request |= counter_moved(c->disarm_count, &seen->disarm_count);
     t->ack_request |= counter_moved(c->ack_count, &seen->ack_count);
+    t->reset_request |= counter_moved(c->reset_count, &seen->reset_count);
     apply_level(c->ctrl_enable, &seen->ctrl_enable, &t->ctrl);
     apply_level(c->gla_enable, &seen->gla_enable, &t->gla);
     apply_level(c->stick_roll_rate_rad_s, &seen->stick_roll_rate_rad_s, &t->stick_rad_s);

@@ -27,6 +27,7 @@ typedef struct {
     double ctrl_enable;           /* [1] 0 or 1: controller switch */
     double gla_enable;            /* [1] 0 or 1: gust load alleviation switch */
     double stick_roll_rate_rad_s; /* [rad/s] pilot stick (roll-rate command) */
+    double reset_count;           /* [1] one model-state reset per increment (DISARMED only) */
 } host_cmd_t;
 
 #define HOST_CMD_COUNT_MAX 1.0e9 /* counters stay exact in a double far beyond a campaign */

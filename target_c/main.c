@@ -212,7 +212,7 @@ static bool done(const sewt_target_t *t)
 static bool operator_command(cmd_kind_t kind)
 {
     return kind == CMD_ARM || kind == CMD_DISARM || kind == CMD_ACK || kind == CMD_STICK
-           || kind == CMD_CTRL || kind == CMD_GLA;
+           || kind == CMD_CTRL || kind == CMD_GLA || kind == CMD_RESET;
 }
 
 /* Commands that need an answer get it at once; the rest wait for the next step. */
@@ -232,6 +232,9 @@ static void handle_command(sewt_target_t *t, const cmd_t *cmd)
         cmd_port_reply(&t->cmd, "bye");
     } else if (cmd->kind == CMD_BAD) {
         cmd_port_reply(&t->cmd, "error: unknown command");
+    } else if (cmd->kind == CMD_INJECT_SLOW && !t->opt.allow_inject) {
+        t->cmd.bad++;
+        cmd_port_reply(&t->cmd, "refused: inject needs --allow-inject");
     } else {
         sewt_target_command(t, cmd);
     }

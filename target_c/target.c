@@ -196,8 +196,28 @@ static void check_model_state(sewt_target_t *t)
     }
 }
 
+/* The paper's "resetting signals": every model state back to its initial value, the
+ * (possibly recalibrated) parameters kept. Only while DISARMED: the flaps are neutral and
+ * the controller held off, so nothing jumps. */
+static void apply_reset(sewt_target_t *t)
+{
+    if (!t->reset_request) {
+        return;
+    }
+    t->reset_request = false;
+    if (t->sup.state != SUP_DISARMED) {
+        t->reset_rejects++;
+        return;
+    }
+    const sewt_model_params_t live = t->model.p;
+    (void)sewt_model_initialize(&t->model);
+    t->model.p = live;
+    t->resets++;
+}
+
 static void supervise(sewt_target_t *t, const sewt_model_in_t *in)
 {
+    apply_reset(t);
     if (t->arm_request) {
         refresh_params_hash(t); /* parameters may have been changed since start */
         check_model_state(t);
@@ -357,6 +377,9 @@ void sewt_target_command(sewt_target_t *t, const cmd_t *cmd)
     case CMD_ACK:
         t->ack_request = true;
         break;
+    case CMD_RESET:
+        t->reset_request = true;
+        break;
     case CMD_STICK:
         t->stick_rad_s = cmd->value;
         break;
@@ -403,14 +426,14 @@ static void timing_status(const sewt_target_t *t, char *buf, size_t size)
              " last_gap_us=%u max_gap_us=%u fault_gap_us=%u daq_age_us=%u watchdog_trips=%u "
              "watchdog_silence_us=%u can_foreign=%llu seq_anomalies=%llu oversize=%llu "
              "budget_hits=%llu can_bytes=%llu pwm_refreshes=%llu pwm_refresh_errors=%llu "
-             "bad_state=%s tet_p99_us=%lld tet_max_us=%lld tet_hist=%s",
+             "bad_state=%s resets=%u reset_rejects=%u tet_p99_us=%lld tet_max_us=%lld tet_hist=%s",
              t->last_gap_us, t->max_gap_us, t->fault_gap_us, t->daq_age_us, watchdog_trips(),
              watchdog_last_silence_us(), (unsigned long long)t->can.udp_peer.foreign_datagrams,
              (unsigned long long)t->can.udp_peer.seq_anomalies,
              (unsigned long long)t->can.oversize_datagrams,
              (unsigned long long)t->can.budget_exhausted, (unsigned long long)t->can.bytes_in,
              (unsigned long long)t->pwm.refreshes, (unsigned long long)t->pwm.refresh_errors,
-             t->bad_state[0] ? t->bad_state : "-",
+             t->bad_state[0] ? t->bad_state : "-", t->resets, t->reset_rejects,
              (long long)(rt_series_percentile_ns(&t->tet, 0.99) / 1000),
              (long long)(t->tet.count ? t->tet.max_ns / 1000 : 0), hist);
 }

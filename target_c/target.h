@@ -86,6 +86,9 @@ typedef struct sewt_target {
     bool arm_request;
     bool disarm_request;
     bool ack_request;
+    bool reset_request;
+    uint32_t resets;          /* model-state resets done */
+    uint32_t reset_rejects;   /* refused: not DISARMED */
     /* results of the last step */
     uint64_t step;
     sewt_model_out_t out;

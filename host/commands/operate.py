@@ -1,6 +1,6 @@
 """The operator's one-shot verbs on the loaded target (DIR/target.json), over XCP:
 
-    sewt status | arm | disarm | ack | ctrl on|off | gla on|off | stick DEG_PER_S
+    sewt status | arm | disarm | ack | reset | ctrl on|off | gla on|off | stick DEG_PER_S
     sewt get NAME | set PARAM VALUE
 
 Writes need UNLOCK (seed & key with DIR/xcp.key, or --key FILE). Requests (arm, disarm,
@@ -50,7 +50,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_status)
     for verb, what in (("arm", "arm the target (every arming check must hold)"),
                        ("disarm", "disarm: flaps to neutral"),
-                       ("ack", "acknowledge a fault (FAULT → DISARMED once the causes are gone)")):
+                       ("ack", "acknowledge a fault (FAULT → DISARMED once the causes are gone)"),
+                       ("reset", "model states to their initial values (only while DISARMED)")):
         p = sub.add_parser(verb, help=what)
         _common(p)
         p.set_defaults(func=run_request, request=verb)
@@ -117,10 +118,12 @@ def run_request(args: argparse.Namespace) -> int:
         if args.request == "ack" and before != "FAULT":
             print(f"ack: {before} (no fault to acknowledge)")
             return 0
+        if args.request == "reset" and before != "DISARMED":
+            raise UserError(f"reset refused ({before}): only while DISARMED")
         rejects = read(xcp, "tm.arm_rejects")
         bump(xcp, f"cmd_{args.request}_count")
         want = {"arm": {"ARMED", "ACTIVE"}, "disarm": {"DISARMED", "FAULT"},
-                "ack": {"DISARMED"}}[args.request]
+                "ack": {"DISARMED"}, "reset": {"DISARMED"}}[args.request]
         state = wait_state(xcp, want, 0.5)
         if args.request == "arm" and state not in want:
             time.sleep(0.05)

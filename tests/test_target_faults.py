@@ -1,0 +1,184 @@
+"""Faults and attacks injected into the real sewt-target in lockstep (issue 10): a sysfs PWM
+channel that dies while its duty is constant, a forged DAQ feed from another sender, a
+second interleaved DAQ stream, a model state outside its range at arming, `reset`, and an
+`inject` that is not allowed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import can
+import pytest
+
+from sewt.codegen.build_target import build_target
+from sewt.codegen.config import Config
+from sewt.codegen.interfaces import CanDaq, build_interfaces
+from sewt.codegen.library import ModelLibrary
+from sewt.codegen.pipeline import Layout
+from sewt.host.can_udp import encode_datagram
+from sewt.host.target_lockstep import (
+    StepResult,
+    TargetProcess,
+    daq_frames,
+    free_udp_port,
+    make_sysfs_tree,
+)
+
+NEUTRAL = [760000] * 4
+STICK = 0.2617993877991494
+CHANNELS = ["balance_mx", "acc1", "acc2", "acc3", "acc4"]
+REFRESH_STEPS = 2 * 4  # one channel every 2 steps, four channels: each every 8 steps
+
+
+@pytest.fixture(scope="module")
+def target_exe(default_lib: ModelLibrary, default_layout: Layout) -> Path:
+    return build_target(default_layout.gen, default_layout.root, "cc")
+
+
+@pytest.fixture
+def daq() -> CanDaq:
+    return build_interfaces(Config()).can
+
+
+def frames(daq: CanDaq, **raw: int) -> list[can.Message]:
+    return daq_frames(daq, {ch: raw.get(ch, 100) for ch in CHANNELS})
+
+
+def step(t: TargetProcess, daq: CanDaq, **raw: int) -> StepResult:
+    t.send_frames(frames(daq, **raw))
+    return t.tick()
+
+
+def active(t: TargetProcess, daq: CanDaq) -> StepResult:
+    t.set_operator(STICK, 1.0, 1.0)
+    step(t, daq)
+    t.command("arm")
+    for _ in range(30):
+        r = step(t, daq)
+    assert r.state == "ACTIVE" and r.pulse_ns != NEUTRAL, r
+    return r
+
+
+def test_sysfs_channel_dying_at_constant_duty_is_a_fault_within_the_refresh(
+        target_exe: Path, tmp_path: Path, daq: CanDaq) -> None:
+    root = make_sysfs_tree(tmp_path / "pwm")
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
+        active(t, daq)
+        t.command("stick 0")
+        t.command("ctrl 0")  # the model fades its flaps to zero: back to ARMED, constant duty
+        for _ in range(2000):
+            r = step(t, daq)
+            if r.state == "ARMED":
+                break
+        t.command("ctrl 1")
+        r = step(t, daq)
+        assert r.state == "ACTIVE", r
+        (root / "pwmchip0" / "pwm2" / "duty_cycle").unlink()  # the channel goes away
+        steps = 0
+        while r.state != "FAULT" and steps <= REFRESH_STEPS:
+            r = step(t, daq)
+            steps += 1
+        assert r.state == "FAULT" and r.pulse_ns == NEUTRAL and steps <= REFRESH_STEPS, (steps, r)
+        st = t.status()
+        assert "PWM_WRITE" in st["faults"] and int(st["pwm_refresh_errors"]) >= 1, st
+
+
+def test_arming_checks_every_pwm_channel_now(target_exe: Path, tmp_path: Path,
+                                             daq: CanDaq) -> None:
+    """The channel dies just before `arm`: the arming step itself reads every channel back."""
+    root = make_sysfs_tree(tmp_path / "pwm")
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
+        for _ in range(5):
+            step(t, daq)
+        dead = root / "pwmchip0" / "pwm3" / "duty_cycle"
+        dead.unlink()
+        dead.mkdir()  # not even writable by root
+        t.command("arm")
+        r = step(t, daq)
+        assert r.state == "DISARMED" and r.pulse_ns == NEUTRAL, r
+        assert t.status()["reject"] == "PWM_not_ready"
+
+
+def test_forged_daq_from_another_sender_is_dropped_and_the_real_feed_times_out(
+        target_exe: Path, tmp_path: Path, daq: CanDaq) -> None:
+    """The real feed pauses; an in-range feed from another port takes its place: dropped,
+    counted, and the real feed's silence is DAQ_TIMEOUT (neutral)."""
+    root = make_sysfs_tree(tmp_path / "pwm")
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
+        active(t, daq)
+        forger = can.Bus(interface="sewt-udp", channel=f"127.0.0.1:{t.can_port}")
+        sentinel = [can.Message(arbitration_id=0x555, data=bytes(8), is_extended_id=False)]
+        try:
+            for _ in range(10):
+                forger.send_batch(frames(daq, balance_mx=2000))
+                t.send_frames(sentinel)  # after the forged frames: the tick waits for it
+                r = t.tick()
+        finally:
+            forger.shutdown()
+        assert r.state == "FAULT" and r.pulse_ns == NEUTRAL, r
+        st = t.status()
+        assert st["faults"] == "DAQ_TIMEOUT" and int(st["can_foreign"]) == 10, st
+
+
+def test_only_the_configured_peer_feeds_the_daq(target_exe: Path, tmp_path: Path,
+                                                daq: CanDaq) -> None:
+    """`--can udp:ADDR:PORT=PEER`: frames from 127.0.0.2 never count, from the peer they do."""
+    root = make_sysfs_tree(tmp_path / "pwm")
+    port = free_udp_port()
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True, can_port=port,
+                       extra_args=["--can", f"udp:127.0.0.1:{port}=127.0.0.1"]) as t:
+        other = can.Bus(interface="sewt-udp", channel=f"127.0.0.1:{port}",
+                        local_host="127.0.0.2")
+        try:
+            other.send_batch(frames(daq))
+            step(t, daq)
+        finally:
+            other.shutdown()
+        st = t.status()
+        assert st["can_foreign"] == "1" and st["can_frames"] == "2", st
+
+
+def test_a_second_interleaved_stream_is_a_daq_integrity_fault(target_exe: Path, tmp_path: Path,
+                                                              daq: CanDaq) -> None:
+    """Datagrams from the peer's own address whose sequence numbers go back: another
+    stream is interleaving with the DAQ's."""
+    root = make_sysfs_tree(tmp_path / "pwm")
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
+        active(t, daq)
+        t.send_raw(encode_datagram(frames(daq), 3), frames=2)  # seq 3 after ~32: backwards
+        r = t.tick()
+        assert r.state == "FAULT" and r.pulse_ns == NEUTRAL, r
+        st = t.status()
+        assert st["faults"] == "DAQ_INTEGRITY" and st["seq_anomalies"] == "1", st
+
+
+def test_arming_refused_on_a_roll_simulation_state_out_of_range_then_reset(
+        target_exe: Path, tmp_path: Path, daq: CanDaq) -> None:
+    """A large balance moment while DISARMED spins the roll simulation past a turn per
+    second; arming is refused with the state named; `reset` (DISARMED only) restores it."""
+    root = make_sysfs_tree(tmp_path / "pwm")
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
+        t.command("reset")
+        step(t, daq)
+        assert t.status()["resets"] == "1"
+        for _ in range(1500):
+            step(t, daq, balance_mx=23000)
+        t.command("arm")
+        r = step(t, daq, balance_mx=0)
+        st = t.status()
+        assert r.state == "DISARMED" and st["reject"] == "model_state_not_finite_or_out_of_range"
+        assert st["bad_state"].split("=")[0] in ("roll_sim_phi_rad", "roll_sim_p_rad_s"), st
+        t.command("reset")
+        step(t, daq, balance_mx=0)
+        t.command("arm")
+        assert step(t, daq, balance_mx=0).state == "ARMED"
+        t.command("reset")  # not while ARMED
+        step(t, daq, balance_mx=0)
+        st = t.status()
+        assert (st["resets"], st["reset_rejects"]) == ("2", "1"), st
+
+
+def test_inject_without_allow_inject_is_refused(target_exe: Path, tmp_path: Path) -> None:
+    root = make_sysfs_tree(tmp_path / "pwm")
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
+        assert t.ask("inject slow 1000 5") == "refused: inject needs --allow-inject"
