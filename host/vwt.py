@@ -9,6 +9,10 @@ Wall-clock pacing: each 1/3000 s sample has an absolute deadline. A late sample 
 once and counted; samples up to one target step (1 ms) behind are caught up, so the wing's
 time stays the wall-clock time; beyond that they are skipped and counted, never burst.
 
+PWM failsafe, like a servo controller's: more than `pwm_failsafe_ms` (default 20 ms)
+without a PWM datagram and the flaps go to neutral (counted, with the silence measured),
+until the next datagram arrives. A dead target cannot hold the flaps deflected.
+
 Control port (UDP, text): `gust on`, `gust off`, `gust hz X`, `gust amp X` (m/s), `status`,
 `quit`. Every command is answered with the status line.
 """
@@ -33,6 +37,7 @@ from sewt.host.wing import WingModel, WingPlant
 
 _PWM = struct.Struct(">IIIIIII")
 DAQ_RATE_HZ = 3000.0
+PWM_FAILSAFE_MS = 20.0
 
 
 @dataclass
@@ -58,12 +63,16 @@ class Counters:
     pwm_received: int = 0
     pwm_rejected: int = 0
     last_pwm_step: int = -1
+    failsafe: int = 0  # times the PWM went silent and the flaps were put to neutral
+    failsafe_silence_ms: float = 0.0  # the silence measured at the last one
 
     def line(self, gust: Gust, flaps_rad: np.ndarray) -> str:
         deg = ",".join(f"{math.degrees(v):.3f}" for v in flaps_rad)
         return (f"samples={self.samples} late={self.late} skipped={self.skipped} "
                 f"frames={self.frames_sent} pwm={self.pwm_received} "
-                f"pwm_rejected={self.pwm_rejected} gust={'on' if gust.on else 'off'} "
+                f"pwm_rejected={self.pwm_rejected} failsafe={self.failsafe} "
+                f"failsafe_silence_ms={self.failsafe_silence_ms:.1f} "
+                f"gust={'on' if gust.on else 'off'} "
                 f"gust_hz={gust.frequency_hz:g} gust_amp_m_s={gust.amplitude_m_s:g} "
                 f"flaps_deg={deg}")
 
@@ -100,6 +109,9 @@ class PwmDecoder:
 
     cfg: Config
     flaps_rad: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    failsafe_s: float = PWM_FAILSAFE_MS / 1e3
+    last_rx_s: float | None = None  # time.monotonic() of the last datagram
+    neutral_held: bool = False
 
     def angle(self, duty_ns: tuple[int, ...]) -> np.ndarray:
         p = self.cfg.pwm
@@ -116,6 +128,17 @@ class PwmDecoder:
         counters.pwm_received += 1
         counters.last_pwm_step = step
         self.flaps_rad = self.angle(tuple(duty))
+        self.last_rx_s = time.monotonic()
+        self.neutral_held = False
+
+    def check_silence(self, now_s: float, counters: Counters) -> None:
+        """The servo controller's failsafe: silent longer than `failsafe_s` → neutral."""
+        if self.last_rx_s is None or self.neutral_held or now_s - self.last_rx_s <= self.failsafe_s:
+            return
+        self.flaps_rad = np.zeros(4)
+        self.neutral_held = True
+        counters.failsafe += 1
+        counters.failsafe_silence_ms = 1e3 * (now_s - self.last_rx_s)
 
 
 class VirtualWindTunnel:
@@ -127,13 +150,14 @@ class VirtualWindTunnel:
         pwm_port: int,
         control_port: int = 0,
         gust: Gust | None = None,
+        pwm_failsafe_ms: float = PWM_FAILSAFE_MS,
     ) -> None:
         self.plant = WingPlant(wing, dt_s=1.0 / DAQ_RATE_HZ)
         self.cfg = cfg
         self.gust = gust or Gust()
         self.counters = Counters()
         self.encoder = DaqEncoder(build_interfaces(cfg).can, cfg)
-        self.pwm = PwmDecoder(cfg)
+        self.pwm = PwmDecoder(cfg, failsafe_s=pwm_failsafe_ms / 1e3)
         self.bus = can.Bus(interface="sewt-udp", channel=can_channel)
         self._pwm_sock = self._bind(pwm_port, "PWM")
         self._ctl_sock = self._bind(control_port, "control")
@@ -169,6 +193,7 @@ class VirtualWindTunnel:
                     self.pwm.feed(self._pwm_sock.recv(64), self.counters)
                 except BlockingIOError:
                     break
+        self.pwm.check_silence(time.monotonic(), self.counters)
         if self._ctl_sock in ready:
             while True:
                 try:

@@ -93,7 +93,8 @@ def rig(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Rig]:
     can, pwm, ctl, cmd, xcp = (free_udp_port() for _ in range(5))
     vwt = subprocess.Popen(
         [sys.executable, "-m", "sewt.host.cli", "vwt", "--can", f"127.0.0.1:{can}",
-         "--pwm-port", str(pwm), "--control-port", str(ctl), "--duration", "600"],
+         "--pwm-port", str(pwm), "--control-port", str(ctl), "--duration", "600",
+         "--pwm-failsafe-ms", "1000"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     assert vwt.stdout is not None and "vwt ready" in vwt.stdout.readline()
     r = Rig(root, config, can, pwm, ctl, cmd, xcp, vwt)

@@ -92,3 +92,65 @@ def test_vwt_and_target_close_the_loop(default_lib, default_layout) -> None:
         target.communicate(timeout=10)
         sock.close()
     assert "vwt stopped: samples=" in out_v
+
+
+def test_vwt_pwm_silence_is_neutral_like_a_servo_failsafe(tmp_path_factory) -> None:
+    """sewt-target flies the tunnel's flaps off neutral, then dies (kill -9, its own watchdog
+    off): the tunnel's PWM receiver, silent for more than 20 ms, puts the flaps at neutral.
+    The DAQ timeout of this build is 500 ms (the tunnel is a Python process)."""
+    import json
+    import signal
+
+    from sewt.codegen.interfaces.can_daq import default_layout, layout_to_dict
+    from sewt.codegen.pipeline import Layout, ensure_built
+
+    d = tmp_path_factory.mktemp("vwt_failsafe")
+    layout = layout_to_dict(default_layout())
+    for m in layout["messages"]:
+        m["timeout_ms"] = 500.0
+    (d / "layout.json").write_text(json.dumps(layout))
+    cfg = Config.model_validate({"daq": {"can_layout": str(d / "layout.json")}})
+    built = Layout(d / "build")
+    ensure_built(cfg, built)
+    exe = build_target(built.gen, built.root, default_cc())
+    can_port, cmd_port, pwm_port, ctl_port = (free_udp_port() for _ in range(4))
+    vwt = subprocess.Popen(
+        [sys.executable, "-m", "sewt.host.cli", "vwt", "--can", f"127.0.0.1:{can_port}",
+         "--pwm-port", str(pwm_port), "--control-port", str(ctl_port), "--duration", "60"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    target = subprocess.Popen(
+        [str(exe), "--can", f"udp:127.0.0.1:{can_port}", "--pwm", f"udp:127.0.0.1:{pwm_port}",
+         "--cmd", f"127.0.0.1:{cmd_port}", "--no-rt", "--duration", "60", "--watchdog-ms", "0",
+         "--max-step-gap-ms", "5000", "--overrun-limit", "0"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.settimeout(2.0)
+
+    def wait(pred, timeout_s: float = 20.0) -> bool:
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end and not pred():
+            time.sleep(0.05)
+        return bool(pred())
+
+    try:
+        assert vwt.stdout is not None and "vwt ready" in vwt.stdout.readline()
+        assert wait(lambda: _ask(sock, cmd_port, "status")["fresh"] == "1,1")
+        for text in (f"stick {0.2617993877991494.hex()}", "ctrl 1", "gla 1", "arm"):
+            sock.sendto(text.encode(), ("127.0.0.1", cmd_port))
+        assert wait(lambda: _ask(sock, ctl_port, "status")["flaps_deg"] != "0.000,0.000,0.000,0.000"
+                    ), _ask(sock, cmd_port, "status")
+        before = _ask(sock, ctl_port, "status")
+        assert before["failsafe"] == "0"
+        target.send_signal(signal.SIGKILL)
+        target.wait(timeout=10)
+        assert wait(lambda: _ask(sock, ctl_port, "status")["failsafe"] == "1")
+        after = _ask(sock, ctl_port, "status")
+        assert after["flaps_deg"] == "0.000,0.000,0.000,0.000", after
+        assert float(after["failsafe_silence_ms"]) > 20.0, after  # it waited its time
+    finally:
+        if target.poll() is None:
+            target.kill()
+        target.communicate(timeout=10)
+        sock.sendto(b"quit", ("127.0.0.1", ctl_port))
+        vwt.communicate(timeout=10)
+        sock.close()

@@ -30,6 +30,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="gust amplitude in m/s (default: the wing model's)")
     p.add_argument("--gust-on", action="store_true", help="start with the gust on")
     p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    p.add_argument("--pwm-failsafe-ms", type=float, default=20.0, metavar="MS",
+                   help="no PWM datagram for this long: flaps to neutral (default 20)")
     p.set_defaults(func=run)
 
 
@@ -40,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     wing = load_wing(args.wing)
     amp = wing.gust_amplitude_m_s if args.gust_amp is None else args.gust_amp
     vwt = VirtualWindTunnel(wing, config_of(args), args.can, args.pwm_port, args.control_port,
-                            Gust(args.gust_hz, amp, args.gust_on))
+                            Gust(args.gust_hz, amp, args.gust_on), args.pwm_failsafe_ms)
     signal.signal(signal.SIGTERM, lambda *_: setattr(vwt, "running", False))
     print(f"vwt ready: DAQ to {args.can} at 3000 Hz, PWM on 127.0.0.1:{vwt.pwm_port}, "
           f"control on 127.0.0.1:{vwt.control_port}", flush=True)
