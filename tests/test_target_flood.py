@@ -1,0 +1,83 @@
+"""Floods on the DAQ port (65 kB datagrams) and the XCP port (datagrams packed with
+GET_SEED), from a separate sender process on loopback, against the real free-running target
+flying ACTIVE: the per-step input budget counts work, so the step keeps its schedule. The
+figures asserted are the target's own: no OVERRUN or STEP_GAP fault, and the 99th
+percentile of its TET over the flood (from its TET histogram) under 20 % of the period.
+bench/flood.py prints the same figures against the no-flood baseline of the same run."""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+
+from sewt.codegen.build_target import build_target
+from sewt.codegen.config import Config
+from sewt.codegen.interfaces import build_interfaces
+from sewt.codegen.interfaces.can_daq import default_layout, layout_to_dict
+from sewt.codegen.pipeline import Layout, ensure_built
+from sewt.host.flood import p99_us
+from sewt.host.target_lockstep import TargetProcess, daq_frames, free_udp_port, wait_for
+
+PERIOD_US = 1000
+
+
+@pytest.fixture(scope="module")
+def exe(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Config]:
+    d = tmp_path_factory.mktemp("flood")
+    layout = layout_to_dict(default_layout())
+    for m in layout["messages"]:
+        m["timeout_ms"] = 500.0  # the feeder is a Python thread
+    (d / "layout.json").write_text(json.dumps(layout))
+    cfg = Config.model_validate({"daq": {"can_layout": str(d / "layout.json")}})
+    built = Layout(d / "build")
+    ensure_built(cfg, built)
+    return build_target(built.gen, built.root, "cc"), cfg
+
+
+def test_floods_do_not_stretch_the_step(exe: tuple[Path, Config], tmp_path: Path) -> None:
+    path, cfg = exe
+    key = tmp_path / "xcp.key"
+    key.write_text("ab" * 32 + "\n")
+    xcp_port = free_udp_port()
+    sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sink.bind(("127.0.0.1", 0))
+    t = TargetProcess(path, f"udp:127.0.0.1:{sink.getsockname()[1]}", lockstep=False,
+                      extra_args=["--xcp", f"127.0.0.1:{xcp_port}", "--key", str(key),
+                                  "--allow-cmd-port-control", "--max-step-gap-ms", "1000",
+                                  "--watchdog-ms", "1000"])
+    t.start()
+    frames = daq_frames(build_interfaces(cfg).can,
+                        dict.fromkeys(["balance_mx", "acc1", "acc2", "acc3", "acc4"], 100))
+    stop = threading.Event()
+
+    def feed() -> None:
+        while not stop.wait(0.001):
+            assert t.bus is not None
+            t.bus.send_batch(frames)
+
+    feeder = threading.Thread(target=feed, daemon=True)
+    feeder.start()
+    try:
+        assert wait_for(lambda: int(t.status()["can_frames"]) > 20)
+        t.set_operator(0.26, 1.0, 1.0)
+        t.command("arm")
+        assert wait_for(lambda: t.status()["state"] == "ACTIVE"), t.status()
+        for kind, port in (("can", t.can_port), ("xcp", xcp_port)):
+            before = t.status()
+            subprocess.run([sys.executable, "-m", "sewt.host.flood", kind, "127.0.0.1",
+                            str(port), "2"], check=True, capture_output=True, timeout=60)
+            after = t.status()
+            assert "OVERRUN" not in after["faults"] and "STEP_GAP" not in after["faults"], after
+            assert p99_us(before["tet_hist"], after["tet_hist"]) < PERIOD_US // 5, (kind, after)
+        assert int(t.status()["can_foreign"]) > 0  # the DAQ flood was seen, and dropped
+    finally:
+        stop.set()
+        feeder.join()
+        t.stop()
+        sink.close()
