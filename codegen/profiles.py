@@ -64,7 +64,12 @@ def scenario_profile(defs: Definitions, scenario: int) -> Profile:
                        daq.acc3.scale, daq.acc4.scale])
     offsets = np.array([daq.balance_mx.offset, daq.acc1.offset, daq.acc2.offset,
                         daq.acc3.offset, daq.acc4.offset])
-    lo, hi = daq.balance_mx.raw_min, daq.balance_mx.raw_max
+    # each channel within the counts the target accepts (raw range ∩ plausible values)
+    from sewt.codegen.interfaces.can_daq import CHANNEL_NAMES, build_can_daq
+
+    ranges = {s.channel: s.check_raw_range() for s in build_can_daq(defs.config).signals()}
+    lo = np.array([ranges[ch][0] for ch in CHANNEL_NAMES])
+    hi = np.array([ranges[ch][1] for ch in CHANNEL_NAMES])
 
     w = 2 * math.pi * _BENDING_HZ
     q = qd = 0.0  # bending mode: tip deflection [m] and its rate

@@ -182,3 +182,18 @@ def test_inject_without_allow_inject_is_refused(target_exe: Path, tmp_path: Path
     root = make_sysfs_tree(tmp_path / "pwm")
     with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
         assert t.ask("inject slow 1000 5") == "refused: inject needs --allow-inject"
+
+
+def test_default_daq_ranges_are_physical_and_fire(target_exe: Path, tmp_path: Path,
+                                                  daq: CanDaq) -> None:
+    """The default layout's plausibility (±150 m/s², ±120 N·m at 0.005 /count): 150 m/s² is
+    accepted, one sample at 155 m/s² — well inside the 16-bit field — is OUT_OF_RANGE."""
+    acc1 = next(s for s in daq.signals() if s.channel == "acc1")
+    assert acc1.check_raw_range() == (-30000, 30000)
+    root = make_sysfs_tree(tmp_path / "pwm")
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
+        active(t, daq)
+        assert step(t, daq, acc1=30000).state == "ACTIVE"
+        r = step(t, daq, acc1=31000)
+        assert r.state == "FAULT" and r.pulse_ns == NEUTRAL, r
+        assert t.status()["faults"] == "OUT_OF_RANGE"

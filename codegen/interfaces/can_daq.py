@@ -8,6 +8,12 @@ cantools scales a decoded signal.
 
 A layout is the built-in default below, or a JSON file (format `sewt-can-layout/1`) that
 `sewt dbc import` writes from a lab's DBC.
+
+Besides the raw range of the config (what the field and the lab's DAQ can represent), a
+signal may carry a physical plausibility range (`plausible_min`/`plausible_max`, in its
+unit): the target checks every sample against both (`check_raw_range`), so that a channel
+that saturates, sticks at full scale or carries garbage is a fault even when the full
+16-bit range would accept it.
 """
 
 from __future__ import annotations
@@ -32,6 +38,16 @@ _C_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 BUS_LOAD_WARN = 0.70
 BUS_LOAD_ERROR = 1.00
 
+# Physical plausibility of the default channels (docs/target.md, "DAQ plausibility"). Not a
+# sensor rating — the lab's balance and accelerometers have their own, to put in a layout —
+# but what a healthy tunnel wing can produce, with a margin, and below the int16 full scale
+# of the default 0.005 /count (±163.8), so that the check can fire at all:
+# - balance roll moment ±120 N·m: the stand-in wing (host/wing) peaks at 63 N·m with the
+#   flaps stepping ±15° into the default 0.5 m/s gust, 87 N·m at twice that gust;
+# - accelerations ±150 m/s² (≈ 15 g): 71 m/s² and 101 m/s² in the same two runs.
+BALANCE_MX_PLAUSIBLE_NM = 120.0
+ACC_PLAUSIBLE_M_S2 = 150.0
+
 
 @dataclass(frozen=True)
 class SignalLayout:
@@ -43,6 +59,8 @@ class SignalLayout:
     byte_order: ByteOrder = "little_endian"
     signed: bool = True
     dbc_name: str = ""  # the name in the lab's DBC; empty: the channel name
+    plausible_min: float | None = None  # physical plausibility, in the channel's unit
+    plausible_max: float | None = None
 
 
 @dataclass(frozen=True)
@@ -67,10 +85,13 @@ def default_layout() -> Layout:
     return Layout(
         bitrate=1_000_000,
         messages=[
-            MessageLayout("DAQ_BALANCE", 0x100, 2, [SignalLayout("balance_mx", 0)]),
+            MessageLayout("DAQ_BALANCE", 0x100, 2, [SignalLayout(
+                "balance_mx", 0, plausible_min=-BALANCE_MX_PLAUSIBLE_NM,
+                plausible_max=BALANCE_MX_PLAUSIBLE_NM)]),
             MessageLayout(
                 "DAQ_ACC", 0x101, 8,
-                [SignalLayout(f"acc{i}", 16 * (i - 1)) for i in range(1, 5)],
+                [SignalLayout(f"acc{i}", 16 * (i - 1), plausible_min=-ACC_PLAUSIBLE_M_S2,
+                              plausible_max=ACC_PLAUSIBLE_M_S2) for i in range(1, 5)],
             ),
         ],
     )
@@ -91,10 +112,22 @@ class CanSignal:
     unit: str
     raw_min: int
     raw_max: int
+    plausible_min: float | None = None
+    plausible_max: float | None = None
 
     @property
     def model_input(self) -> str:
         return f"{self.channel}_raw"
+
+    def check_raw_range(self) -> tuple[int, int]:
+        """The raw counts the target accepts: the raw range, narrowed to the counts whose
+        physical value (raw · scale + offset) is plausible."""
+        lo, hi = self.raw_min, self.raw_max
+        bounds = [b for b in (self.plausible_min, self.plausible_max) if b is not None]
+        if len(bounds) != 2:
+            return lo, hi
+        a, b = ((v - self.offset) / self.scale for v in bounds)
+        return max(lo, math.ceil(min(a, b))), min(hi, math.floor(max(a, b)))
 
     @property
     def phys_min(self) -> float:
@@ -178,7 +211,7 @@ def build_can_daq(cfg: Config) -> CanDaq:
                 name=s.dbc_name or s.channel, channel=s.channel, start_bit=s.start_bit,
                 length=s.length, byte_order=s.byte_order, signed=s.signed, scale=c.scale,
                 offset=c.offset, unit=CHANNEL_UNITS[s.channel], raw_min=c.raw_min,
-                raw_max=c.raw_max,
+                raw_max=c.raw_max, plausible_min=s.plausible_min, plausible_max=s.plausible_max,
             ))
         messages.append(CanMessage(
             m.name, m.frame_id, m.dlc, sigs, m.rate_hz, m.timeout_ms, m.extended
@@ -229,6 +262,11 @@ def validate_can_daq(daq: CanDaq, ts_s: float) -> list[str]:
                     raise UserError(f"{sw}: overlaps signal {used[b]} at bit {b}")
                 used[b] = s.name
             lo, hi = s.bit_range()
+            check_lo, check_hi = s.check_raw_range()
+            if check_lo > check_hi:
+                raise UserError(f"{sw}: plausible range {s.plausible_min}..{s.plausible_max} "
+                                f"{s.unit} holds no count of the raw range {s.raw_min}.."
+                                f"{s.raw_max} of [daq.{s.channel}]")
             if not lo <= s.raw_min < s.raw_max <= hi:
                 raise UserError(
                     f"{sw}: raw range {s.raw_min}..{s.raw_max} of [daq.{s.channel}] does not fit "
@@ -299,6 +337,8 @@ def layout_from_dict(data: dict[str, Any], where: str) -> Layout:
                         channel=str(s["channel"]), start_bit=int(s["start_bit"]),
                         length=int(s["length"]), byte_order=_byte_order(s["byte_order"], where),
                         signed=bool(s["signed"]), dbc_name=str(s.get("dbc_name", "")),
+                        plausible_min=_optional_float(s.get("plausible_min")),
+                        plausible_max=_optional_float(s.get("plausible_max")),
                     )
                     for s in m["signals"]
                 ],
@@ -308,6 +348,10 @@ def layout_from_dict(data: dict[str, Any], where: str) -> Layout:
         return Layout(int(data["bitrate"]), messages)
     except (KeyError, TypeError, ValueError) as exc:
         raise UserError(f"{where}: bad CAN layout entry: {exc!r}") from None
+
+
+def _optional_float(value: Any) -> float | None:
+    return None if value is None else float(value)
 
 
 def _byte_order(value: Any, where: str) -> ByteOrder:

@@ -3,7 +3,8 @@
 Export writes each DAQ signal with the config's scale and offset and, as its physical
 min/max, the image of `[daq.<channel>] raw_min..raw_max`. Rate and timeout go into the
 message comment (`rate_hz=3000 timeout_ms=5`): DBC's GenMsgCycleTime is whole
-milliseconds and cannot say 3 kHz.
+milliseconds and cannot say 3 kHz. A physical plausibility range goes into the signal
+comment (`plausible=-120.0..120.0`) and comes back on import.
 
 Import matches signals to DAQ channels by name (case-insensitive, `_raw` suffix allowed,
 or an explicit `channel=SIGNAL` map) and returns the layout JSON plus the `[daq]` TOML
@@ -34,6 +35,19 @@ from sewt.errors import UserError
 
 _RATE = re.compile(r"rate_hz=([0-9.eE+-]+)")
 _TIMEOUT = re.compile(r"timeout_ms=([0-9.eE+-]+)")
+_PLAUSIBLE = re.compile(r"plausible=([0-9.eE+-]+)\.\.([0-9.eE+-]+)")
+
+
+def _signal_comment(s: Any) -> str:
+    text = f"DAQ channel {s.channel}; model input {s.model_input}"
+    if s.plausible_min is not None and s.plausible_max is not None:
+        text += f"; plausible={float(s.plausible_min)!r}..{float(s.plausible_max)!r}"
+    return text
+
+
+def _plausible(sig: Signal) -> tuple[float | None, float | None]:
+    m = _PLAUSIBLE.search(sig.comment or "")
+    return (float(m.group(1)), float(m.group(2))) if m else (None, None)
 
 
 def to_cantools(daq: CanDaq) -> Database:
@@ -45,7 +59,7 @@ def to_cantools(daq: CanDaq) -> Database:
                 is_signed=s.signed,
                 conversion=BaseConversion.factory(scale=s.scale, offset=s.offset),
                 minimum=s.phys_min, maximum=s.phys_max, unit=s.unit,
-                comment=f"DAQ channel {s.channel}; model input {s.model_input}",
+                comment=_signal_comment(s),
                 receivers=["TARGET"],
             )
             for s in m.signals
@@ -114,7 +128,7 @@ def import_dbc(
             msg.name, msg.frame_id, msg.length, [], rate, timeout, msg.is_extended_frame
         ))
         ml.signals.append(SignalLayout(
-            ch, sig.start, sig.length, sig.byte_order, sig.is_signed, sig.name
+            ch, sig.start, sig.length, sig.byte_order, sig.is_signed, sig.name, *_plausible(sig)
         ))
         raw_min, raw_max = _raw_range(sig)
         toml += [f"[daq.{ch}]", f"scale = {float(sig.scale)!r}", f"offset = {float(sig.offset)!r}",

@@ -35,8 +35,10 @@ def can_context(daq: CanDaq, ts_s: float) -> dict[str, Any]:
             sigs.append({
                 "name": s.name, "channel": s.channel, "start_bit": s.start_bit,
                 "length": s.length, "byte_order": s.byte_order, "signed": s.signed,
-                "scale": s.scale, "offset": s.offset, "unit": s.unit, "raw_min": s.raw_min,
-                "raw_max": s.raw_max, "model_input": s.model_input,
+                # the range the target checks: raw range narrowed to the plausible values
+                "scale": s.scale, "offset": s.offset, "unit": s.unit,
+                "raw_min": s.check_raw_range()[0], "raw_max": s.check_raw_range()[1],
+                "model_input": s.model_input,
                 "shift": s.shift_in_u64(), "mask": (1 << s.length) - 1,
                 "sign_bit": 1 << (s.length - 1),
             })
