@@ -55,6 +55,8 @@ def host_commands(pilot: Pilot) -> list[HostCommand]:
                     switch=True),
         HostCommand("stick_roll_rate_rad_s", -stick, stick, "rad/s",
                     "pilot stick: roll-rate command"),
+        HostCommand("reset_count", 0.0, COUNT_MAX, "",
+                    "model-state resets (DISARMED only): the host increments it"),
     ]
 
 

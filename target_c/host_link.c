@@ -22,6 +22,7 @@ static volatile int sender_running;
 static int event_channel = -1;
 static bool enabled;
 static uint64_t step_now_ns; /* the time of this step's poll: supervision is judged at it */
+static bool stale_at_wake; /* the heartbeat had expired when this step woke */
 
 /* The deferred sender: the kernel's send path (which on loopback also runs the receiver's
  * half) stays out of the real-time step. Normal priority: started before SCHED_FIFO. */
@@ -187,6 +188,7 @@ static void apply_commands(struct sewt_target *t)
     t->arm_request |= counter_moved(c->arm_count, &seen->arm_count);
     t->disarm_request |= counter_moved(c->disarm_count, &seen->disarm_count);
     t->ack_request |= counter_moved(c->ack_count, &seen->ack_count);
+    t->reset_request |= counter_moved(c->reset_count, &seen->reset_count);
     apply_level(c->ctrl_enable, &seen->ctrl_enable, &t->ctrl);
     apply_level(c->gla_enable, &seen->gla_enable, &t->gla);
     apply_level(c->stick_roll_rate_rad_s, &seen->stick_roll_rate_rad_s, &t->stick_rad_s);
@@ -209,6 +211,9 @@ void host_link_begin_step(struct sewt_target *t, uint64_t now_ns)
         return;
     }
     const int was_supervised = xcp_supervised(&sewt_xcp, step_now_ns);
+    /* the link's age in time BEFORE the queue is read: heartbeats that waited out a freeze
+     * in the socket must not make a silent host look alive for this step */
+    stale_at_wake = was_supervised && !xcp_supervised(&sewt_xcp, now_ns);
     step_now_ns = now_ns;
     xcp_udp_poll(&sewt_xcp_udp, &sewt_xcp, now_ns);
     if (xcp_commit_at_step_boundary(&sewt_xcp) > 0) {
@@ -218,7 +223,7 @@ void host_link_begin_step(struct sewt_target *t, uint64_t now_ns)
     if (xcp_take_disarm(&sewt_xcp) > 0u) {
         t->disarm_request = true; /* from any source: the safe direction */
     }
-    if (was_supervised && !xcp_supervised(&sewt_xcp, now_ns)) {
+    if (was_supervised && (stale_at_wake || !xcp_supervised(&sewt_xcp, now_ns))) {
         forget_levels(t);
     }
 }
@@ -261,7 +266,7 @@ void host_link_end_step(struct sewt_target *t, uint64_t now_ns)
 bool host_link_lost(const struct sewt_target *t)
 {
     (void)t;
-    return enabled && xcp_supervised(&sewt_xcp, step_now_ns) == 0;
+    return enabled && (stale_at_wake || xcp_supervised(&sewt_xcp, step_now_ns) == 0);
 }
 
 bool host_link_connected(const struct sewt_target *t)

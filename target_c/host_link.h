@@ -32,6 +32,7 @@ typedef struct {
     double ctrl_enable;           /* [1] 0 or 1: controller switch */
     double gla_enable;            /* [1] 0 or 1: gust load alleviation switch */
     double stick_roll_rate_rad_s; /* [rad/s] pilot stick (roll-rate command) */
+    double reset_count;           /* [1] one model-state reset per increment (DISARMED only) */
 } host_cmd_t;
 
 /* What the host monitors besides the model: one struct, one readable XCP region. */
