@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_e2e_host import Rig, rig  # noqa: F401  (a live target and tunnel, for this module)
 
 from sewt.errors import UserError
 from sewt.host.recording import COUNTER, Recording, read_mf4, write_csv, write_mf4
@@ -73,3 +74,31 @@ def test_record_checks_its_output_before_recording(tmp_path: Path) -> None:
                              capture_output=True, text=True, timeout=120)
         assert res.returncode == 2, res.stderr
         assert res.stderr.count("\n") == 1 and res.stderr.startswith(f"sewt record: {out}: ")
+
+
+def test_a_recording_stopped_early_keeps_what_it_took(rig: Rig, tmp_path: Path) -> None:  # noqa: F811
+    """^C in the middle of a 10-minute `sewt record`: the samples taken are on disk."""
+    import signal
+    import time
+
+    out = tmp_path / "long.mf4"
+    proc = subprocess.Popen([sys.executable, "-m", "sewt.host.cli", "record", "--seconds", "600",
+                             "--out", str(out), *rig.args()], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        end = time.monotonic() + 60
+        while rig.target()["xcp_connected"] != "1" and time.monotonic() < end:
+            time.sleep(0.1)
+        time.sleep(2.0)  # DAQ running for a while
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, stderr
+    assert f"wrote {out}: " in stdout and "(stopped early)" in stdout, stdout
+    assert stderr.strip() == "sewt record: interrupted"
+    rec = read_mf4(out)
+    assert rec.samples > 0 and rec.meta["stopped_early"] == "1"
+    assert rec.gaps() == (0, 0)
