@@ -65,7 +65,7 @@ def ensure_built(
     generated, regenerated = ensure_generated(defs, layout.gen)
     built = read_build(layout.lib)
     rebuilt = False
-    if built is None or built.info.get("cc") != cc or not is_current(built, layout.gen, cc):
+    if built is None or not is_current(built, layout.gen, cc):
         built = build_library(layout.gen, layout.lib, cc)
         rebuilt = True
     return Pipeline(defs, generated, built, regenerated, rebuilt)

@@ -169,3 +169,15 @@ def test_a_hung_version_query_is_stopped(tmp_path, monkeypatch) -> None:
     monkeypatch.setattr(toolchain, "VERSION_TIMEOUT_S", 0.5)
     with pytest.raises(UserError, match=r"asking .*cc for its version: .* within 0\.5 s"):
         ensure_built(Config(), Layout(tmp_path / "b"), cc=str(cc))
+
+
+def test_an_unwritable_build_dir_is_one_line(tmp_path) -> None:
+    import subprocess
+    import sys
+
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    res = subprocess.run([sys.executable, "-m", "sewt.host.cli", "build", "--build-dir",
+                          str(afile / "sub")], capture_output=True, text=True)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
+    assert res.stderr.startswith(f"sewt build: {afile}"), res.stderr
