@@ -70,9 +70,15 @@ def run_tool(argv: Sequence[str], what: str, timeout_s: float) -> str:
             raise UserError(f"{what}: '{argv[0]}' did not finish within {timeout_s:g} s "
                             "(stopped)") from None
     if proc.returncode != 0:
-        first = (err.strip().splitlines() or [f"exit code {proc.returncode}"])[0]
-        raise UserError(f"{what} failed: {first}")
+        raise UserError(f"{what} failed: {_first_error(err, proc.returncode)}")
     return out
+
+
+def _first_error(stderr: str, returncode: int) -> str:
+    """The line that says what went wrong ("x.c:3:1: error: ..."), not "In function ..."."""
+    lines = [ln.strip() for ln in stderr.splitlines() if ln.strip()]
+    errors = [ln for ln in lines if "error:" in ln]
+    return (errors or lines or [f"exit code {returncode}"])[0]
 
 
 def compiler_identity(cc: str) -> str:

@@ -128,7 +128,8 @@ def record(client: XcpClient, names: Sequence[str], seconds: float,
 
 def _collect(raw: list[list[float]], header: list[str], names: list[str],
              sigs: Sequence[Any]) -> Recording:
-    rows = np.asarray(raw[:len(raw)], dtype=float).reshape(-1, len(header))
+    raw = raw[:]  # a snapshot: after an error the receiver thread may still be appending
+    rows = np.asarray(raw, dtype=float).reshape(-1, len(header))
     order: np.ndarray = (np.argsort(rows[:, header.index(COUNTER)], kind="stable") if rows.size
                          else np.zeros(0, dtype=int))
     data = {n: rows[order, header.index(n)] if rows.size else np.zeros(0) for n in names}

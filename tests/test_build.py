@@ -181,3 +181,17 @@ def test_an_unwritable_build_dir_is_one_line(tmp_path) -> None:
                           str(afile / "sub")], capture_output=True, text=True)
     assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
     assert res.stderr.startswith(f"sewt build: {afile}"), res.stderr
+
+
+def test_a_compile_error_is_the_line_that_says_what_is_wrong(tmp_path) -> None:
+    from sewt.codegen import toolchain
+
+    src = tmp_path / "bad.c"
+    src.write_text("int f(void)\n{\n    return undeclared_thing;\n}\n")
+    p = toolchain.plan("cc", [src], tmp_path / "obj", tmp_path / "bad")
+    with pytest.raises(UserError) as err:
+        toolchain.execute(p)
+    message = str(err.value)
+    assert "\n" not in message and message.startswith(f"{src}: compilation failed: ")
+    assert "error:" in message and "undeclared_thing" in message
+    assert not (tmp_path / "bad").exists()

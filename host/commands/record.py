@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir
+
+if TYPE_CHECKING:
+    from sewt.host.recording import Recording
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run_record(args: argparse.Namespace) -> int:
     from sewt.host.link import Session, connect
-    from sewt.host.recording import Recording, check_writable, measurements, record
+    from sewt.host.recording import check_writable, measurements, record
 
     if not args.seconds > 0:
         raise UserError("--seconds must be > 0")
@@ -53,11 +57,10 @@ def run_record(args: argparse.Namespace) -> int:
     return 0 if rec.gaps()[1] == 0 else 1
 
 
-def _save(args: argparse.Namespace, rec: object, target: str, stopped_early: bool = False
+def _save(args: argparse.Namespace, rec: Recording, target: str, stopped_early: bool = False
           ) -> None:
-    from sewt.host.recording import Recording, gap_report, run_metadata, write_csv, write_mf4
+    from sewt.host.recording import gap_report, run_metadata, write_csv, write_mf4
 
-    assert isinstance(rec, Recording)
     rec.meta = run_metadata(args.build_dir, target=target)
     if stopped_early:
         rec.meta["stopped_early"] = "1"
