@@ -278,8 +278,9 @@ def _write_tree(defs: Definitions, out_dir: Path, real: str) -> dict[str, Any]:
     # interface code (CAN decoders, PWM tables) — issue 4 adds its renderer here.
     from sewt.codegen.interfaces import render_interfaces
 
+    origin = "sewt.codegen.interfaces (templates can_/pwm_/target_*.j2)"
     for path in render_interfaces(defs, defs.config, out_dir):
-        files[path.name] = "sewt.codegen.interfaces (templates can_/pwm_/target_*.j2)"
+        files[path.relative_to(out_dir).as_posix()] = origin
 
     manifest = {**_manifest(defs, defs_sha, out_dir, files), "real": real}
     (out_dir / MANIFEST).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
