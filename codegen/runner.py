@@ -46,6 +46,16 @@ class RunnerInstance:
         self._p = data[: len(self.params)].copy()
         self._x = data[len(self.params):].copy()
 
+    def defaults_after_use(
+        self, x0: np.ndarray, p: np.ndarray, u: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Run `u` from (x0, p) in one instance, initialize it again, return its parameters
+        and state: what `initialize()` leaves in a used instance."""
+        u = np.ascontiguousarray(u, dtype=np.float64).reshape(-1, len(self.inputs))
+        data = np.frombuffer(self._call(2, u.shape[0], np.asarray(x0, dtype=float),
+                                        np.asarray(p, dtype=float), u.ravel()), dtype="<f8")
+        return data[: len(self.params)].copy(), data[len(self.params):].copy()
+
     def run_with_states(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         u = np.ascontiguousarray(u, dtype=np.float64).reshape(-1, len(self.inputs))
         n = u.shape[0]

@@ -26,6 +26,7 @@ from sewt.codegen.profiles import (
 from sewt.codegen.runner import RunnerInstance, RunnerLibrary
 
 CHUNK = 10_000  # steps per CasADi mapaccum call: bounded memory, same arithmetic
+REINIT_STEPS = 100  # steps run before initialize() is called again on the same instance
 _ACCUMULATORS: dict[tuple[int, int], tuple[ca.Function, ca.Function]] = {}
 
 
@@ -151,6 +152,38 @@ def check_defaults(inst: BlockInstance | RunnerInstance) -> Mismatch | None:
     return Mismatch(block.name, "defaults", 0, names[col], got[0, col], want[0, col], count)
 
 
+def defaults_after_use(
+    inst: BlockInstance | RunnerInstance, x0: np.ndarray, p: np.ndarray, u: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Parameters and state of an instance that ran `u` from (x0, p), then was initialized."""
+    if isinstance(inst, RunnerInstance):
+        return inst.defaults_after_use(x0, p, u)
+    inst.reset()
+    inst.set_state(x0)
+    inst.set_params(p)
+    inst.run(u)
+    inst.reset()
+    return inst.get_params(), inst.get_state()
+
+
+def check_reinitialized(
+    inst: BlockInstance | RunnerInstance, profile: Profile, x0: np.ndarray, p: np.ndarray
+) -> Mismatch | None:
+    """`initialize()` on a USED instance (state moved, parameters changed) gives the
+    definitions' defaults bit for bit, not only on fresh zeroed memory."""
+    block = inst.block
+    got_p, got_x = defaults_after_use(inst, x0, p, profile.inputs)
+    got = np.concatenate([got_p, got_x]).reshape(1, -1)
+    want = np.array([*block.param_values(), *block.initial_state()]).reshape(1, -1)
+    names = [*(f"p.{n}" for n in inst.params), *(f"x0.{n}" for n in inst.states)]
+    hit = first_mismatch(got, want)
+    if hit is None:
+        return None
+    _, col, count = hit
+    return Mismatch(block.name, f"initialize after {profile.name}", profile.inputs.shape[0],
+                    names[col], got[0, col], want[0, col], count)
+
+
 def _block_inputs(block: Block, name: str, columns: dict[str, np.ndarray]) -> Profile:
     """The inputs a block sees inside the chain."""
     return Profile(name, np.column_stack([columns[s.name] for s in block.inputs]))
@@ -186,6 +219,12 @@ def verify(
                 return report
         if block is defs.model:
             report.model_steps = n_steps
+        profile, x0, p = runs[-1]  # random state, perturbed parameters
+        used = Profile(profile.name, profile.inputs[:REINIT_STEPS])
+        bad = check_reinitialized(inst, used, x0, p)
+        if bad is not None:
+            report.mismatch = bad
+            return report
     return report
 
 

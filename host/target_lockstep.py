@@ -10,6 +10,7 @@ the shared library fed the same rows.
 
 from __future__ import annotations
 
+import select
 import socket
 import subprocess
 import time
@@ -29,6 +30,7 @@ from sewt.errors import UserError
 from sewt.host.can_udp import UdpCanBus
 
 EXECUTABLE = "sewt-target"
+READY_TIMEOUT_S = 60.0
 _INPUT_NAMES = [s.name for s in MODEL_INPUTS]
 
 
@@ -50,6 +52,12 @@ class StepResult:
     faults: int
     pulse_ns: list[int]
     flap_rad: list[float]
+    inputs: list[float] = field(default_factory=list)  # the model's inputs as it used them
+    outputs: list[float] = field(default_factory=list)  # every model output
+
+
+def _hex_list(text: str) -> list[float]:
+    return [float.fromhex(v) for v in text.split(",")] if text else []
 
 
 def parse_step(text: str) -> StepResult:
@@ -59,7 +67,8 @@ def parse_step(text: str) -> StepResult:
     return StepResult(
         step=int(kv["step"]), state=kv["state"], faults=int(kv["faults"], 16),
         pulse_ns=[int(v) for v in kv["pulse_ns"].split(",")],
-        flap_rad=[float.fromhex(v) for v in kv["flap_rad"].split(",")],
+        flap_rad=_hex_list(kv["flap_rad"]), inputs=_hex_list(kv.get("in", "")),
+        outputs=_hex_list(kv.get("out", "")),
     )
 
 
@@ -102,6 +111,12 @@ class TargetProcess:
             args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
         )
         assert self.proc.stdout is not None
+        # a target that hangs before its ready line must not hang the host (qemu: slow start)
+        if not select.select([self.proc.stdout], [], [], READY_TIMEOUT_S)[0]:
+            self.proc.kill()
+            rest = self.proc.communicate()[0]
+            raise RuntimeError(f"sewt-target printed no ready line in {READY_TIMEOUT_S:g} s: "
+                               f"{rest}")
         line = self.proc.stdout.readline()
         if "ready" not in line:
             rest = self.proc.communicate(timeout=5)[0]

@@ -286,9 +286,21 @@ static void catch_up_frames(sewt_target_t *t, uint64_t frames_expected)
     }
 }
 
+/* `name=v,v,...` in exact hex floats: the model's inputs and outputs as the step used them,
+ * so the proof compares every stage, not only the pulses (the structs hold doubles only). */
+static size_t append_hex_list(char *buf, size_t size, size_t at, const char *name,
+                              const double *v, size_t n)
+{
+    for (size_t i = 0u; i < n && at < size; ++i) {
+        const int w = snprintf(buf + at, size - at, "%s%a", i == 0u ? name : ",", v[i]);
+        at += w > 0 ? (size_t)w : 0u;
+    }
+    return at < size ? at : size;
+}
+
 static void run_lockstep(sewt_target_t *t)
 {
-    char line[512];
+    char line[4096];
     while (!done(t)) {
         cmd_t cmd;
         if (!cmd_port_next(&t->cmd, &cmd, 100)) {
@@ -305,11 +317,16 @@ static void run_lockstep(sewt_target_t *t)
         rt_series_add(&t->tet, tet_ns);
         note_tet(t, tet_ns);
         report_state_change(t);
-        snprintf(line, sizeof line,
-                 "step=%llu state=%s faults=0x%x pulse_ns=%u,%u,%u,%u flap_rad=%a,%a,%a,%a",
-                 (unsigned long long)(t->step - 1u), supervisor_state_name(t->sup.state),
-                 (unsigned)t->sup.faults, t->pulse_ns[0], t->pulse_ns[1], t->pulse_ns[2],
-                 t->pulse_ns[3], t->flap_rad[0], t->flap_rad[1], t->flap_rad[2], t->flap_rad[3]);
+        size_t at = (size_t)snprintf(
+            line, sizeof line,
+            "step=%llu state=%s faults=0x%x pulse_ns=%u,%u,%u,%u flap_rad=%a,%a,%a,%a",
+            (unsigned long long)(t->step - 1u), supervisor_state_name(t->sup.state),
+            (unsigned)t->sup.faults, t->pulse_ns[0], t->pulse_ns[1], t->pulse_ns[2],
+            t->pulse_ns[3], t->flap_rad[0], t->flap_rad[1], t->flap_rad[2], t->flap_rad[3]);
+        at = append_hex_list(line, sizeof line, at, " in=", (const double *)&t->in,
+                             sizeof t->in / sizeof(double));
+        (void)append_hex_list(line, sizeof line, at, " out=", (const double *)&t->out,
+                              sizeof t->out / sizeof(double));
         cmd_port_reply(&t->cmd, line);
     }
 }

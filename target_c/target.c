@@ -12,6 +12,11 @@
 
 /* ---------------------------------------------------------------- initialization */
 
+/* The C safety limits as the executable holds them: symbols, so the proof reads them back
+ * from the ELF and compares them with the configuration in physical units. */
+const double sewt_target_flap_limit_rad = SEWT_TARGET_FLAP_LIMIT_RAD;
+const double sewt_target_flap_rate_limit_rad_s = SEWT_TARGET_FLAP_RATE_LIMIT_RAD_S;
+
 static void refresh_params_hash(sewt_target_t *t)
 {
     double values[SEWT_TARGET_N_PARAMS];
@@ -65,8 +70,8 @@ int sewt_target_initialize(sewt_target_t *t, const target_options_t *opt, char *
         return -1;
     }
     sewt_can_daq_initialize(&t->daq);
-    flap_limits_initialize(&t->limits, SEWT_TARGET_FLAP_LIMIT_RAD,
-                           SEWT_TARGET_FLAP_RATE_LIMIT_RAD_S, SEWT_TARGET_TS_S);
+    flap_limits_initialize(&t->limits, sewt_target_flap_limit_rad,
+                           sewt_target_flap_rate_limit_rad_s, SEWT_TARGET_TS_S);
     compute_neutral(t);
     refresh_params_hash(t);
     if (open_pwm(t, err, err_size) != 0 || can_hal_open(&t->can, opt->can_spec, err, err_size) != 0

@@ -86,6 +86,9 @@ typedef struct sewt_target {
     char realtime_note[160];
 } sewt_target_t;
 
+extern const double sewt_target_flap_limit_rad;
+extern const double sewt_target_flap_rate_limit_rad_s;
+
 int sewt_target_initialize(sewt_target_t *t, const target_options_t *opt, char *err,
                            size_t err_size);
 /* Take in the CAN frames pending now (they count towards the next step's mean). */

@@ -8,14 +8,12 @@ import shlex
 import shutil
 import sys
 
-import numpy as np
-
 from sewt.codegen.build import build_runner, default_cc
 from sewt.codegen.chain import build_definitions
 from sewt.codegen.library import ModelLibrary
 from sewt.codegen.pipeline import ensure_generated
 from sewt.codegen.runner import RunnerLibrary
-from sewt.codegen.verify import hex_bits, verify
+from sewt.codegen.verify import verify
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir, add_config, config_of, layout_of
 
@@ -41,9 +39,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--runner", metavar="CMD",
                    help="command that runs the --cc executable, e.g. qemu-aarch64")
     p.add_argument("--lockstep", action="store_true",
-                   help="run the built sewt-target in lockstep over the scenario inputs, fed "
-                   "through the UDP CAN transport, and compare its pulse widths with the "
-                   "shared library's (then --steps limits the steps per scenario)")
+                   help="run the built sewt-target in lockstep, fed through UDP CAN (uneven "
+                   "frame counts per step), over the scenarios and a random run with the "
+                   "model's flap limits calibrated above the C limiter's, and compare every "
+                   "stage (DAQ mean, command port, supervisor, model, flap limits, PWM "
+                   "datagram) with an independent Python reference, bit for bit; the C limits "
+                   "are read back from the executable (then --steps: steps per run, around "
+                   "each scenario's first stick or controller change)")
     p.add_argument("--real", choices=["double", "float"], default="double",
                    help="float: verify a single-precision build against the double model "
                    "with a stated tolerance (not a bit-exact claim)")
@@ -68,38 +70,22 @@ def _library(args: argparse.Namespace) -> ModelLibrary | RunnerLibrary:
 
 
 def _lockstep(args: argparse.Namespace, say) -> int:
-    """Target executable vs shared library, at the PWM side: pulse widths, bit for bit."""
+    """The target executable, fed through UDP CAN, against the independent end-to-end
+    reference (codegen/target_reference.py): every stage, every step, bit for bit."""
     from sewt.codegen.build_target import build_target
-    from sewt.codegen.profiles import scenario_profile
-    from sewt.host.target_lockstep import run_lockstep
+    from sewt.host.target_proof import check_target, lockstep_runs
 
     if args.cc is not None:
         raise UserError("--lockstep runs the host build; it does not take --cc")
     layout, cfg = layout_of(args), config_of(args)
     lib = ModelLibrary.ensure(cfg, layout)
     build_target(layout.gen, layout.root, default_cc())
-    model, pwm = lib.instance("model"), lib.instance("pwm_map")
-    steps = 0
-    for scenario in (1, 2, 3):
-        u = scenario_profile(lib.defs, scenario).inputs
-        if args.steps is not None:
-            u = u[: args.steps]
-        say(f"lockstep: scenario {scenario}, {len(u)} steps through sewt-target")
-        got = run_lockstep(layout.root, u, cfg)
-        model.reset()
-        pwm.reset()
-        want = pwm.run(model.run(u)[:, :4])
-        diff = got.view(np.uint64) != want.view(np.uint64)
-        if diff.any():
-            k, ch = (int(v) for v in np.argwhere(diff)[0])
-            print(f"NOT bit-exact: 1 blocks, {steps + k} steps, 4 signals, {int(diff.sum())} "
-                  f"mismatches; first in sewt-target, scenario {scenario}, step {k}, signal "
-                  f"flap{ch + 1}_pulse_ns: target {hex_bits(got[k, ch])} vs library "
-                  f"{hex_bits(want[k, ch])}")
-            return 1
-        steps += len(u)
-    print(f"bit-exact: 1 blocks, {steps} steps, 4 signals, 0 mismatches")
-    return 0
+    report = check_target(layout.root, lib.defs, lockstep_runs(lib.defs, args.steps, args.seed),
+                          args.seed, progress=say)
+    if report.moved_steps:
+        say(report.summary())
+    print(report.line())
+    return 0 if report.mismatch is None and not report.problem else 1
 
 
 def _float(args: argparse.Namespace) -> int:
