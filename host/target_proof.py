@@ -138,7 +138,11 @@ def random_run(defs: Definitions, n: int, rng: np.random.Generator) -> np.ndarra
 
     out[:, names.index(OPERATOR_INPUTS["stick"])] = dwell(
         lambda: float(rng.uniform(-0.999, 0.999)) * stick_max, 400)
-    out[:, names.index(OPERATOR_INPUTS["ctrl"])] = dwell(lambda: float(rng.random() < 0.8), 1500)
+    ctrl, k, on = np.empty(n), 0, True  # on first, then off and on again
+    while k < n:
+        d = int(rng.integers(200, 1500) if on else rng.integers(1, 300))
+        ctrl[k:k + d], k, on = float(on), k + d, not on
+    out[:, names.index(OPERATOR_INPUTS["ctrl"])] = ctrl
     out[:, names.index(OPERATOR_INPUTS["gla"])] = dwell(lambda: float(rng.random() < 0.7), 1500)
     for s in build_interfaces(defs.config).can.signals():
         span = s.raw_max - s.raw_min
@@ -274,13 +278,17 @@ def compare_step(ref: TargetReference, want: StepValues, got: StepResult,
     """Every differing (stage, signal, target, reference) of one step, in pipeline order."""
     out: list[tuple[str, str, str, str]] = []
     daq_inputs = set(ref.daq_inputs.values())
-    for i, name in enumerate(ref.input_names):
-        stage = "daq mean" if name in daq_inputs else "command port"
-        g = got.inputs[i] if i < len(got.inputs) else math.nan
-        if _bits(g) != _bits(want.inputs[i]):
-            out.append((stage, name, hex_bits(g), hex_bits(want.inputs[i])))
-    if got.state != want.state:
-        out.append(("supervisor", "state", got.state, want.state))
+    # the DAQ, then the supervisor (it gates the controller switch), then the command port
+    for daq in (True, False):
+        if not daq and got.state != want.state:
+            out.append(("supervisor", "state", got.state, want.state))
+        for i, name in enumerate(ref.input_names):
+            if (name in daq_inputs) != daq:
+                continue
+            g = got.inputs[i] if i < len(got.inputs) else math.nan
+            if _bits(g) != _bits(want.inputs[i]):
+                out.append(("daq mean" if daq else "command port", name, hex_bits(g),
+                            hex_bits(want.inputs[i])))
     for i, name in enumerate(ref.output_names):
         g = got.outputs[i] if i < len(got.outputs) else math.nan
         if _bits(g) != _bits(want.outputs[i]):
@@ -306,6 +314,13 @@ def signals_per_step(ref: TargetReference) -> int:
     return len(ref.input_names) + 1 + len(ref.output_names) + 4 + 3 + 4
 
 
+@dataclass(frozen=True)
+class TraceRow:
+    reference: StepValues
+    target: StepResult  # the tick reply
+    pulse_ns: list[int]  # the PWM datagram, as the servo gets it
+
+
 @dataclass
 class RunResult:
     steps: int
@@ -315,7 +330,9 @@ class RunResult:
 
 
 def run_one(exe: Path, defs: Definitions, run: Run, seed: int,
-            wrapper: list[str] | None = None) -> RunResult:
+            wrapper: list[str] | None = None,
+            trace: list[TraceRow] | None = None) -> RunResult:
+    """One run; `trace` collects every step after arming."""
     ref = TargetReference(defs)
     host = _Host(defs, np.random.default_rng(seed))
     secret = bytes(np.random.default_rng(seed).integers(0, 256, 32, dtype=np.uint8))
@@ -337,7 +354,9 @@ def run_one(exe: Path, defs: Definitions, run: Run, seed: int,
                                extra_args=args, wrapper=list(wrapper or []))
         try:
             target.start()
-            pwm.recv(64)  # the neutral pulses written when the output opened
+            bad_open = _neutral_datagram(pwm.recv(64), neutral, "output opened")
+            if bad_open:
+                return RunResult(0, _mismatch(run, 0, bad_open), moved, limited)
             requests = xcp_requests(xcp, exe.parent / "sewt-target.a2l", run.params)
             first = run.inputs[0]
             k = 0
@@ -362,13 +381,15 @@ def run_one(exe: Path, defs: Definitions, run: Run, seed: int,
                         inp.operator[word] = sent[word] = v
                 if inp.arm:
                     target.command("arm")
-                bad, want, duty = _step(target, host, ref, inp, row, True, pwm, k)
+                bad, want, duty = _step(target, host, ref, inp, row, True, pwm, k, trace)
                 if bad:
                     return RunResult(k + 1, _mismatch(run, k, bad), moved, limited)
                 moved += duty != neutral
                 limited += want.limited
                 k += 1
-            return RunResult(k, None, moved, limited)
+            target.stop()  # quit: the servos are left holding neutral
+            bad_exit = _neutral_datagram(pwm.recv(64), neutral, "target quit")
+            return RunResult(k, _mismatch(run, k, bad_exit) if bad_exit else None, moved, limited)
         finally:
             target.stop()
             xcp.close()
@@ -376,8 +397,9 @@ def run_one(exe: Path, defs: Definitions, run: Run, seed: int,
 
 
 def _step(target: TargetProcess, host: _Host, ref: TargetReference, inp: StepInputs,
-          row: np.ndarray, uneven: bool, pwm: socket.socket,
-          k: int) -> tuple[list[tuple[str, str, str, str]], StepValues, list[int]]:
+          row: np.ndarray, uneven: bool, pwm: socket.socket, k: int,
+          trace: list[TraceRow] | None = None,
+          ) -> tuple[list[tuple[str, str, str, str]], StepValues, list[int]]:
     """One step on both sides: the differences, the reference's values, the datagram's
     duty cycles."""
     inp.datagrams = host.datagrams(host.frames(row, uneven))
@@ -386,7 +408,17 @@ def _step(target: TargetProcess, host: _Host, ref: TargetReference, inp: StepInp
     got = target.tick()
     datagram = pwm.recv(64)
     want = ref.step(inp)
-    return compare_step(ref, want, got, datagram, k), want, decode_pwm_datagram(datagram)[3]
+    duty = decode_pwm_datagram(datagram)[3]
+    if trace is not None:
+        trace.append(TraceRow(want, got, duty))
+    return compare_step(ref, want, got, datagram, k), want, duty
+
+
+def _neutral_datagram(datagram: bytes, neutral: list[int],
+                      when: str) -> list[tuple[str, str, str, str]]:
+    duty = decode_pwm_datagram(datagram)[3]
+    return [("pwm datagram", f"flap{i + 1}_pulse_ns ({when})", _int_hex(duty[i]),
+             _int_hex(neutral[i]) + " neutral") for i in range(4) if duty[i] != neutral[i]]
 
 
 def _mismatch(run: Run, k: int, bad: list[tuple[str, str, str, str]]) -> Mismatch:

@@ -86,3 +86,53 @@ def test_commands_inside_the_limits_pass_bit_for_bit(tmp_path: Path) -> None:
         cmds.append(list(x))
     out = _run(tmp_path, cmds)  # type: ignore[arg-type]
     assert out.view(np.int64).tolist() == np.array(cmds).view(np.int64).tolist()
+
+
+# ---- the limits inside the built sewt-target (issue 17; issue 9 §5) -------------------------
+
+def test_the_executable_holds_the_configured_limits_in_si_units(default_lib, default_layout):
+    """Read back from the ELF symbols, not from the generated header: a limit rendered in
+    degrees (15 'rad') or a rate off by a unit is caught here."""
+    from sewt.codegen.build_target import build_target
+    from sewt.host.target_proof import limits_in_executable
+
+    exe = build_target(default_layout.gen, default_layout.root, "cc")
+    c = default_lib.defs.config.inner_loop
+    got = limits_in_executable(exe)
+    assert got["sewt_target_flap_limit_rad"].hex() == math.radians(c.flap_limit_deg).hex()
+    assert (got["sewt_target_flap_rate_limit_rad_s"].hex()
+            == math.radians(c.flap_rate_limit_deg_s).hex())
+
+
+def test_model_calibrated_to_30_deg_is_clipped_to_15_deg_at_the_servo(default_lib,
+                                                                        default_layout):
+    """The model's flap limit written over XCP to the top of its range (30°), its slew 4x
+    faster: every channel's command goes beyond 15°, and the C limiter holds each one at
+    exactly the configured ±15° and 500 °/s — in the PWM datagram the servo receives."""
+    from sewt.codegen.build_target import build_target
+    from sewt.codegen.target_reference import pwm_pulses
+    from sewt.host.target_proof import Run, TraceRow, calibrated_limits, random_run, run_one
+
+    exe = build_target(default_layout.gen, default_layout.root, "cc")
+    defs = default_lib.defs
+    limits = calibrated_limits(defs)
+    assert limits["flap_limit_rad"] == 30 * math.pi / 180
+    trace: list[TraceRow] = []
+    run = Run("drive past the limits", random_run(defs, 3000, np.random.default_rng(5)), limits)
+    res = run_one(exe, defs, run, seed=5, trace=trace)
+    assert res.mismatch is None, res.mismatch.describe()
+    lim = math.radians(defs.config.inner_loop.flap_limit_deg)
+    step = math.radians(defs.config.inner_loop.flap_rate_limit_deg_s) * defs.config.timing.ts_s
+    active = np.array([r.target.state == "ACTIVE" for r in trace])
+    cmd = np.array([r.target.outputs[:4] for r in trace])[active]
+    every = np.array([r.target.flap_rad for r in trace])
+    flap = every[active]
+    moves = np.abs(np.diff(every, axis=0))[active[1:]]  # into an ACTIVE step (neutral: at once)
+    pulse = np.array([r.pulse_ns for r in trace])
+    edge = np.array([pwm_pulses(defs, [s * lim] * 4) for s in (-1.0, 1.0)])
+    for ch in range(4):
+        assert np.abs(cmd[:, ch]).max() > lim, f"flap {ch + 1}: the model never went past 15°"
+        assert np.abs(flap[:, ch]).max() == lim, f"flap {ch + 1}: not held at exactly 15°"
+        assert moves[:, ch].max() <= step * (1 + 1e-12), f"flap {ch + 1}: faster than the slew"
+        lo, hi = sorted(edge[:, ch])
+        assert lo <= pulse[:, ch].min() and pulse[:, ch].max() <= hi, f"servo {ch + 1}"

@@ -63,3 +63,23 @@ def test_aarch64_target_under_qemu_is_bit_exact(default_lib: ModelLibrary,
     got = run_lockstep(tmp_path, inputs, wrapper=[QEMU, "-L", SYSROOT])
     assert np.unique(ref, axis=0).shape[0] > 100
     assert got.view(np.int64).tolist() == ref.view(np.int64).tolist()
+
+
+@pytest.mark.skipif(
+    shutil.which(AARCH64_CC) is None or shutil.which(QEMU) is None
+    or not Path(SYSROOT).is_dir(),
+    reason="needs Debian gcc-aarch64-linux-gnu and qemu-user (.ci/run installs them)",
+)
+def test_aarch64_target_under_qemu_matches_the_end_to_end_reference(
+        default_lib: ModelLibrary, default_layout: Layout, tmp_path: Path) -> None:
+    """The cross-built executable (GCC contracts FMA on aarch64 unless told not to) against
+    the Python reference, every stage: uneven DAQ frames, XCP calibration, C limits engaged."""
+    from sewt.host.target_proof import check_target, lockstep_runs
+
+    exe = build_target(default_layout.gen, tmp_path, AARCH64_CC)
+    assert exe.read_bytes()[18] == 183  # ELF e_machine EM_AARCH64
+    runs = lockstep_runs(default_lib.defs, 1000, 2)
+    report = check_target(tmp_path, default_lib.defs, [runs[2], runs[3]],
+                          wrapper=[QEMU, "-L", SYSROOT])
+    assert report.mismatch is None and not report.problem, report.line()
+    assert report.limited_steps["random"] > 0

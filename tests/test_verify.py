@@ -79,3 +79,25 @@ def test_cli_verify_prints_the_contract_line(default_layout) -> None:
     assert res.returncode == 0, res.stderr
     assert re.fullmatch(r"bit-exact: 10 blocks, \d+ steps, \d+ signals, 0 mismatches\n",
                         res.stdout)
+
+
+def test_initialize_that_keeps_a_used_state_is_caught(default_lib, default_layout,
+                                                      tmp_path) -> None:
+    """Fresh zeroed memory hides an initialize() that forgets the state (the initial states
+    are zero); sewt verify also initializes a USED instance and compares the defaults."""
+    gen = tmp_path / "gen"
+    shutil.copytree(default_layout.gen, gen)
+    glue = gen / "sewt_roll_sim.c"
+    text = glue.read_text()
+    reset = "    m->x = sewt_roll_sim_initial_state;\n"
+    assert text.count(reset) == 2  # initialize() and terminate()
+    glue.write_text(text.replace(reset, "", 1))
+    built = build_library(gen, tmp_path / "lib")
+    lib = ModelLibrary(built.library, gen / "sewt_ffi.h", default_lib.defs)
+    fresh = lib.instance("roll_sim")
+    assert np.array_equal(fresh.get_state(), default_lib.defs.blocks["roll_sim"].initial_state())
+    report = verify(lib, steps=1000, seed=1)
+    assert report.mismatch is not None
+    assert report.mismatch.block == "roll_sim"
+    assert report.mismatch.profile == "initialize after random"
+    assert report.mismatch.signal.startswith("x0.")
