@@ -1,11 +1,10 @@
 """Drive the real `sewt-target` executable: start it, talk to its command port, feed DAQ
 frames through python-can (`sewt-udp`), and run it in lockstep over scenario inputs.
 
-`run_lockstep(build_dir, inputs)` is the target side of `sewt verify --lockstep`: each row
-of raw model inputs becomes one DAQ frame per message (the mean of one sample is the sample
-itself), the operator inputs go over the command port as exact hex floats, and one `tick`
-runs one step. It returns the pulse widths the target wrote, to compare bit for bit with
-the shared library fed the same rows.
+`run_lockstep(build_dir, inputs)`: each row of raw model inputs becomes one DAQ frame per
+message, the operator inputs go over the command port as exact hex floats, and one `tick`
+runs one step; it returns the pulse widths of the tick replies (tests that compare with the
+shared library). `sewt verify --lockstep` is the stronger check of host/target_proof.py.
 """
 
 from __future__ import annotations

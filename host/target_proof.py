@@ -354,7 +354,7 @@ def run_one(exe: Path, defs: Definitions, run: Run, seed: int,
                                extra_args=args, wrapper=list(wrapper or []))
         try:
             target.start()
-            bad_open = _neutral_datagram(pwm.recv(64), neutral, "output opened")
+            bad_open = _neutral_datagram(pwm, neutral, "output opened")
             if bad_open:
                 return RunResult(0, _mismatch(run, 0, bad_open), moved, limited)
             requests = xcp_requests(xcp, exe.parent / "sewt-target.a2l", run.params)
@@ -388,7 +388,7 @@ def run_one(exe: Path, defs: Definitions, run: Run, seed: int,
                 limited += want.limited
                 k += 1
             target.stop()  # quit: the servos are left holding neutral
-            bad_exit = _neutral_datagram(pwm.recv(64), neutral, "target quit")
+            bad_exit = _neutral_datagram(pwm, neutral, "target quit")
             return RunResult(k, _mismatch(run, k, bad_exit) if bad_exit else None, moved, limited)
         finally:
             target.stop()
@@ -405,18 +405,29 @@ def _step(target: TargetProcess, host: _Host, ref: TargetReference, inp: StepInp
     inp.datagrams = host.datagrams(host.frames(row, uneven))
     for d in inp.datagrams:
         target.send_raw(d, frames=struct.unpack_from(">H", d, 3)[0])
-    got = target.tick()
-    datagram = pwm.recv(64)
     want = ref.step(inp)
-    duty = decode_pwm_datagram(datagram)[3]
+    try:
+        got = target.tick()
+    except TimeoutError:
+        return [("tick", "reply", "none within 5 s", "one per tick")], want, []
+    try:
+        datagram = pwm.recv(64)
+        duty = decode_pwm_datagram(datagram)[3]
+    except (TimeoutError, ValueError) as exc:
+        return [("pwm datagram", "datagram", str(exc) or "none within 5 s", "one 28-byte "
+                 "datagram per step")], want, []
     if trace is not None:
         trace.append(TraceRow(want, got, duty))
     return compare_step(ref, want, got, datagram, k), want, duty
 
 
-def _neutral_datagram(datagram: bytes, neutral: list[int],
+def _neutral_datagram(pwm: socket.socket, neutral: list[int],
                       when: str) -> list[tuple[str, str, str, str]]:
-    duty = decode_pwm_datagram(datagram)[3]
+    try:
+        duty = decode_pwm_datagram(pwm.recv(64))[3]
+    except (TimeoutError, ValueError) as exc:
+        return [("pwm datagram", f"datagram ({when})", str(exc) or "none within 5 s",
+                 "neutral pulses")]
     return [("pwm datagram", f"flap{i + 1}_pulse_ns ({when})", _int_hex(duty[i]),
              _int_hex(neutral[i]) + " neutral") for i in range(4) if duty[i] != neutral[i]]
 

@@ -40,6 +40,7 @@ class Mutant:
     short: bool = False
     survivor: bool = False
     equivalent: str = ""
+    patch: str = ""  # default: the mutant's name
 
 
 @dataclass
@@ -63,7 +64,7 @@ def scratch_copy(m: Mutant, base: Path) -> Path:
         shutil.rmtree(where)
     src = where / "src"
     shutil.copytree(ROOT, src, ignore=IGNORED)
-    patch = HERE / "patches" / f"{m.name}.patch"
+    patch = HERE / "patches" / f"{m.patch or m.name}.patch"
     res = subprocess.run(["git", "apply", "--verbose", str(patch)], cwd=src,
                          capture_output=True, text=True)
     if res.returncode != 0:
