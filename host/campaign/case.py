@@ -3,8 +3,8 @@ by definition hash) on the worker itself, the SIL run, one row back.
 
 Nothing here assumes a shared filesystem: the task carries the configuration and the wing
 parameters as data; the library is generated and compiled from the definitions into the
-worker's own build folder ($SEWT_CAMPAIGN_BUILD, default build/campaign-lib under its working
-directory). A case never raises: a failure is a row with its error.
+worker's own build folder ($SEWT_CAMPAIGN_BUILD, default build/sil under its working
+directory, beside `sewt sil`'s libraries). A case never raises: a failure is a row with its error.
 """
 
 from __future__ import annotations
@@ -33,7 +33,9 @@ _local = threading.local()
 
 
 def build_root() -> Path:
-    return Path(os.environ.get("SEWT_CAMPAIGN_BUILD", "build/campaign-lib"))
+    # the folder layout of `sewt sil` (runner.library_instances): a case and its reproducing
+    # `sewt sil` run share one library
+    return Path(os.environ.get("SEWT_CAMPAIGN_BUILD", "build/sil"))
 
 
 def instances(cfg: Config) -> tuple[runner.Instances, str]:

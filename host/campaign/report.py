@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import base64
+import functools
 import html
 import json
 import math
@@ -151,11 +152,13 @@ def reproduce(spec: Spec, r: dict[str, Any], out: Path) -> str:
     return text + (f"   # no sewt sil flag for {', '.join(rest)}" if rest else "")
 
 
+@functools.cache
 def sil_options() -> set[str]:
     """The flags this `sewt sil` takes (a flag another version adds is used once it exists)."""
-    from sewt.host.cli import parser
+    from sewt.host.commands import sil
 
-    sub = next(a for a in parser()._actions if isinstance(a, argparse._SubParsersAction))
+    sub = argparse.ArgumentParser().add_subparsers()
+    sil.register(sub)
     return {o for a in sub.choices["sil"]._actions for o in a.option_strings}
 
 
