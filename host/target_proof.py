@@ -168,17 +168,34 @@ def lockstep_runs(defs: Definitions, steps: int | None, seed: int) -> list[Run]:
     return runs
 
 
+# Steps between the run's heartbeats: far inside the link timeout the run gives the target.
+HEARTBEAT_STEPS = 500
+
 # ---- XCP in lockstep: one request per step ----------------------------------------------
 
 class LockstepXcp:
     """Just enough of an XCP-on-UDP master for a lockstep target, which answers only
-    inside a step: CONNECT, seed & key, SET_MTA + DOWNLOAD, DISCONNECT."""
+    inside a step: CONNECT, seed & key, authenticated writes and heartbeats."""
 
     def __init__(self, port: int, secret: bytes) -> None:
         self.addr, self.secret, self.ctr = ("127.0.0.1", port), secret, 0
+        self.session_key = b""  # after UNLOCK: authenticated commands (docs/xcp.md)
+        self.auth_ctr = 0
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.settimeout(5.0)
+
+    def authenticated(self, sub: int, body: bytes) -> bytes:
+        from sewt.host.xcp_client import auth_packet
+
+        self.auth_ctr += 1
+        return auth_packet(self.session_key, sub, body, self.auth_ctr)
+
+    def heartbeat(self) -> bytes:
+        """The supervising host's authenticated heartbeat: arming needs a fresh one."""
+        from sewt.host.xcp_client import USER_HEARTBEAT
+
+        return self.authenticated(USER_HEARTBEAT, b"\x00\x00")
 
     def send(self, packet: bytes) -> None:
         self.sock.sendto(struct.pack("<HH", len(packet), self.ctr) + packet, self.addr)
@@ -196,8 +213,9 @@ class LockstepXcp:
 
 def xcp_requests(xcp: LockstepXcp, a2l_path: Path,
                  writes: dict[str, float]) -> Iterator[tuple[bytes, str, Callable[[bytes], None]]]:
-    """(packet, what, on_response) one per step; a write is effective in its DOWNLOAD's step."""
-    from sewt.host.xcp_client import A2l, key_from_seed
+    """(packet, what, on_response) one per step; a write is effective in its DOWNLOAD's step.
+    Writes are authenticated (docs/xcp.md): the session key comes from the CAL/PAG seed."""
+    from sewt.host.xcp_client import USER_AUTH_DOWNLOAD, A2l, key_from_seed, session_key
 
     a2l = A2l.load(a2l_path)
     seed: list[bytes] = []
@@ -205,13 +223,15 @@ def xcp_requests(xcp: LockstepXcp, a2l_path: Path,
     yield b"\xf8\x00\x01", "GET_SEED", lambda r: seed.append(r[2:2 + r[1]])
     key = key_from_seed(xcp.secret, seed[0]) if seed else b""
     yield bytes([0xF7, len(key)]) + key, "UNLOCK", lambda _r: None
+    xcp.session_key = session_key(xcp.secret, seed[0]) if seed else b""
     for name, value in writes.items():
         sig = a2l[name]
-        yield struct.pack("<BBBBI", 0xF6, 0, 0, 0, sig.address), f"SET_MTA {name}", \
-            lambda _r: None
         data = sig.pack(value)
-        yield bytes([0xF0, len(data)]) + data, f"DOWNLOAD {name}", lambda _r: None
-    yield b"\xfe", "DISCONNECT", lambda _r: None
+        body = bytes([len(data), 0]) + struct.pack("<I", sig.address) + data
+        yield xcp.authenticated(USER_AUTH_DOWNLOAD, body), f"DOWNLOAD {name}", lambda _r: None
+    # the session stays open: the run's heartbeats keep the target supervised (it arms
+    # only then), as the supervising host's do
+    yield xcp.heartbeat(), "HEARTBEAT", lambda _r: None
 
 
 # ---- one run through the target and the reference ---------------------------------------
@@ -247,7 +267,8 @@ class _Host:
                 for s in m.signals:
                     v = int(row[self.names.index(s.model_input)])
                     jitter = int(self.rng.integers(-3, 4)) if uneven else 0
-                    values[s.name] = min(max(v + jitter, s.raw_min), s.raw_max)
+                    lo, hi = s.check_raw_range()  # the fault-free path: plausible counts
+                    values[s.name] = min(max(v + jitter, lo), hi)
                 data = msg.encode(values, scaling=False, strict=False, padding=False)
                 out.append(can.Message(arbitration_id=m.frame_id, data=data,
                                        is_extended_id=m.extended))
@@ -281,7 +302,8 @@ def compare_step(ref: TargetReference, want: StepValues, got: StepResult,
     # the DAQ, then the supervisor (it gates the controller switch), then the command port
     for daq in (True, False):
         if not daq and got.state != want.state:
-            out.append(("supervisor", "state", got.state, want.state))
+            seen = f"{got.state} (faults 0x{got.faults:x})" if got.faults else got.state
+            out.append(("supervisor", "state", seen, want.state))
         for i, name in enumerate(ref.input_names):
             if (name in daq_inputs) != daq:
                 continue
@@ -381,7 +403,12 @@ def run_one(exe: Path, defs: Definitions, run: Run, seed: int,
                         inp.operator[word] = sent[word] = v
                 if inp.arm:
                     target.command("arm")
+                beat = j % HEARTBEAT_STEPS == HEARTBEAT_STEPS - 1
+                if beat:
+                    xcp.send(xcp.heartbeat())
                 bad, want, duty = _step(target, host, ref, inp, row, True, pwm, k, trace)
+                if beat:
+                    xcp.response("HEARTBEAT")
                 if bad:
                     return RunResult(k + 1, _mismatch(run, k, bad), moved, limited)
                 moved += duty != neutral

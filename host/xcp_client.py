@@ -220,6 +220,18 @@ def auth_tag(key: bytes, packet: bytes) -> bytes:
     return hmac.new(key, packet, hashlib.sha256).digest()[:TAG_BYTES]
 
 
+def auth_packet(key: bytes, sub: int, body: bytes, counter: int) -> bytes:
+    """USER_CMD `sub` authenticated: F1 sub body[0:2] counter:u32 body[2:] tag[16]."""
+    head = bytes([CMD_USER, sub]) + body[:2] + struct.pack("<I", counter) + body[2:]
+    return head + auth_tag(key, head)
+
+
+def auth_download(key: bytes, address: int, data: bytes, counter: int) -> bytes:
+    """The authenticated write of `data` at `address` (the address travels in the packet)."""
+    return auth_packet(key, USER_AUTH_DOWNLOAD,
+                       bytes([len(data), 0]) + struct.pack("<I", address) + data, counter)
+
+
 def preempt_tag(secret: bytes, challenge: bytes) -> bytes:
     return hmac.new(secret, PREEMPT_LABEL + challenge, hashlib.sha256).digest()[:TAG_BYTES]
 
@@ -447,8 +459,7 @@ class XcpClient:
         assert self._session_key is not None
         with self._lock:
             self._counter += 1
-            head = bytes([CMD_USER, sub]) + body[:2] + struct.pack("<I", self._counter) + body[2:]
-            packet = head + auth_tag(self._session_key, head)
+            packet = auth_packet(self._session_key, sub, body, self._counter)
             self._drop_stale_responses()
             try:
                 return bytes(self.master.transport.request(_user_command(), *packet[1:]))
