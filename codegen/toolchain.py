@@ -13,6 +13,7 @@ stale.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import shutil
@@ -64,11 +65,14 @@ def run_tool(argv: Sequence[str], what: str, timeout_s: float) -> str:
     with proc:
         try:
             out, err = proc.communicate(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)  # cc's own children (cc1, as, ld) too
+        except BaseException as exc:  # the timeout, or ^C (which its own session never sees)
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)  # cc's own children (cc1, as, ld) too
             proc.communicate()
-            raise UserError(f"{what}: '{argv[0]}' did not finish within {timeout_s:g} s "
-                            "(stopped)") from None
+            if isinstance(exc, subprocess.TimeoutExpired):
+                raise UserError(f"{what}: '{argv[0]}' did not finish within {timeout_s:g} s "
+                                "(stopped)") from None
+            raise
     if proc.returncode != 0:
         raise UserError(f"{what} failed: {_first_error(err, proc.returncode)}")
     return out

@@ -146,16 +146,25 @@ def test_a_hung_compiler_is_stopped_with_one_line(tmp_path, monkeypatch, default
     with pytest.raises(UserError, match=r"compilation: '.*/cc' did not finish within 1 s"):
         build[what]()
     for pid in (tmp_path / "bin" / "children").read_text().split():
-        assert not _running(int(pid)), pid  # its children were stopped too
+        assert _ends(int(pid)), pid  # its children were stopped too (they would sleep 600 s)
 
 
-def _running(pid: int) -> bool:
-    """Alive and not a zombie (a killed orphan waits for init to reap it)."""
-    try:
-        stat = open(f"/proc/{pid}/stat").read()
-    except FileNotFoundError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+def _ends(pid: int) -> bool:
+    """The process is gone or a zombie within a while: SIGKILL is sent, but a loaded
+    machine takes its time to run the kill. A process not killed would live for 600 s."""
+    import time
+    from pathlib import Path
+
+    end = time.monotonic() + 30.0
+    while time.monotonic() < end:
+        try:
+            stat = Path(f"/proc/{pid}/stat").read_text()
+        except FileNotFoundError:
+            return True
+        if stat.rsplit(")", 1)[1].split()[0] == "Z":
+            return True
+        time.sleep(0.05)
+    return False
 
 
 def test_a_hung_version_query_is_stopped(tmp_path, monkeypatch) -> None:
