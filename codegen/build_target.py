@@ -117,8 +117,6 @@ def build_target(gen_dir: Path, out_dir: Path, cc: str, a2l: bool = True) -> Pat
 
 # Where sewt-target keeps what the host measures and writes (target_c/target.h): the one
 # static `target` (main.c) and the slave's counters (host_link.c).
-
-
 def symbol_map(gen_dir: Path) -> SymbolMap:
     """The SymbolMap of sewt-target for codegen/a2l.py; the commands' limits are the ones
     the target enforces (codegen/host_commands.py)."""
