@@ -78,9 +78,10 @@ def _lockstep(args: argparse.Namespace, say) -> int:
     if args.cc is not None:
         raise UserError("--lockstep runs the host build; it does not take --cc")
     layout, cfg = layout_of(args), config_of(args)
-    lib = ModelLibrary.ensure(cfg, layout)
-    build_target(layout.gen, layout.root, default_cc())
-    report = check_target(layout.root, lib.defs, lockstep_runs(lib.defs, args.steps, args.seed),
+    defs = build_definitions(cfg)  # the target needs the generated C, not the library
+    generated, _ = ensure_generated(defs, layout.gen)
+    build_target(generated.out_dir, layout.root, default_cc())
+    report = check_target(layout.root, defs, lockstep_runs(defs, args.steps, args.seed),
                           args.seed, progress=say)
     if report.moved_steps:
         say(report.summary())
