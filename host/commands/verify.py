@@ -77,6 +77,8 @@ def _lockstep(args: argparse.Namespace, say) -> int:
 
     if args.cc is not None:
         raise UserError("--lockstep runs the host build; it does not take --cc")
+    if args.steps == 0:
+        raise UserError("--lockstep --steps must be >= 1 (steps per run)")
     layout, cfg = layout_of(args), config_of(args)
     defs = build_definitions(cfg)  # the target needs the generated C, not the library
     generated, _ = ensure_generated(defs, layout.gen)
