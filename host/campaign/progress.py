@@ -18,6 +18,7 @@ class Progress:
         self.every_s = 0.2 if self.tty else every_s
         self.t0 = time.monotonic()
         self._last = -1e9
+        self._shown = -1
 
     def line(self) -> str:
         elapsed = time.monotonic() - self.t0
@@ -39,7 +40,9 @@ class Progress:
             self.failed += failed
         now = time.monotonic()
         if final or now - self._last >= self.every_s:
-            self._last = now
+            if final and self.done == self._shown and not self.tty:
+                return  # the last plain line already said it
+            self._last, self._shown = now, self.done
             end = "\n" if final or not self.tty else ""
             print(self.line(), end=end, file=self.stream, flush=True)
 

@@ -68,7 +68,7 @@ def _acceptance_map(spec: Spec, rows: list[dict[str, Any]], out: Path) -> Path |
                        label=f"{status} ({len(sel)})", s=36)
     ax.set_xlabel(kx)
     ax.set_ylabel(ky)
-    ax.set_title(f"acceptance over {kx} × {ky}")
+    ax.set_title(f"acceptance: {kx} × {ky}", fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     return _save(fig, out / "acceptance_map.png")
