@@ -267,3 +267,20 @@ def test_campaign_sigkilled_mid_run_resumes_then_all_cached(tmp_path: Path,
     doc = json.loads(stdout)
     assert (doc["cached"], doc["computed"]) == (n, 0), stderr
     assert Path(doc["report"]).is_file() and (out / "acceptance_map.png").is_file()
+
+
+def test_non_finite_signal_is_the_cases_error() -> None:
+    """A trace with a NaN fails its case naming the signal and the time (the run_case path
+    turns the raise into the row's error)."""
+    import numpy as np
+
+    from sewt.host.sil.runner import Trace
+
+    t = np.arange(5) * 0.001
+    phi = np.array([0.0, 0.1, np.inf, np.nan, 0.0])
+    z = np.zeros(5)
+    tr = Trace(t, z, z, z, z, {"p_rad_s": z, "phi_rad": phi}, np.zeros((5, 4)), z, z)
+    with pytest.raises(FloatingPointError, match=r"non-finite state: phi_rad = inf at "
+                       r"t = 0\.002 s"):
+        case.check_finite(tr)
+    case.check_finite(Trace(t, z, z, z, z, {"phi_rad": z}, np.zeros((5, 4)), z, z))

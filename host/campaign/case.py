@@ -67,12 +67,12 @@ def worker_name() -> str:
         return f"pid:{os.getpid()}"
 
 
-def _check_finite(tr: runner.Trace) -> None:
+def check_finite(tr: runner.Trace) -> None:
     for name, x in tr.model_out.items():
         bad = np.flatnonzero(~np.isfinite(x))
         if bad.size:
             k = int(bad[0])
-            raise FloatingPointError(f"non-finite state: {name} = {x[k]!r} at t = "
+            raise FloatingPointError(f"non-finite state: {name} = {float(x[k])!r} at t = "
                                      f"{tr.t_s[k]:.3f} s")
 
 
@@ -89,12 +89,17 @@ def accepted(m: dict[str, Any], sil_accepted: bool,
     return True
 
 
+def failed_row(task: dict[str, Any], error: str | None) -> dict[str, Any]:
+    """The row of a case before (or without) its results."""
+    return {"case": task["case"], "case_hash": task["case_hash"], "scenario": task["scenario"],
+            **task["params"], "accepted": False, "sil_accepted": None,
+            "definition_hash": None, "metrics_json": None, "error": error, "wall_s": None,
+            "worker": None}
+
+
 def run_case(task: dict[str, Any]) -> dict[str, Any]:
     t0 = time.perf_counter()
-    row: dict[str, Any] = {"case": task["case"], "case_hash": task["case_hash"],
-                           "scenario": task["scenario"], **task["params"],
-                           "accepted": False, "sil_accepted": None, "definition_hash": None,
-                           "metrics_json": None, "error": None}
+    row = failed_row(task, None)
     try:
         cfg = Config.model_validate(task["config"])
         wing = from_params(WingParams.model_validate(task["wing"]), "campaign case")
@@ -102,7 +107,7 @@ def run_case(task: dict[str, Any]) -> dict[str, Any]:
         (model, pwm_map), row["definition_hash"] = instances(cfg)
         pwm_map.reset()  # runner.run resets the model; a fresh run starts both from init
         tr = runner.run(cfg, wing, sc, (model, pwm_map))
-        _check_finite(tr)
+        check_finite(tr)
         m = metrics.compute(tr, sc, cfg)
         missing = [k for k in [*task["metrics"], *(task["accept"] or {})] if k not in m]
         if missing:

@@ -92,14 +92,6 @@ class _Batches:
         self.rows, self.t = [], time.monotonic()
 
 
-def _lost_row(task: dict[str, Any], exc: BaseException) -> dict[str, Any]:
-    """A case Dask gave up on (it killed every worker it ran on): a row with the error."""
-    return {"case": task["case"], "case_hash": task["case_hash"], "scenario": task["scenario"],
-            **task["params"], "accepted": False, "sil_accepted": None, "definition_hash": None,
-            "metrics_json": None, "error": f"{type(exc).__name__}: {exc}", "wall_s": None,
-            "worker": None}
-
-
 def compute(spec: Spec, store: Store, workers: int | None, scheduler: str | None,
             progress: TextIO | None = None) -> tuple[int, int, int, float, float]:
     """Run the cases not in the table yet. Returns (computed, cached, workers, startup_s,
@@ -126,8 +118,8 @@ def compute(spec: Spec, store: Store, workers: int | None, scheduler: str | None
             for fut in as_completed(futures):
                 try:
                     row = fut.result()
-                except Exception as exc:  # KilledWorker: the case itself kills workers
-                    row = _lost_row(by_key[fut.key], exc)
+                except Exception as exc:  # KilledWorker: the case kills every worker
+                    row = case.failed_row(by_key[fut.key], f"{type(exc).__name__}: {exc}")
                 fut.release()
                 batches.add(row)
                 computed += 1
