@@ -1,25 +1,34 @@
 #!/usr/bin/env bash
 # Build the fuzz targets against the generated code of the default setup.
-#   fuzz/build.sh [BUILD_DIR]   -> BUILD_DIR/fuzz/<target>  (libFuzzer + ASan + UBSan)
+#   fuzz/build.sh [BUILD_DIR]   -> BUILD_DIR/fuzz/<target>      (libFuzzer + ASan + UBSan)
+#                                  BUILD_DIR/fuzz/cov/<target>  (source-based coverage, -O0)
+# The harness itself is built without comparison tracing: its own loops and bookkeeping are
+# nothing the fuzzer needs to solve, and tracing them cost half of every execution.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$root/build}
 gen=$build/gen
 [ -f "$gen/manifest.json" ] || python3 -m sewt.host.cli generate --out "$gen" >/dev/null
 out=$build/fuzz
-mkdir -p "$out"
-flags=(-std=c99 -O1 -g -ffp-contract=off -fsanitize=fuzzer,address,undefined
-       -fno-sanitize-recover=undefined -D_POSIX_C_SOURCE=200809L -I"$gen" -I"$root/target_c")
-clang "${flags[@]}" "$root/fuzz/fuzz_cannelloni.c" "$root/target_c/cannelloni.c" \
-    "$gen/sewt_can_daq.c" -o "$out/fuzz_cannelloni"
-for t in "$root"/fuzz/fuzz_xcp*.c; do
-    [ -e "$t" ] || continue
-    name=$(basename "$t" .c)
-    clang "${flags[@]}" -fno-pie -no-pie -I"$root/target_c/xcp" "$t" "$root"/target_c/xcp/*.c \
+mkdir -p "$out/cov" "$out/obj"
+common=(-std=c99 -g -ffp-contract=off -D_POSIX_C_SOURCE=200809L -fno-pie -I"$gen"
+        -I"$root/target_c" -I"$root/target_c/xcp")
+san=(-O2 -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+cov=(-O0 -fsanitize=fuzzer -fprofile-instr-generate -fcoverage-mapping -no-pie)
+build_target() { # NAME HARNESS SOURCES...
+    local name=$1 harness=$2
+    shift 2
+    clang "${common[@]}" "${san[@]}" -fsanitize=fuzzer-no-link -fno-sanitize-coverage=trace-cmp \
+        -c "$harness" -o "$out/obj/$name.o"
+    clang "${common[@]}" "${san[@]}" -fsanitize=fuzzer -no-pie "$out/obj/$name.o" "$@" \
         -o "$out/$name"
-done
-# Seeds: fixed ones from fuzz/seeds, and XCP sessions addressed at the built binary.
-mkdir -p "$out/seeds"
+    clang "${common[@]}" "${cov[@]}" "$harness" "$@" -o "$out/cov/$name"
+}
+build_target fuzz_cannelloni "$root/fuzz/fuzz_cannelloni.c" "$root/target_c/cannelloni.c" \
+    "$gen/sewt_can_daq.c"
+build_target fuzz_xcp "$root/fuzz/fuzz_xcp.c" "$root"/target_c/xcp/*.c
+# Seeds: fixed ones from fuzz/seeds, and XCP sessions in the harness's grammar.
+rm -rf "$out/seeds" && mkdir -p "$out/seeds"
 cp -r "$root/fuzz/seeds/." "$out/seeds/"
 python3 "$root/fuzz/make_seeds.py" "$out/fuzz_xcp" "$out/seeds/xcp"
 echo "$out"

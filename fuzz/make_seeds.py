@@ -1,39 +1,26 @@
-"""Seed corpus for fuzz_xcp: real XCP sessions, addressed at the fuzz binary's own memory.
+"""Seed corpus for fuzz_xcp: real XCP sessions, written in the harness's command grammar.
 
-The harness is built non-PIE, so `nm` gives the addresses the sessions read and write; its
-seed random source is fixed (0x5A bytes), so the UNLOCK here carries the valid key and the
-fuzzer starts from an unlocked calibration session.
+fuzz_xcp.c decodes its input as a sequence of ops (see the comment at its top); the op
+table comes from the binary itself (`FUZZ_XCP_OPS=1 fuzz_xcp`), so the encoding here cannot
+drift from the decoder. Addresses inside the harness's measurement and calibration areas
+are written as (area, offset), anything else as an absolute address; the harness is built
+non-PIE, so `nm` gives the areas. The seed random source is fixed (0x5A bytes), so the
+harness's key op is the valid key and the fuzzer starts from unlocked sessions.
 usage: python fuzz/make_seeds.py FUZZ_XCP_BINARY OUT_DIR
 """
 
 from __future__ import annotations
 
-import hashlib
-import hmac
+import os
 import struct
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
-SECRET = b"sewt-fuzz-secret"
-SEED = bytes([0x5A]) * 32
-
-
-def symbol(binary: Path, name: str) -> int:
-    out = subprocess.run(["nm", str(binary)], capture_output=True, text=True, check=True).stdout
-    for line in out.splitlines():
-        parts = line.split()
-        if len(parts) == 3 and parts[2] == name:
-            return int(parts[0], 16)
-    raise SystemExit(f"{binary}: no symbol {name}")
-
-
-def frame(packet: bytes, ctr: int = 0) -> bytes:
-    return struct.pack("<HH", len(packet), ctr) + packet
-
-
-def fuzz_input(datagrams: list[bytes]) -> bytes:
-    return b"".join(struct.pack(">H", len(d)) + d for d in datagrams)
+CONNECT = bytes([0xFF, 0x00])
+RES_CAL_PAG, RES_DAQ = 0x01, 0x04
+STEP = "step"  # a datagram boundary and a step (commit, event, link check)
 
 
 def issue9_packets(small: int, big: int) -> list[bytes]:
@@ -42,7 +29,7 @@ def issue9_packets(small: int, big: int) -> list[bytes]:
     it with START_STOP_SYNCH. No unlock. Before the fix: 4,717 bytes copied into the 1,024-byte
     DTO buffer at the next event."""
     return [
-        bytes([0xFF, 0x00]),  # CONNECT
+        CONNECT,
         bytes([0xD6]),  # FREE_DAQ
         bytes([0xD5, 0]) + struct.pack("<H", 1),  # ALLOC_DAQ 1
         bytes([0xD4, 0]) + struct.pack("<HB", 0, 1),  # ALLOC_ODT list 0: 1
@@ -57,44 +44,136 @@ def issue9_packets(small: int, big: int) -> list[bytes]:
     ]
 
 
-def sessions(measure: int, shadow: int) -> dict[str, list[bytes]]:
-    connect = bytes([0xFF, 0x00])
-    key = hmac.new(SECRET, SEED, hashlib.sha256).digest()
-    unlock = [frame(bytes([0xF8, 0x00, 0x01])), frame(bytes([0xF7, 32]) + key)]
+@dataclass(frozen=True)
+class Op:
+    index: int
+    name: str
+    kind: int
+    code: int
+    head: int
+    has_addr: bool
+    tail: int
+
+
+TAIL_DATA, TAIL_KEY = 1, 2
+
+
+@dataclass
+class Encoder:
+    """XCP packets → the harness's grammar."""
+
+    ops: dict[str, Op]
+    areas: list[tuple[int, int]]  # (base, size) of areas 0, 1, 2
+
+    def by_code(self, code: int) -> Op:
+        return next(o for o in self.ops.values() if o.kind == 0 and o.code == code)
+
+    def address(self, addr: int) -> bytes:
+        for area, (base, size) in enumerate(self.areas):
+            if base <= addr < base + size:
+                return struct.pack("<BH", area, addr - base)
+        return struct.pack("<BHI", 3, 0, addr)
+
+    def packet(self, p: bytes) -> bytes:
+        op = self.by_code(p[0])
+        if op.tail == TAIL_KEY:
+            return bytes([op.index, 0])  # the valid key, in one part
+        out = bytes([op.index]) + p[1 : 1 + op.head]
+        rest = p[1 + op.head :]
+        if op.has_addr:
+            out += self.address(struct.unpack("<I", rest[:4])[0])
+            rest = rest[4:]
+        if op.tail == TAIL_DATA:
+            out += rest
+        elif rest:
+            raise ValueError(f"{op.name}: {len(rest)} bytes the grammar has no place for")
+        return out
+
+    def program(self, items: list[bytes | str]) -> bytes:
+        return b"".join(bytes([self.ops[i].index]) if isinstance(i, str) else self.packet(i)
+                        for i in items)
+
+
+def unlock(resource: int) -> list[bytes | str]:
+    return [bytes([0xF8, 0x00, resource]), bytes([0xF7, 32]) + bytes(32)]
+
+
+def every_command(measure: int, shadow: int) -> list[bytes | str]:
+    """Each command once, unlocked: the corpus reaches every handler from the start."""
+    return [
+        CONNECT, *unlock(RES_CAL_PAG), *unlock(RES_DAQ), bytes([0xFD]), bytes([0xFC]),
+        bytes([0xFB]), bytes([0xF6, 0, 0, 0]) + struct.pack("<I", measure), bytes([0xF5, 8]),
+        bytes([0xF4, 8, 0, 0]) + struct.pack("<I", measure),
+        bytes([0xF6, 0, 0, 0]) + struct.pack("<I", shadow),
+        bytes([0xF0, 8]) + struct.pack("<d", 0.25),
+        bytes([0xED, 8, 0, 0]) + struct.pack("<I", shadow + 8) + struct.pack("<d", -0.5),
+        bytes([0xDA]), bytes([0xD9]), bytes([0xD7, 0, 0, 0]), bytes([0xDC]),
+        *daq_setup(measure), bytes([0xDE, 0x01, 0, 0]), STEP, STEP, bytes([0xDD, 0x00]),
+        bytes([0xFE]), STEP,
+    ]  # fmt: skip
+
+
+def daq_setup(measure: int) -> list[bytes | str]:
+    return [
+        bytes([0xD6]), bytes([0xD5, 0]) + struct.pack("<H", 1),
+        bytes([0xD4, 0]) + struct.pack("<HB", 0, 1),
+        bytes([0xD3, 0]) + struct.pack("<HBB", 0, 0, 2),
+        bytes([0xE2, 0]) + struct.pack("<HBB", 0, 0, 0),
+        bytes([0xE1, 0xFF, 8, 0]) + struct.pack("<I", measure),
+        bytes([0xE1, 0xFF, 8, 0]) + struct.pack("<I", measure + 8),
+        bytes([0xE0, 0x10]) + struct.pack("<HHBB", 0, 0, 1, 0),
+    ]  # fmt: skip
+
+
+def sessions(measure: int, shadow: int) -> dict[str, list[bytes | str]]:
+    unlocked = [CONNECT, *unlock(RES_CAL_PAG), *unlock(RES_DAQ)]
     return {
-        "connect": [frame(connect)],
-        "status": [frame(connect), frame(bytes([0xFD])), frame(bytes([0xFB])),
-                   frame(bytes([0xFC])),
-                   frame(bytes([0xF4, 8, 0, 0]) + struct.pack("<I", measure)),
-                   frame(bytes([0xFE]))],
-        "calibrate": [frame(connect), *unlock,
-                      frame(bytes([0xF6, 0, 0, 0]) + struct.pack("<I", shadow)),
-                      frame(bytes([0xF0, 8]) + struct.pack("<d", 0.5)),
-                      frame(bytes([0xED, 8, 0, 0]) + struct.pack("<I", shadow + 8)
-                            + struct.pack("<d", 2.0)),
-                      b"", b""],
-        "daq": [frame(connect), frame(bytes([0xD6])),
-                frame(bytes([0xD5, 0]) + struct.pack("<H", 1)),
-                frame(bytes([0xD4, 0]) + struct.pack("<HB", 0, 1)),
-                frame(bytes([0xD3, 0]) + struct.pack("<HBB", 0, 0, 2)),
-                frame(bytes([0xE2, 0]) + struct.pack("<HBB", 0, 0, 0)),
-                frame(bytes([0xE1, 0xFF, 8, 0]) + struct.pack("<I", measure)),
-                frame(bytes([0xE1, 0xFF, 8, 0]) + struct.pack("<I", measure + 8)),
-                frame(bytes([0xE0, 0x10]) + struct.pack("<HHBB", 0, 0, 1, 0)),
-                frame(bytes([0xDE, 0x02]) + struct.pack("<H", 0)),
-                frame(bytes([0xDD, 0x01])), frame(bytes([0xDC])), b"", b"", b""],
-    }
+        "connect": [CONNECT],
+        "status": [CONNECT, bytes([0xFD]), bytes([0xFB]), bytes([0xFC]),
+                   bytes([0xF4, 8, 0, 0]) + struct.pack("<I", measure), bytes([0xFE])],
+        "calibrate": [*unlocked, bytes([0xF6, 0, 0, 0]) + struct.pack("<I", shadow),
+                      bytes([0xF0, 8]) + struct.pack("<d", 0.5),
+                      bytes([0xED, 8, 0, 0]) + struct.pack("<I", shadow + 8)
+                      + struct.pack("<d", 2.0), STEP, STEP],
+        "daq": [*unlocked, *daq_setup(measure), bytes([0xDE, 0x02, 0, 0]), bytes([0xDD, 0x01]),
+                bytes([0xDC]), STEP, STEP, STEP],
+        "issue9": [*issue9_packets(measure, measure), STEP, STEP],
+        "issue9_unlocked": [*unlocked, *issue9_packets(measure, measure)[1:], STEP, STEP],
+        "every_command": every_command(measure, shadow),
+    }  # fmt: skip
+
+
+def read_ops(binary: Path) -> dict[str, Op]:
+    out = subprocess.run([str(binary)], capture_output=True, text=True, check=True, timeout=60,
+                         env={**os.environ, "FUZZ_XCP_OPS": "1"}).stdout
+    ops = {}
+    for line in out.splitlines():
+        i, name, kind, code, head, addr, tail = line.split()
+        ops[name] = Op(int(i), name, int(kind), int(code), int(head), addr == "1", int(tail))
+    return ops
+
+
+def symbol(binary: Path, name: str) -> int:
+    out = subprocess.run(["nm", str(binary)], capture_output=True, text=True, check=True,
+                         timeout=60).stdout
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[2] == name:
+            return int(parts[0], 16)
+    raise SystemExit(f"{binary}: no symbol {name}")
 
 
 def main() -> None:
     binary, out = Path(sys.argv[1]), Path(sys.argv[2])
     out.mkdir(parents=True, exist_ok=True)
-    measure = symbol(binary, "measurements")
-    shadow = symbol(binary, "cal") + 32 + 8 * 8 + 32  # cal_t: before, active, between
-    for name, datagrams in sessions(measure, shadow).items():
-        (out / name).write_bytes(fuzz_input(datagrams))
-        # one datagram holding every message of the session, as a master may send them
-        (out / f"{name}_packed").write_bytes(fuzz_input([b"".join(datagrams)]))
+    measure, cal = symbol(binary, "measurements"), symbol(binary, "cal")
+    active, shadow = cal + 32, cal + 32 + 8 * 8 + 32  # cal_t: before, active, between, shadow
+    enc = Encoder(read_ops(binary), [(measure, 512), (shadow, 64), (active, 64)])
+    for name, items in sessions(measure, shadow).items():
+        (out / name).write_bytes(enc.program(items))
+        # each command in its own datagram, as pyxcp sends them
+        single = [x for i in items for x in ([i, STEP] if isinstance(i, bytes) else [i])]
+        (out / f"{name}_stepped").write_bytes(enc.program(single))
 
 
 if __name__ == "__main__":
