@@ -96,7 +96,9 @@ def key_of(session: Session, key_file: Path | None = None) -> bytes:
 def connect(session: Session, unlock: bool = False, key_file: Path | None = None,
             timeout_s: float = 2.0) -> Iterator[XcpClient]:
     """An XCP session with the target; `unlock` runs seed & key for calibration."""
-    secret = key_of(session, key_file) if unlock or key_file else None
+    # DAQ needs the DAQ resource unlocked: the session's key comes along whenever it exists
+    keyed = unlock or key_file is not None or Path(session.key).is_file()
+    secret = key_of(session, key_file) if keyed else None
     client = XcpClient(session.a2l_model(), secret, timeout_s=timeout_s)
     quiet_pyxcp()
     try:

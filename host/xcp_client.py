@@ -241,6 +241,7 @@ class XcpClient:
         }
         if secret is not None:
             config["General"]["seed_n_key_function"] = seed_n_key(secret)
+        self._can_unlock = secret is not None
         self._app = create_application_from_config(config, log_level=logging.WARNING)
         self._app.transport.timeout = timeout_s
         self.master = Master("eth", config=self._app)
@@ -328,6 +329,8 @@ class XcpClient:
             prescaler=1,
         )
         policy = _collector([daq_list])
+        if self._can_unlock:  # the target locks DAQ until seed & key (as it locks writes)
+            self._call("UNLOCK", self.master.cond_unlock, "daq")
         with self._lock:
             policy.xcp_master = self.master
             with self.master.transport.policy_lock:

@@ -81,7 +81,8 @@ def test_xcp_seeds_reach_unlocked_calibration_and_daq(default_layout) -> None:
         assert cal["writes_accepted"] == "1" and cal["writes_rejected"] == "1"  # 2.0 > 1.0
         assert cal["active0"] == "0.5" and cal["commits"] == "1"
         assert int(_stats(out, "daq" + variant)["dto"]) >= 3
-        for seed in ("issue9", "issue9_unlocked"):
-            s = _stats(out, seed + variant)
-            # the 19 big WRITE_DAQs refused, the list runs as selected, nothing dropped
-            assert int(s["errors"]) >= 19 and int(s["dto"]) >= 2 and s["dto_dropped"] == "0"
+        locked = _stats(out, "issue9" + variant)  # no key: every DAQ command refused
+        assert locked["errors"] == "29" and locked["dto"] == "0"
+        s = _stats(out, "issue9_unlocked" + variant)
+        # the 19 big WRITE_DAQs refused, the list runs as selected, nothing dropped
+        assert int(s["errors"]) >= 19 and int(s["dto"]) >= 2 and s["dto_dropped"] == "0"

@@ -178,13 +178,33 @@ def test_issue9_sequence_without_the_key_is_refused_and_the_loop_goes_on(
     before = live.pwm_steps(PWM_STEPS)
     answers = _attack(live)
     assert answers[0][0] == 0xFF  # CONNECT is open to anyone
-    assert all(a[0] == 0xFE for a in answers[10:29])  # every big WRITE_DAQ refused
+    assert answers[1:] == [bytes([0xFE, ERR_ACCESS_LOCKED])] * (len(answers) - 1)
     after = live.pwm_steps(PWM_STEPS)
     assert _consecutive(before) and _consecutive(after) and after[0] > before[-1]
     status = live.proc.status()
     assert int(status["step"]) > after[-1] - PWM_STEPS and status["xcp_connected"] == "1"
     live.drain_dtos()
-    assert all(len(d) <= 1024 for d in live.dtos)
+    assert live.dtos == []
+
+
+def test_a_blind_daq_setup_without_the_key_streams_nothing(live: LiveTarget) -> None:
+    """Issue 10 item 16 (DAQ reflection): CONNECT and a whole DAQ setup packed in one
+    datagram, sent blind (a spoofed source would never see the answers): the target answers
+    each command once and sends no DTO while the loop runs on."""
+    seq = issue9_sequence(live.small, live.small)
+    packed = b"".join(struct.pack("<HH", len(p), 0) + p for p in [*seq[:8], *seq[8:9], seq[-1]])
+    live.master.sendto(packed, ("127.0.0.1", live.xcp_port))
+    steps = live.pwm_steps(PWM_STEPS)
+    assert _consecutive(steps)
+    answers = []
+    live.master.setblocking(False)
+    try:
+        while True:
+            answers.append(live.master.recv(2048)[4:])
+    except BlockingIOError:
+        pass
+    assert len(answers) == 10 and answers[0][0] == 0xFF
+    assert answers[1:] == [bytes([0xFE, ERR_ACCESS_LOCKED])] * 9  # and no DTO among them
 
 
 def test_issue9_sequence_with_the_key_is_refused_and_the_loop_goes_on(

@@ -16,6 +16,7 @@ import random
 import shutil
 import struct
 import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -33,6 +34,7 @@ SECRET = bytes(range(1, 33))
 ERR_CMD_SYNCH, ERR_CMD_UNKNOWN, ERR_CMD_SYNTAX = 0x00, 0x20, 0x21
 ERR_OUT_OF_RANGE, ERR_WRITE_PROTECTED, ERR_ACCESS_DENIED = 0x22, 0x23, 0x24
 ERR_ACCESS_LOCKED, ERR_MODE_NOT_VALID, ERR_SEQUENCE, ERR_DAQ_CONFIG = 0x25, 0x27, 0x29, 0x2A
+RES_CAL_PAG, RES_DAQ = 0x01, 0x04
 
 
 def frame(packet: bytes, ctr: int = 0) -> bytes:
@@ -93,11 +95,16 @@ class Harness:
         assert res is not None
         return res
 
-    def unlock(self, secret: bytes = SECRET) -> bytes | None:
-        seed_res = self.xcp(b"\xf8\x00\x01")
+    def unlock(self, secret: bytes = SECRET, resource: int = RES_CAL_PAG) -> bytes | None:
+        seed_res = self.xcp(bytes([0xF8, 0x00, resource]))
         assert seed_res is not None and seed_res[0] == 0xFF and seed_res[1] == 32
         key = hmac.new(secret, seed_res[2:34], hashlib.sha256).digest()
         return self.xcp(bytes([0xF7, len(key)]) + key)
+
+    def connect_daq(self) -> None:
+        """CONNECT and unlock the DAQ resource (calibration stays locked)."""
+        self.connect()
+        assert self.unlock(resource=RES_DAQ) == bytes([0xFF, RES_CAL_PAG])
 
     def upload(self, addr: int, size: int) -> bytes | None:
         return self.xcp(bytes([0xF4, size, 0, 0]) + struct.pack("<I", addr))
@@ -123,10 +130,13 @@ def err(code: int) -> bytes:
 
 def issue9_sequence(small: int, big: int) -> list[bytes]:
     """Issue 9's reproducer packets; one definition, shared with the fuzz seeds."""
-    spec = importlib.util.spec_from_file_location("make_seeds", MAKE_SEEDS)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = sys.modules.get("make_seeds")
+    if module is None:
+        spec = importlib.util.spec_from_file_location("make_seeds", MAKE_SEEDS)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["make_seeds"] = module  # its dataclasses look themselves up there
+        spec.loader.exec_module(module)
     return list(module.issue9_packets(small, big))
 
 
@@ -175,7 +185,7 @@ def test_connect_response_declares_resources_and_sizes(h: Harness) -> None:
     assert res[2] & 0x01 == 0  # Intel byte order
     assert res[3] == 252 and struct.unpack("<H", res[4:6])[0] == 1024
     status = h.xcp(b"\xfd")
-    assert status is not None and status[2] == 0x01  # CAL/PAG locked at start
+    assert status is not None and status[2] == 0x05  # CAL/PAG and DAQ locked at start
 
 
 def test_disconnected_slave_is_silent_and_counts(h: Harness) -> None:
@@ -262,7 +272,7 @@ def test_unlocked_write_takes_effect_only_at_the_step_boundary(
     h: Harness, params: list[dict]
 ) -> None:
     h.connect()
-    assert h.unlock() == b"\xff\x00"  # protection status: nothing locked
+    assert h.unlock() == bytes([0xFF, RES_DAQ])  # protection status: only DAQ still locked
     k = next(i for i, p in enumerate(params) if p["name"] == "k_rate_1_s")
     shadow = h.regions["shadow"][0] + 8 * k
     assert h.download(shadow, struct.pack("<d", 8.25)) == b"\xff"
@@ -320,7 +330,7 @@ def test_wrong_key_keeps_calibration_locked_and_ends_the_session(h: Harness) -> 
     assert h.xcp(b"\xfd") is None  # disconnected: silent
     h.connect()
     status = h.xcp(b"\xfd")
-    assert status is not None and status[2] == 0x01
+    assert status is not None and status[2] == 0x05
     assert h.download(h.regions["shadow"][0], struct.pack("<d", 0.01)) == err(ERR_ACCESS_LOCKED)
     assert h.stats()["unlock_failures"] == 1
 
@@ -331,7 +341,7 @@ def test_seed_is_single_use_and_unlock_needs_one(h: Harness) -> None:
     seed_res = h.xcp(b"\xf8\x00\x01")
     assert seed_res is not None
     key = hmac.new(SECRET, seed_res[2:34], hashlib.sha256).digest()
-    assert h.xcp(bytes([0xF7, 32]) + key) == b"\xff\x00"
+    assert h.xcp(bytes([0xF7, 32]) + key) == bytes([0xFF, RES_DAQ])  # DAQ still locked
     assert h.xcp(bytes([0xF7, 32]) + key) == err(ERR_SEQUENCE)  # replay: no seed outstanding
     assert h.xcp(b"\xf8\x00\x01") == b"\xff\x00"  # unlocked: seed length 0
 
@@ -341,8 +351,8 @@ def test_key_in_two_unlock_parts(h: Harness) -> None:
     seed_res = h.xcp(b"\xf8\x00\x01")
     assert seed_res is not None
     key = hmac.new(SECRET, seed_res[2:34], hashlib.sha256).digest()
-    assert h.xcp(bytes([0xF7, 32]) + key[:20]) == b"\xff\x01"
-    assert h.xcp(bytes([0xF7, 12]) + key[20:]) == b"\xff\x00"
+    assert h.xcp(bytes([0xF7, 32]) + key[:20]) == b"\xff\x05"
+    assert h.xcp(bytes([0xF7, 12]) + key[20:]) == bytes([0xFF, RES_DAQ])
 
 
 # ---- malformed input --------------------------------------------------------------------------
@@ -460,7 +470,7 @@ def _daq_setup(h: Harness, entries: list[tuple[int, int]]) -> None:
 
 
 def test_daq_list_samples_on_the_event_with_timestamp(h: Harness) -> None:
-    h.connect()
+    h.connect_daq()
     sig, cnt = h.regions["signals"][0], h.regions["counter"][0]
     _daq_setup(h, [(cnt, 4), (sig + 8, 8), (sig, 16)])
     assert h.xcp(b"\xde\x02" + struct.pack("<H", 0)) == b"\xff\x00"  # select, FIRST_PID 0
@@ -477,7 +487,7 @@ def test_daq_list_samples_on_the_event_with_timestamp(h: Harness) -> None:
 
 
 def test_two_odts_two_lists_one_timestamp_each(h: Harness) -> None:
-    h.connect()
+    h.connect_daq()
     sig, cnt = h.regions["signals"][0], h.regions["counter"][0]
     assert h.xcp(b"\xd6") == b"\xff"
     assert h.xcp(b"\xd5\x00\x02\x00") == b"\xff"  # 2 lists
@@ -504,7 +514,7 @@ def test_two_odts_two_lists_one_timestamp_each(h: Harness) -> None:
 
 
 def test_daq_allocation_order_is_enforced(h: Harness) -> None:
-    h.connect()
+    h.connect_daq()
     assert h.xcp(b"\xd6") == b"\xff"
     assert h.xcp(b"\xd4\x00\x00\x00\x01") == err(ERR_SEQUENCE)  # ALLOC_ODT before ALLOC_DAQ
     assert h.xcp(b"\xd5\x00\x09\x00") == bytes([0xFE, 0x30])  # more lists than exist
@@ -517,7 +527,7 @@ def test_daq_allocation_order_is_enforced(h: Harness) -> None:
 
 
 def test_write_daq_checks_addresses_and_modes(h: Harness) -> None:
-    h.connect()
+    h.connect_daq()
     assert h.xcp(b"\xd6") == b"\xff"
     assert h.xcp(b"\xe1\xff\x04\x00" + struct.pack("<I", h.regions["counter"][0])) == err(
         ERR_SEQUENCE
@@ -578,7 +588,7 @@ def _start(h: Harness, path: str) -> None:
 def test_write_daq_refuses_what_would_not_fit_in_one_dto(h: Harness, odt: int) -> None:
     """The size invariant at the write: an ODT is at most MAX_DTO bytes on the wire, checked
     when the entry is written (rewriting an entry counts its new size only)."""
-    h.connect()
+    h.connect_daq()
     active = h.regions["active"][0]  # 248 bytes, the largest entry
     _alloc(h, 2, 6)
     _set_ptr(h, odt, 0)
@@ -598,7 +608,7 @@ def test_write_daq_refuses_what_would_not_fit_in_one_dto(h: Harness, odt: int) -
 
 @pytest.mark.parametrize("path", ["start", "select_synch"])
 def test_no_start_path_runs_an_odt_larger_than_a_dto(h: Harness, path: str) -> None:
-    h.connect()
+    h.connect_daq()
     active, size = h.regions["active"]  # 248 bytes; 5 of them exceed MAX_DTO = 1024
     _alloc(h, 1, 5)
     _set_ptr(h, 0, 0)
@@ -611,20 +621,77 @@ def test_no_start_path_runs_an_odt_larger_than_a_dto(h: Harness, path: str) -> N
 
 def test_the_issue_9_sequence_is_refused_and_streams_what_was_selected(h: Harness) -> None:
     """Issue 9: select a list holding one small entry, then fill it with 19 x 248 bytes and
-    start it with START_STOP_SYNCH (pyxcp's path). Every write after the select is refused;
-    the list runs as it was when selected."""
+    start it with START_STOP_SYNCH (pyxcp's path). With the DAQ resource unlocked (memory
+    safety must not depend on the key), every write after the select is refused and the list
+    runs as it was when selected."""
+    packets = issue9_sequence(h.regions["counter"][0], h.regions["active"][0])
+    h.connect_daq()
+    answers = [h.xcp(p) for p in packets[1:]]
+    assert answers[:9] == [b"\xff"] * 7 + [b"\xff\x00", b"\xff"]  # select: FIRST_PID 0
+    assert answers[9:28] == [err(ERR_DAQ_ACTIVE)] * 19
+    assert answers[28:] == [b"\xff"]  # SYNCH starts the list as selected
+    assert _event(h) == [b"\x00" + struct.pack("<II", 1, 7)]  # PID, timestamp, counter
+
+
+def test_the_issue_9_sequence_without_the_key_is_locked_out(h: Harness) -> None:
     packets = issue9_sequence(h.regions["counter"][0], h.regions["active"][0])
     answers = [h.xcp(p) for p in packets]
     assert answers[0] is not None and answers[0][0] == 0xFF  # CONNECT
-    assert answers[1:10] == [b"\xff"] * 7 + [b"\xff\x00", b"\xff"]  # select: FIRST_PID 0
-    assert answers[10:29] == [err(ERR_DAQ_ACTIVE)] * 19
-    assert answers[29:] == [b"\xff"]  # SYNCH starts the list as selected
-    assert _event(h) == [b"\x00" + struct.pack("<II", 1, 7)]  # PID, timestamp, counter
+    assert answers[1:] == [err(ERR_ACCESS_LOCKED)] * (len(packets) - 1)
+    assert _event(h) == []
+
+
+DAQ_INFO = [b"\xdc", b"\xda", b"\xd9", b"\xd7\x00\x00\x00"]
+DAQ_CONFIG = [
+    b"\xd6", b"\xd5\x00\x01\x00", b"\xd4\x00\x00\x00\x01", b"\xd3\x00\x00\x00\x00\x01",
+    b"\xe2\x00\x00\x00\x00\x00", b"\xe1\xff\x04\x00\x00\x00\x00\x00",
+    b"\xe0\x10\x00\x00\x00\x00\x01\x00", b"\xde\x01\x00\x00", b"\xde\x02\x00\x00",
+    b"\xdd\x01", b"\xdd\x00",
+]  # fmt: skip
+
+
+def test_daq_needs_the_daq_resource_unlocked(h: Harness) -> None:
+    """Issue 10 item 16: only the read-only DAQ info commands are open before seed & key for
+    the DAQ resource; unlocking calibration does not unlock DAQ; a new session relocks."""
+    h.connect()
+    assert all(h.xcp(c) == err(ERR_ACCESS_LOCKED) for c in DAQ_CONFIG)
+    assert all((r := h.xcp(c)) is not None and r[0] == 0xFF for c in DAQ_INFO)
+    assert h.unlock() == bytes([0xFF, RES_DAQ])
+    assert h.xcp(b"\xd6") == err(ERR_ACCESS_LOCKED)
+    assert h.unlock(resource=RES_DAQ) == b"\xff\x00"
+    assert h.xcp(b"\xd6") == b"\xff"
+    assert h.xcp(b"\xfe") == b"\xff"  # DISCONNECT
+    h.connect()
+    status = h.xcp(b"\xfd")
+    assert status is not None and status[2] == 0x05
+    assert h.xcp(b"\xd6") == err(ERR_ACCESS_LOCKED)
+
+
+def test_a_wrong_daq_key_ends_the_session(h: Harness) -> None:
+    h.connect()
+    assert h.unlock(secret=b"guess", resource=RES_DAQ) == err(ERR_ACCESS_LOCKED)
+    assert h.xcp(b"\xfd") is None
+    assert h.stats()["unlock_failures"] == 1
+
+
+def test_a_list_started_twice_still_sends_its_odts_once_per_event(h: Harness) -> None:
+    """The DTO rate is what the configured lists need: each running list sends each of its
+    ODTs once per event, however it was started and however often."""
+    h.connect_daq()
+    _alloc(h, 3, 1)
+    for k in range(3):
+        _set_ptr(h, k, 0)
+        assert _write_daq(h, h.regions["counter"][0], 4) == b"\xff"
+    _start(h, "start")
+    _start(h, "start")
+    _start(h, "select_synch")
+    for ts in (1000, 2000, 3000):
+        assert [d[0] for d in _event(h, ts)] == [0, 1, 2]
 
 
 @pytest.mark.parametrize("freeze", ["selected", "running"])
 def test_a_selected_or_running_list_cannot_change(h: Harness, freeze: str) -> None:
-    h.connect()
+    h.connect_daq()
     counter = h.regions["counter"][0]
     _alloc(h, 1, 2)
     assert h.xcp(b"\xd4\x00\x00\x00\x01") == err(ERR_SEQUENCE)  # no second ALLOC_ODT
@@ -638,7 +705,7 @@ def test_a_selected_or_running_list_cannot_change(h: Harness, freeze: str) -> No
 
 
 def test_entries_cannot_be_allocated_into_a_selected_list(h: Harness) -> None:
-    h.connect()
+    h.connect_daq()
     assert h.xcp(b"\xd6") == b"\xff"
     assert h.xcp(b"\xd5\x00\x01\x00") == b"\xff"
     assert h.xcp(b"\xd4\x00\x00\x00\x02") == b"\xff"
@@ -653,7 +720,7 @@ def test_entries_cannot_be_allocated_into_a_selected_list(h: Harness) -> None:
 def test_send_odt_bounds_its_copy_whatever_the_list_says(h: Harness) -> None:
     """Defence in depth: an ODT past MAX_DTO (set behind the protocol's back, which no
     command can do) is dropped and counted, never copied past the DTO buffer."""
-    h.connect()
+    h.connect_daq()
     _alloc(h, 1, 1)
     _set_ptr(h, 0, 0)
     assert _write_daq(h, h.regions["counter"][0], 4) == b"\xff"
@@ -747,17 +814,28 @@ def _run_clean(exe: Path, lines: list[str]) -> list[str]:
     return res.stdout.strip().splitlines()
 
 
+def _unlock_lines(resource: int, seed_counter: int) -> list[str]:
+    """GET_SEED/UNLOCK as harness lines: its seeds are bytes(counter + i), counter from 0."""
+    seed = bytes((seed_counter + i) & 0xFF for i in range(32))
+    key = hmac.new(SECRET, seed, hashlib.sha256).digest()
+    return ["D " + frame(bytes([0xF8, 0, resource])).hex(),
+            "D " + frame(bytes([0xF7, 32]) + key).hex()]
+
+
 def test_sanitized_slave_is_clean_on_the_issue_9_sequence(asan_exe: Path) -> None:
-    """The issue's exact sequence (and the white-box oversized ODT) under ASan/UBSan: on the
-    old code this is a global-buffer-overflow in send_odt."""
+    """The issue's exact sequence without and with the key (and the white-box oversized ODT)
+    under ASan/UBSan: on the old code this is a global-buffer-overflow in send_odt."""
     h = Harness(asan_exe)  # only for the addresses
     active, counter = h.regions["active"][0], h.regions["counter"][0]
     h.close()
-    lines = ["D " + frame(p).hex() for p in issue9_sequence(counter, active)]
-    lines += ["E 1000", "E 2000", "P 0 20 248", "E 3000", "S"]
+    packets = issue9_sequence(counter, active)
+    lines = ["D " + frame(p).hex() for p in packets] + ["E 1000", "S"]
+    lines += _unlock_lines(RES_DAQ, 0) + ["D " + frame(p).hex() for p in packets[1:]]
+    lines += ["E 2000", "E 3000", "P 0 20 248", "E 4000", "S"]
     out = _run_clean(asan_exe, lines)
-    stats = next(ln for ln in out if ln.startswith("S "))
-    assert "dto_sent=2 " in stats and "dto_dropped=1 " in stats
+    locked, unlocked = [ln for ln in out if ln.startswith("S ")]
+    assert "dto_sent=0 " in locked and "protection=5" in locked
+    assert "dto_sent=2 " in unlocked and "dto_dropped=1 " in unlocked
 
 
 def test_sanitized_slave_survives_mutated_commands(asan_exe: Path) -> None:
@@ -765,7 +843,7 @@ def test_sanitized_slave_survives_mutated_commands(asan_exe: Path) -> None:
     commits in between: no report, no crash, and still answering."""
     exe = asan_exe
     rng = random.Random(20261212)
-    lines = ["D " + frame(b"\xff\x00").hex()]
+    lines = ["D " + frame(b"\xff\x00").hex(), *_unlock_lines(RES_DAQ, 0)]
     for i, dgram in enumerate(_mutations(rng, 20000)):
         lines.append("D " + dgram.hex())
         if i % 50 == 0:

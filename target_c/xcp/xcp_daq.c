@@ -363,9 +363,22 @@ static void cmd_get_daq_event_info(xcp_slave_t *x, const uint8_t *p)
 
 /* ---- dispatch ----------------------------------------------------------------------- */
 
+/* The DAQ commands open before the DAQ resource is unlocked: they only describe the slave. */
+static int daq_info_command(uint8_t cmd)
+{
+    return cmd == XCP_CMD_GET_DAQ_CLOCK || cmd == XCP_CMD_GET_DAQ_PROCESSOR_INFO ||
+           cmd == XCP_CMD_GET_DAQ_RESOLUTION_INFO || cmd == XCP_CMD_GET_DAQ_EVENT_INFO;
+}
+
+/* Without the key nothing can be allocated, written, selected or started: a blind or spoofed
+ * master cannot turn the target into a DTO reflector (issue 10, item 16). */
 void xcp_daq_handle(xcp_slave_t *x, const uint8_t *p, size_t size)
 {
     (void)size; /* the caller checked the minimum length of each command */
+    if ((x->protection & XCP_RES_DAQ) != 0u && !daq_info_command(p[0])) {
+        xcp_send_err(x, XCP_ERR_ACCESS_LOCKED);
+        return;
+    }
     switch (p[0]) {
     case XCP_CMD_FREE_DAQ: xcp_daq_free(x); reply_ok(x); break;
     case XCP_CMD_ALLOC_DAQ: cmd_alloc_daq(x, p); break;

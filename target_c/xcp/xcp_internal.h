@@ -32,6 +32,11 @@ static inline void xcp_put_u32(uint8_t *p, uint32_t v)
     p[3] = (uint8_t)(v >> 24);
 }
 
+/* Resources locked at the start of every session until seed & key: calibration (every write)
+ * and DAQ (configuring and starting lists; the read-only DAQ info commands stay open, see
+ * xcp_daq.c). */
+#define XCP_PROTECTED_RESOURCES (XCP_RES_CAL_PAG | XCP_RES_DAQ)
+
 /* Send x->res[0..size) as a positive response (res[0] is set to 0xFF here). */
 void xcp_send_res(xcp_slave_t *x, uint16_t size);
 void xcp_send_err(xcp_slave_t *x, uint8_t code);

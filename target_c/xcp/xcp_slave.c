@@ -45,7 +45,7 @@ int xcp_initialize(xcp_slave_t *x, const xcp_config_t *cfg)
         x->secret_size = cfg->secret_size;
     }
     x->cfg.secret = NULL; /* the copy above is the only one the slave keeps */
-    x->protection = XCP_RES_CAL_PAG;
+    x->protection = XCP_PROTECTED_RESOURCES;
     return 0;
 }
 
@@ -246,7 +246,7 @@ static void end_session(xcp_slave_t *x)
 {
     xcp_daq_free(x);
     x->connected = 0u;
-    x->protection = XCP_RES_CAL_PAG;
+    x->protection = XCP_PROTECTED_RESOURCES;
     x->seed_resource = 0u;
 }
 

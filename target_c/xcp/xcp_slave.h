@@ -20,7 +20,9 @@
  *    active in one go between two steps.
  *  - one resource bit protects every write: CAL/PAG. Parameters, arming requests and
  *    references are all calibration segments, so none of them can change before UNLOCK.
- *    DAQ (measurement) is not protected. */
+ *  - DAQ lists need the DAQ resource unlocked (seed & key) to be configured or started, so a
+ *    master without the key cannot make the target stream; only the read-only DAQ info
+ *    commands are open. A started list sends its ODTs once per event, nothing more. */
 #ifndef XCP_SLAVE_H
 #define XCP_SLAVE_H
 
