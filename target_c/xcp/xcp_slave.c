@@ -46,7 +46,7 @@ int xcp_initialize(xcp_slave_t *x, const xcp_config_t *cfg)
         x->secret_size = cfg->secret_size;
     }
     x->cfg.secret = NULL; /* the copy above is the only one the slave keeps */
-    x->protection = XCP_RES_CAL_PAG;
+    x->protection = XCP_PROTECTED_RESOURCES;
     if (x->cfg.random != NULL) {
         (void)x->cfg.random(x->cfg.random_ctx, x->challenge, XCP_CHALLENGE_BYTES);
     }
@@ -261,7 +261,7 @@ void xcp_end_session(xcp_slave_t *x)
 {
     xcp_daq_free(x);
     x->connected = 0u;
-    x->protection = XCP_RES_CAL_PAG;
+    x->protection = XCP_PROTECTED_RESOURCES;
     x->seed_resource = 0u;
     forget_session_key(x);
 }

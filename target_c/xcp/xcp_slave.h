@@ -24,7 +24,10 @@
  *    write is accepted only as an authenticated USER_CMD (counter + truncated HMAC), plain
  *    DOWNLOADs are refused, and only an authenticated DISCONNECT ends the session. The
  *    supervising host proves it is alive with authenticated heartbeats (xcp_supervised).
- *  - DISARM (USER_CMD) is accepted from any source, keyed or not: the safe direction. */
+ *  - DISARM (USER_CMD) is accepted from any source, keyed or not: the safe direction.
+ *  - DAQ lists need the DAQ resource unlocked (seed & key) to be configured or started, so a
+ *    master without the key cannot make the target stream; only the read-only DAQ info
+ *    commands are open. A started list sends its ODTs once per event, nothing more. */
 #ifndef XCP_SLAVE_H
 #define XCP_SLAVE_H
 
