@@ -2,13 +2,17 @@
 
 `sewt load` starts sewt-target with `--xcp` (locally, or on a remote Linux machine over SSH)
 and writes DIR/target.json; every other operator verb reads it and talks XCP to that target
-with the A2L and key named there. The XCP slave serves one master at a time: a verb
-connects, does its work and disconnects (`monitor`, `record`, `fly` and `scenario run` hold
-the session while they run).
+with the A2L and key named there. The XCP slave serves one master at a time. `sewt load`
+also starts the supervising agent (`sewt supervise`, host/supervising.py), which holds
+that one link: the one-shot verbs go through its local socket; `monitor`, `record`, `fly`
+and `scenario run` get the link handed over while the target is disarmed (and supervise
+it themselves when they unlock). Without an agent a verb connects directly, but a
+one-shot verb does not supervise, so the target will not arm for it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
@@ -50,10 +54,11 @@ class Session:
     remote_dir: str = ""
     log: str = ""
     started: str = ""
+    agent_socket: str = ""  # the supervising agent's local socket ('' = none started)
 
     def save(self, build_dir: Path) -> Path:
         path = build_dir / SESSION
-        path.write_text(json.dumps(asdict(self), indent=2) + "\n")
+        write_atomically(path, json.dumps(asdict(self), indent=2) + "\n")
         return path
 
     @classmethod
@@ -82,6 +87,27 @@ class Session:
         return command_port(self, "status", 1.0) is not None
 
 
+def write_atomically(path: Path, text: str, mode: int = 0o644) -> None:
+    """A reader sees the old file or the new one, never a part: a temporary file in the
+    same folder, created with its final permissions, then renamed over `path`."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, mode)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+
+
+def agent_path(session: Session) -> Path | None:
+    return Path(session.agent_socket) if session.agent_socket else None
+
+
 def key_of(session: Session, key_file: Path | None = None) -> bytes:
     path = Path(key_file or session.key)
     if not path.is_file():
@@ -94,10 +120,30 @@ def key_of(session: Session, key_file: Path | None = None) -> bytes:
 
 @contextmanager
 def connect(session: Session, unlock: bool = False, key_file: Path | None = None,
-            timeout_s: float = 2.0) -> Iterator[XcpClient]:
-    """An XCP session with the target; `unlock` runs seed & key for calibration."""
+            timeout_s: float = 2.0, via_agent: bool = False, supervise: bool = True
+            ) -> Iterator[XcpClient]:
+    """An XCP session with the target; `unlock` runs seed & key (and then, with
+    `supervise`, this session supervises the target: authenticated heartbeats).
+
+    `via_agent` (the one-shot verbs): use the supervising agent's session when one runs
+    (and no other key is given). Otherwise a running agent hands its link over for the
+    duration (refused while the target is armed) and takes it back after."""
+    from sewt.host.supervising import AgentClient, agent_alive, handed_over
+
+    agent = agent_path(session)
+    if via_agent and key_file is None and agent is not None and agent_alive(agent):
+        yield AgentClient(agent, session.a2l_model())  # type: ignore[misc]
+        return
+    with handed_over(agent) if agent is not None else contextlib.nullcontext():
+        with _direct(session, unlock, key_file, timeout_s, supervise) as client:
+            yield client
+
+
+@contextmanager
+def _direct(session: Session, unlock: bool, key_file: Path | None, timeout_s: float,
+            supervise: bool) -> Iterator[XcpClient]:
     secret = key_of(session, key_file) if unlock or key_file else None
-    client = XcpClient(session.a2l_model(), secret, timeout_s=timeout_s)
+    client = XcpClient(session.a2l_model(), secret, timeout_s=timeout_s, supervise=supervise)
     quiet_pyxcp()
     try:
         client.__enter__()

@@ -20,6 +20,7 @@ read/write API as before.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import hmac
 import logging
@@ -344,37 +345,31 @@ class XcpClient:
         self._stop = threading.Event()
         self._heartbeat: threading.Thread | None = None
         self.heartbeats_failed = 0
+        self.heartbeats_failed_in_a_row = 0
 
     def __enter__(self) -> XcpClient:
         self.master.transport.connect()  # the UDP socket (pyxcp's Master.__enter__ does this)
-        try:
-            self.master.connect()
-        except Exception:
-            if not self._take_over():
-                raise
-            self.master.connect()
+        self._take_over()
+        self.master.connect()
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def _take_over(self) -> bool:
-        """Another master holds the link (the slave ignores our CONNECT): with the key,
-        pre-empt it if the policy allows (HELLO says whether it is keyed)."""
-        if self.secret is None or self.preempt == "never":
-            return False
-        info = hello(self.host, self.a2l.port)
-        if info is None or (info.keyed and self.preempt != "any"):
-            return False
+    def _take_over(self) -> None:
+        """With the key, pre-empt a master that holds the link, if the policy allows (HELLO
+        says whether there is one and whether it is keyed). Without, CONNECT goes unanswered
+        while another master is connected."""
         from pyxcp.types import XcpResponseError
 
-        with self._lock:
-            try:
-                self.master.transport.request(_user_command(), USER_PREEMPT, 0, 0,
-                                              *preempt_tag(self.secret, info.challenge))
-            except XcpResponseError:  # a wrong key, or the unlock back-off
-                return False
-        return True
+        if self.secret is None or self.preempt == "never":
+            return
+        info = hello(self.host, self.a2l.port)
+        if info is None or not info.connected or (info.keyed and self.preempt != "any"):
+            return
+        with self._lock, contextlib.suppress(XcpResponseError):  # wrong key, back-off
+            self.master.transport.request(_user_command(), USER_PREEMPT, 0, 0,
+                                          *preempt_tag(self.secret, info.challenge))
 
     @property
     def keyed(self) -> bool:
@@ -465,8 +460,10 @@ class XcpClient:
         while not self._stop.wait(HEARTBEAT_S):
             try:
                 self.heartbeat()
+                self.heartbeats_failed_in_a_row = 0
             except Exception:  # a lost response: the next beat retries; counted
                 self.heartbeats_failed += 1
+                self.heartbeats_failed_in_a_row += 1
 
     # -- memory ------------------------------------------------------------------------------
 

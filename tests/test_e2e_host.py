@@ -16,6 +16,7 @@ import json
 import os
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import textwrap
@@ -142,8 +143,8 @@ def test_wrong_key_leaves_calibration_locked_and_the_target_disarmed(
     assert err.strip() == "sewt arm: unlock refused: wrong key (calibration stays locked)"
     rc, _, err = _run(["set", "k_rate_1_s", "4.0", *rig.args(), "--key", str(wrong)], capsys)
     assert rc == 2 and "wrong key" in err
-    rc, out, _ = _run(["status", *rig.args()], capsys)
-    assert rc == 0 and "locked=1" in out and f"state={before}" in out
+    rc, out, _ = _run(["status", *rig.args()], capsys)  # through the agent: its own session
+    assert rc == 0 and f"state={before}" in out and "host_link_lost=0" in out
     assert rig.target()["state"] == "DISARMED"
     rc, out, _ = _run(["get", "k_rate_1_s", *rig.args()], capsys)
     assert rc == 0 and out.startswith("k_rate_1_s = 3.0 ")  # unchanged
@@ -231,14 +232,15 @@ def test_killed_host_while_armed_goes_neutral_and_latches(
         host.wait()
         # the link timeout is 500 ms; the VM may stall, so wait generously and check states
         assert _wait(lambda: rig.target()["state"] == "FAULT")
-        status = rig.target()
-        assert status["faults"] == "HOST_LINK" and status["host_link_lost"] == "1"
+        status = rig.target()  # (the agent may already supervise again: latched all the same)
+        assert status["faults"] == "HOST_LINK"
         assert status["pulse_ns"] == "760000,760000,760000,760000"
         assert _wait(lambda: rig.tunnel()["flaps_deg"] == "0.000,0.000,0.000,0.000")
         time.sleep(0.2)
         assert rig.target()["state"] == "FAULT"  # latched
-        rc, out, _ = _run(["ack", *rig.args()], capsys)  # a new session: the link is back
-        assert rc == 0 and out.strip() == "ack: FAULT -> DISARMED"
+        # the agent takes the link back from the dead host (pre-empting its keyed session)
+        rc, out, err = _run(["ack", *rig.args()], capsys)
+        assert rc == 0 and out.strip() == "ack: FAULT -> DISARMED", err
         assert _run(["status", *rig.args()], capsys)[1].count("stick_deg_s=0.00") == 1
     finally:
         if host.poll() is None:
@@ -266,6 +268,161 @@ def test_scenario3_live_gla_reduction_agrees_with_sil(
     assert rc == 0
     for fig in ("s3_fig13.png", "s3_fig14.png"):
         assert (tmp_path / fig).stat().st_size > 10_000
+
+
+# ---- the host link under attack: supervision, forgery, squatters, keys (issue 10) ---------
+
+
+def _agent(rig: Rig) -> Path:
+    return rig.root / "agent.sock"
+
+
+def _spoof(src_port: int, dst_port: int, payload: bytes) -> None:
+    """A datagram with another socket's source port (raw socket, root): a forger on the
+    host's own address."""
+    udp = struct.pack("!HHHH", src_port, dst_port, 8 + len(payload), 0) + payload
+    ip = struct.pack("!BBHHHBBH4s4s", 0x45, 0, 20 + len(udp), 0, 0, 64, socket.IPPROTO_UDP, 0,
+                     socket.inet_aton("127.0.0.1"), socket.inet_aton("127.0.0.1"))
+    with socket.socket(socket.AF_INET, socket.SOCK_RAW, socket.IPPROTO_RAW) as raw:
+        raw.sendto(ip + udp, ("127.0.0.1", 0))
+
+
+def _frame(packet: bytes) -> bytes:
+    return struct.pack("<HH", len(packet), 0) + packet
+
+
+def _agent_read(rig: Rig, name: str) -> float:
+    """Through the agent; an answer can be a forger's (taken as ours): read again."""
+    from sewt.host.supervising import ask
+
+    for _ in range(5):
+        res = ask(_agent(rig), {"op": "read", "name": name})
+        if res.get("ok"):
+            return float(res["value"])
+    raise AssertionError(f"agent cannot read {name}: {res}")
+
+
+def _start_agent(rig: Rig) -> None:
+    from sewt.host.supervising import agent_alive
+
+    subprocess.Popen([sys.executable, "-m", "sewt.host.cli", "supervise", *rig.args()],
+                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                     start_new_session=True)
+    assert _wait(lambda: agent_alive(_agent(rig)), 20.0)
+
+
+def test_a_forged_disconnect_does_not_end_the_supervised_session(
+        rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:
+    from sewt.host.supervising import ask
+
+    port = int(ask(_agent(rig), {"op": "ping"})["udp_port"])
+    assert port > 0
+    assert _run(["arm", *rig.args()], capsys)[1].strip() == "arm: DISARMED -> ARMED"
+    try:
+        refused = _agent_read(rig, "xcp.disconnects_refused")
+        _spoof(port, rig.xcp_port, _frame(b"\xfe"))  # DISCONNECT "from the agent"
+        assert _wait(lambda: _agent_read(rig, "xcp.disconnects_refused") == refused + 1)
+        time.sleep(0.7)  # longer than the 500 ms link timeout: still supervised?
+        status = rig.target()
+        assert status["state"] == "ARMED" and status["host_link_lost"] == "0"
+    finally:
+        assert _run(["disarm", *rig.args()], capsys)[0] == 0
+
+
+def test_disarm_always_works_while_a_squatter_competes(
+        rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:
+    """ACTIVE at a deflection; a master without the key keeps trying to take the link:
+    `sewt disarm` still disarms (flaps neutral), and the target logs who disarmed."""
+    assert _run(["arm", *rig.args()], capsys)[0] == 0
+    assert _run(["ctrl", "on", *rig.args()], capsys)[0] == 0
+    assert _run(["stick", "5", *rig.args()], capsys)[0] == 0
+    assert _wait(lambda: rig.target()["pulse_ns"] != "760000,760000,760000,760000")
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as squatter:
+        for _ in range(20):
+            squatter.sendto(_frame(b"\xff\x00"), ("127.0.0.1", rig.xcp_port))
+        rc, out, err = _run(["disarm", *rig.args()], capsys)
+    assert rc == 0 and out.strip() == "disarm: ACTIVE -> DISARMED", err
+    assert rig.target()["pulse_ns"] == "760000,760000,760000,760000"
+    assert _wait(lambda: rig.tunnel()["flaps_deg"] == "0.000,0.000,0.000,0.000")
+    assert _run(["stick", "0", *rig.args()], capsys)[0] == 0
+    assert _run(["ctrl", "off", *rig.args()], capsys)[0] == 0
+    log = Path(Session.load(rig.root).log).read_text()
+    assert "sewt-target: DISARM over XCP from 127.0.0.1:" in log
+
+
+def test_without_an_agent_arm_is_refused_and_a_keyed_verb_preempts_a_squatter(
+        rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:
+    from sewt.host.supervising import agent_alive, ask
+
+    ask(_agent(rig), {"op": "quit"})
+    assert _wait(lambda: not agent_alive(_agent(rig)))
+    try:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as squatter:
+            squatter.settimeout(3.0)
+            squatter.sendto(_frame(b"\xff\x00"), ("127.0.0.1", rig.xcp_port))
+            assert squatter.recv(64)[4] == 0xFF  # it holds the link, without a key
+            rc, out, err = _run(["disarm", *rig.args()], capsys)  # from anyone, still
+            assert rc == 0 and out.strip() == "disarm: DISARMED -> DISARMED", err
+            rc, out, err = _run(["arm", *rig.args()], capsys)  # pre-empts it, then refused
+            assert rc == 2
+            assert err.startswith("sewt arm: arm refused (DISARMED): host link lost "
+                                  "(no supervising session: start 'sewt supervise"), err
+            assert squatter.recv(64)[4:6] == b"\xfd\x07"  # EV_SESSION_TERMINATED
+        assert rig.target()["state"] == "DISARMED"
+    finally:
+        _start_agent(rig)
+
+
+def test_a_second_load_never_replaces_the_key_of_the_running_target(
+        rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:
+    key = (rig.root / "xcp.key").read_bytes()
+    saved = (rig.root / "target.json").read_text()
+    doc = json.loads(saved)
+    doc.update(pid=0, cmd_port=free_udp_port())  # the text port does not answer
+    (rig.root / "target.json").write_text(json.dumps(doc))
+    try:
+        rc, _, err = _run(["load", *rig.args(), "--xcp-port", str(rig.xcp_port),
+                           "--cmd-port", str(rig.cmd_port), "--no-rt"], capsys)
+        assert rc == 2, err
+        assert f"a target is running already (a target answering XCP on 127.0.0.1:" \
+               f"{rig.xcp_port}); its key stays" in err
+        assert (rig.root / "xcp.key").read_bytes() == key
+    finally:
+        (rig.root / "target.json").write_text(saved)
+    assert (rig.root / "xcp.key").stat().st_mode & 0o777 == 0o600
+
+
+def test_a_switch_takes_exactly_0_or_1(rig: Rig) -> None:
+    from sewt.host.link import connect
+    from sewt.host.xcp_client import XcpTargetError
+
+    with connect(Session.load(rig.root), via_agent=True) as xcp:
+        with pytest.raises(XcpTargetError) as exc:
+            xcp.write_unchecked("cmd_ctrl_enable", 0.5)
+        assert exc.value.code == 0x22  # ERR_OUT_OF_RANGE, from the target's write check
+        assert xcp.read("cmd_ctrl_enable") == 0.0
+    assert rig.target()["state"] == "DISARMED" and rig.target()["faults"] == "none"
+
+
+def test_guessing_the_key_is_slowed_down_and_counted(rig: Rig) -> None:
+    """A brute-force loop against the live target (PREEMPT answers to anyone): after the
+    free attempts the target answers ERR_RESOURCE_TEMPORARY_NOT_ACCESSIBLE (0x33) until the
+    back-off has passed, and counts both. Last in the module: the back-off is global."""
+    from sewt.host.xcp_client import hello
+
+    failures = _agent_read(rig, "xcp.unlock_failures")
+    answers = []
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as m:
+        m.settimeout(3.0)
+        for _ in range(8):
+            assert hello("127.0.0.1", rig.xcp_port) is not None
+            m.sendto(_frame(b"\xf1\x06\x00\x00" + os.urandom(16)), ("127.0.0.1", rig.xcp_port))
+            res = m.recv(64)
+            answers.append(res[5] if res[4] == 0xFE else 0)
+    assert answers[:3] == [0x25] * 3 and 0x33 in answers, answers
+    assert _agent_read(rig, "xcp.unlock_failures") == failures + answers.count(0x25)
+    assert _agent_read(rig, "xcp.unlock_backoffs") == answers.count(0x33)
+    assert rig.target()["state"] == "DISARMED"
 
 
 FAKE_SSH = """#!/bin/sh
@@ -303,14 +460,26 @@ def test_remote_load_copies_starts_and_checks_over_ssh(
     (build / "gen").mkdir()
     shutil.copy2(rig.root / "gen" / "manifest.json", build / "gen" / "manifest.json")
     remote = tmp_path / "remote"
-    rc, out, err = _run(["load", "--build-dir", str(build), "--remote", "lab@127.0.0.1",
-                         "--remote-dir", str(remote), "--xcp-port", str(free_udp_port()),
-                         "--cmd-port", str(free_udp_port()), "--can",
-                         f"udp:127.0.0.1:{free_udp_port()}", "--pwm",
-                         f"udp:127.0.0.1:{free_udp_port()}", "--no-rt"], capsys)
+    load = ["load", "--build-dir", str(build), "--remote", "lab@127.0.0.1",
+            "--remote-dir", str(remote), "--xcp-port", str(free_udp_port()),
+            "--cmd-port", str(free_udp_port()), "--can", f"udp:127.0.0.1:{free_udp_port()}",
+            "--pwm", f"udp:127.0.0.1:{free_udp_port()}", "--no-rt", "--no-supervise"]
+    rc, out, err = _run(load, capsys)
     assert rc == 0, err
     assert sorted(p.name for p in remote.iterdir()) == ["manifest.json", "sewt-target",
-                                                        "sewt-target.log", "xcp.key"]
+                                                        "sewt-target.log", "sewt-target.pid",
+                                                        "xcp.key"]
+    key = (build / "xcp.key").read_bytes()
+    saved = (build / "target.json").read_text()
+    (build / "target.json").unlink()  # even with the session lost, ssh finds the target
+    rc, _, err = _run(load, capsys)
+    assert rc == 2 and "a target is running already (a sewt-target process on lab@" in err
+    assert (build / "xcp.key").read_bytes() == key == (remote / "xcp.key").read_bytes()
+    (build / "target.json").write_text(saved)
+    rc, out, err = _run([*load, "--restart"], capsys)  # stops it, then a new key
+    assert rc == 0, err
+    assert (build / "xcp.key").read_bytes() != key
+    assert (remote / "xcp.key").read_bytes() == (build / "xcp.key").read_bytes()
     assert (remote / "xcp.key").read_text() == (build / "xcp.key").read_text()
     session = Session.load(build)
     assert session.remote == "lab@127.0.0.1" and session.host == "127.0.0.1"

@@ -2,23 +2,41 @@
 
 Deploys the built target: a fresh seed & key secret (DIR/xcp.key), sewt-target started with
 `--xcp` and `--key`, the definition hash it reports checked against DIR/gen/manifest.json,
-one XCP read to prove the link, and the session written to DIR/target.json.
+one XCP read to prove the link, the session written to DIR/target.json, and the
+supervising agent (`sewt supervise`) started in the background unless --no-supervise.
+
+The key of a running target is never replaced: a target that answers on the XCP port (or,
+with --remote, whose process is alive over ssh) makes `load` refuse unless --restart, which
+stops it first.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import re
 import secrets
 import shlex
 import subprocess
+import sys
 import time
 from datetime import UTC, datetime
 from pathlib import Path
 
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir
-from sewt.host.link import KEY, Session, connect, manifest_hash, read, stop_local
+from sewt.host.link import (
+    KEY,
+    Session,
+    agent_path,
+    connect,
+    manifest_hash,
+    read,
+    stop_local,
+    write_atomically,
+)
+from sewt.host.supervising import AGENT_SOCKET, AgentError, agent_alive, ask
+from sewt.host.xcp_client import hello
 
 READY = re.compile(r"sewt-target: ready \(.*xcp (\d+), definition ([0-9a-f]{64})\)")
 
@@ -49,6 +67,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--remote-dir", default="/tmp/sewt", help="remote folder (default /tmp/sewt)")
     p.add_argument("--restart", action="store_true", help="stop a target already loaded first")
     p.add_argument("--stop", action="store_true", help="quit the loaded target and exit")
+    p.add_argument("--no-supervise", action="store_true",
+                   help="do not start the supervising agent (sewt supervise); without a "
+                   "supervising session the target does not arm")
     p.set_defaults(func=run)
 
 
@@ -62,8 +83,8 @@ def _target_args(args: argparse.Namespace, exe: str, key: str) -> list[str]:
 
 
 def _fresh_key(path: Path) -> None:
-    path.write_text(secrets.token_hex(32) + "\n")
-    path.chmod(0o600)
+    """32 random bytes, hex; the file is 0600 from its creation (then renamed into place)."""
+    write_atomically(path, secrets.token_hex(32) + "\n", mode=0o600)
 
 
 def _wait_ready(read_log: object, timeout_s: float = 10.0) -> tuple[int, str]:
@@ -122,13 +143,80 @@ def _start_remote(args: argparse.Namespace, root: Path) -> Session:
         raise UserError(f"scp to {dest}: {(res.stderr.strip().splitlines() or ['failed'])[-1]}")
     cmd = " ".join(shlex.quote(a) for a in _target_args(args, "./sewt-target", f"./{KEY}"))
     pid = _ssh(dest, f"cd {shlex.quote(rdir)} && chmod 600 {KEY} && (nohup {cmd} "
-                     "> sewt-target.log 2>&1 < /dev/null & echo $!)").strip()
+                     "> sewt-target.log 2>&1 < /dev/null & echo $! > sewt-target.pid; "
+                     "cat sewt-target.pid)").strip()
     port, definition = _wait_ready(
         lambda: _ssh(dest, f"cat {shlex.quote(rdir)}/sewt-target.log"), timeout_s=20.0)
     host = dest.split("@")[-1]
     return Session(host, port, 0, str((root / "sewt-target.a2l").resolve()), str(key.resolve()),
                    str((root / "sewt-target").resolve()), definition,
                    pid=int(pid) if pid.isdigit() else 0, remote=dest, remote_dir=rdir)
+
+
+def _remote_running(dest: str, rdir: str) -> bool:
+    """Over ssh: is the process in DEST:RDIR/sewt-target.pid alive?"""
+    q = shlex.quote(rdir)
+    out = _ssh(dest, f"if [ -f {q}/sewt-target.pid ] && kill -0 \"$(cat {q}/sewt-target.pid)\" "
+                     "2>/dev/null; then echo running; else echo none; fi")
+    return out.strip() == "running"
+
+
+def _running_target(args: argparse.Namespace, old: Session | None) -> str:
+    """What shows that a target runs (and holds the current key), or ''."""
+    if old is not None and old.local_alive():
+        return f"pid {old.pid}"
+    if args.remote and _remote_running(args.remote, args.remote_dir):
+        return f"a sewt-target process on {args.remote}"
+    host = args.remote.split("@")[-1] if args.remote else "127.0.0.1"
+    ports = {(host, args.xcp_port)}
+    if old is not None:
+        ports.add((old.host, old.xcp_port))
+    for h, port in sorted(ports):
+        if hello(h, port, timeout_s=0.5) is not None:
+            return f"a target answering XCP on {h}:{port}"
+    return ""
+
+
+def _stop_agent(session: Session | None) -> None:
+    path = agent_path(session) if session is not None else None
+    if path is None:
+        return
+    with contextlib.suppress(AgentError):
+        ask(path, {"op": "quit"})
+    end = time.monotonic() + 5.0
+    while agent_alive(path) and time.monotonic() < end:
+        time.sleep(0.05)
+
+
+def _stop(old: Session | None) -> None:
+    if old is not None:
+        _stop_agent(old)  # it disarms an armed target before it lets go
+    if old is not None and old.remote and old.pid > 0:
+        # SIGTERM: the target writes the flaps neutral and exits
+        _ssh(old.remote, f"kill {old.pid}")
+    elif old is None or not stop_local(old):
+        raise UserError("no target loaded to stop")
+
+
+def _start_agent(root: Path) -> tuple[int, Path]:
+    """`sewt supervise` in the background; returns once its local API answers."""
+    path = (root / AGENT_SOCKET).resolve()
+    log = root / "supervise.log"
+    with log.open("w") as out:
+        proc = subprocess.Popen([sys.executable, "-m", "sewt.host.cli", "supervise",
+                                 "--build-dir", str(root)], stdout=out, stderr=subprocess.STDOUT,
+                                stdin=subprocess.DEVNULL, start_new_session=True)
+    end = time.monotonic() + 20.0
+    while time.monotonic() < end:
+        if agent_alive(path):
+            return proc.pid, path
+        if proc.poll() is not None:
+            break
+        time.sleep(0.1)
+    if proc.poll() is None:
+        proc.kill()
+    last = (log.read_text().strip().splitlines() or ["no output"])[-1]
+    raise UserError(f"the supervising agent did not start: {last}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -139,18 +227,21 @@ def run(args: argparse.Namespace) -> int:
     except UserError:
         pass
     if args.stop:
-        if old is not None and old.remote and old.pid > 0:
-            # SIGTERM: the target writes the flaps neutral and exits
-            _ssh(old.remote, f"kill {old.pid}")
-        elif old is None or not stop_local(old):
-            raise UserError("no target loaded to stop")
+        _stop(old)
+        assert old is not None
         print(f"stopped sewt-target (pid {old.pid}{' on ' + old.remote if old.remote else ''})")
         return 0
-    if old is not None and old.local_alive():
-        if not args.restart:
-            raise UserError(f"a target is running already (pid {old.pid}); use --restart "
-                            "or 'sewt load --stop'")
-        stop_local(old)
+    running = _running_target(args, old)
+    if running and not args.restart:
+        raise UserError(f"a target is running already ({running}); its key stays: use "
+                        "--restart or 'sewt load --stop'")
+    if running:
+        _stop(old)
+        end = time.monotonic() + 5.0
+        while (still := _running_target(args, None)) and time.monotonic() < end:
+            time.sleep(0.1)
+        if still:
+            raise UserError(f"--restart: {still} still; stop it first (its key stays)")
     expected = manifest_hash(root)
     session = _start_remote(args, root) if args.remote else _start_local(args, root)
     session.started = datetime.now(UTC).isoformat(timespec="seconds")
@@ -164,4 +255,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"loaded: sewt-target pid {session.pid} on {session.host}, XCP UDP "
           f"{session.host}:{session.xcp_port}, definition {expected[:12]}… matches, step {step}; "
           f"session {path}")
+    if not args.no_supervise:
+        pid, sock = _start_agent(root)
+        print(f"supervising: agent pid {pid}, local API {sock} (the one-shot verbs use it)")
     return 0

@@ -3,8 +3,12 @@
     sewt status | arm | disarm | ack | ctrl on|off | gla on|off | stick DEG_PER_S
     sewt get NAME | set PARAM VALUE
 
-Writes need UNLOCK (seed & key with DIR/xcp.key, or --key FILE). Requests (arm, disarm,
-ack) increment the target's request counters; the supervisor decides (docs/supervisor.md).
+The verbs go through the supervising agent (`sewt supervise`, started by `sewt load`) when
+it runs; otherwise they connect directly (writes UNLOCK with DIR/xcp.key, or --key FILE,
+which also bypasses the agent), but a direct verb does not supervise: the target will not
+arm for it. Requests (arm, ack) increment the target's request counters; the supervisor
+decides (docs/supervisor.md). `disarm` needs neither key nor session: the XCP DISARM
+command is taken from any source, even while another master holds the link.
 """
 
 from __future__ import annotations
@@ -29,7 +33,11 @@ from sewt.host.link import (
     wait_state,
     write,
 )
-from sewt.host.xcp_client import XcpClient
+from sewt.host.supervising import AgentClient
+from sewt.host.xcp_client import XcpClient, send_disarm
+
+NO_SUPERVISOR = ("no supervising session: start 'sewt supervise --build-dir DIR' "
+                 "('sewt load' starts it unless --no-supervise)")
 
 STATUS_SIGNALS = ["tm.step_counter", "tm.faults", "tm.last_faults", "tm.tet_ns", "tm.tet_max_ns",
                   "tm.overruns", "tm.skipped_periods", "tm.daq_fresh", "tm.daq_age_steps",
@@ -93,7 +101,7 @@ def status_line(xcp: XcpClient) -> str:
 def run_status(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
     try:
-        with connect(session) as xcp:
+        with connect(session, via_agent=True) as xcp:
             print(status_line(xcp))
     except UserError:
         # another master (monitor, record) holds the XCP link: a local target still
@@ -110,21 +118,49 @@ def _reject_reason(session: Session) -> str:
     return parse_status(line).get("reject", "?").replace("_", " ") if line else "see sewt status"
 
 
+def _state_anyhow(session: Session) -> str:
+    """The supervisor state through the agent, a direct session or the text port; '?'."""
+    try:
+        with connect(session, via_agent=True, timeout_s=1.0) as xcp:
+            return state_name(read(xcp, "tm.state"))
+    except UserError:
+        line = command_port(session, "status")
+        return parse_status(line).get("state", "?") if line else "?"
+
+
+def run_disarm(session: Session) -> int:
+    """DISARM from any source (no session, no key): works while anyone holds the link."""
+    before = _state_anyhow(session)
+    if not send_disarm(session.host, session.xcp_port):
+        raise UserError(f"no XCP answer to DISARM from {session.host}:{session.xcp_port}")
+    end = time.monotonic() + 1.0
+    state = _state_anyhow(session)
+    while state not in ("DISARMED", "FAULT") and time.monotonic() < end:
+        time.sleep(0.02)
+        state = _state_anyhow(session)
+    print(f"disarm: {before} -> {state}")
+    return 0
+
+
 def run_request(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
-    with connect(session, unlock=True, key_file=args.key) as xcp:
+    if args.request == "disarm":
+        return run_disarm(session)
+    with connect(session, unlock=True, key_file=args.key, via_agent=True,
+                 supervise=False) as xcp:
         before = state_name(read(xcp, "tm.state"))
         if args.request == "ack" and before != "FAULT":
             print(f"ack: {before} (no fault to acknowledge)")
             return 0
         rejects = read(xcp, "tm.arm_rejects")
         bump(xcp, f"cmd_{args.request}_count")
-        want = {"arm": {"ARMED", "ACTIVE"}, "disarm": {"DISARMED", "FAULT"},
-                "ack": {"DISARMED"}}[args.request]
+        want = {"arm": {"ARMED", "ACTIVE"}, "ack": {"DISARMED"}}[args.request]
         state = wait_state(xcp, want, 0.5)
         if args.request == "arm" and state not in want:
             time.sleep(0.05)
             reason = _reject_reason(session) if read(xcp, "tm.arm_rejects") > rejects else state
+            if not isinstance(xcp, AgentClient):
+                reason += f" ({NO_SUPERVISOR})"
             raise UserError(f"arm refused ({before}): {reason}")
         if args.request == "ack" and state not in want:
             faults = fault_names(int(read(xcp, "tm.faults")))
@@ -136,7 +172,8 @@ def run_request(args: argparse.Namespace) -> int:
 def run_switch(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
     name = {"ctrl": "cmd_ctrl_enable", "gla": "cmd_gla_enable"}[args.verb]
-    with connect(session, unlock=True, key_file=args.key) as xcp:
+    with connect(session, unlock=True, key_file=args.key, via_agent=True,
+                 supervise=False) as xcp:
         write(xcp, name, 1.0 if args.switch == "on" else 0.0)
         state = wait_state(xcp, {"ACTIVE"} if args.verb == "ctrl" and args.switch == "on"
                            else {"ARMED", "ACTIVE", "DISARMED", "FAULT"}, 0.3)
@@ -146,7 +183,8 @@ def run_switch(args: argparse.Namespace) -> int:
 
 def run_stick(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
-    with connect(session, unlock=True, key_file=args.key) as xcp:
+    with connect(session, unlock=True, key_file=args.key, via_agent=True,
+                 supervise=False) as xcp:
         sig = xcp.a2l["cmd_stick_roll_rate_rad_s"]
         rad = args.deg_per_s * DEG  # degrees at the edge, SI inside
         if not (math.isfinite(rad) and sig.lo <= rad <= sig.hi):
@@ -158,7 +196,7 @@ def run_stick(args: argparse.Namespace) -> int:
 
 def run_get(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
-    with connect(session) as xcp:
+    with connect(session, via_agent=True) as xcp:
         sig = xcp.a2l[args.name] if args.name in xcp.a2l.signals else None
         if sig is None:
             raise UserError(f"no parameter or measurement '{args.name}' in {session.a2l}")
@@ -180,7 +218,8 @@ def run_set(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.value) and sig.lo <= args.value <= sig.hi):
         raise UserError(f"{args.name} = {args.value!r} outside [{sig.lo!r}, {sig.hi!r}]"
                         f"{' ' + sig.unit if sig.unit else ''}")
-    with connect(session, unlock=True, key_file=args.key) as xcp:
+    with connect(session, unlock=True, key_file=args.key, via_agent=True,
+                 supervise=False) as xcp:
         write(xcp, args.name, args.value)
         print(f"{args.name} = {args.value!r} {sig.unit}".rstrip())
     return 0
