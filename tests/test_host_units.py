@@ -1,20 +1,29 @@
-"""Host pieces without a target: recordings (gaps, MDF4 round trip), the monitor's view,
-the scenario metric, the session file."""
+"""Host pieces: recordings (gaps, MDF4 round trip), the monitor's view, the scenario
+metric, the session file; the keys of `fly` against a real sewt-target on loopback."""
 
 from __future__ import annotations
 
 import math
+import socket
+import subprocess
+import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from sewt.codegen.build_target import build_target
+from sewt.codegen.library import ModelLibrary
+from sewt.codegen.pipeline import Layout
 from sewt.errors import UserError
 from sewt.host.commands.load import READY
 from sewt.host.commands.scenario import gla_metrics
 from sewt.host.link import Session, fault_names, state_name
 from sewt.host.monitor import SIGNALS, frame, horizon
 from sewt.host.recording import COUNTER, LiveCount, Recording, read_mf4, write_csv, write_mf4
+from sewt.host.target_lockstep import free_udp_port
+from sewt.host.xcp_client import A2l, XcpClient
 
 
 def _rec(counter: list[int]) -> Recording:
@@ -101,28 +110,58 @@ def test_ready_line_and_session_file(tmp_path: Path) -> None:
         Session.load(tmp_path)
 
 
-class _FakeXcp:
-    def __init__(self) -> None:
-        self.values = {"cmd_arm_count": 4.0, "cmd_ctrl_enable": 0.0}
+@pytest.fixture(scope="module")
+def live_target(default_lib: ModelLibrary, default_layout: Layout,
+                tmp_path_factory: pytest.TempPathFactory) -> Iterator[XcpClient]:
+    """A real sewt-target on loopback (XCP, no DAQ feed: it stays DISARMED) and an unlocked
+    client: the keys of `fly` are tested against what the target stores."""
+    exe = build_target(default_layout.gen, default_layout.root, "cc")
+    tmp = tmp_path_factory.mktemp("fly")
+    secret = bytes(range(100, 132))
+    (tmp / "xcp.key").write_text(secret.hex())
+    port, cmd = free_udp_port(), free_udp_port()
+    target = subprocess.Popen(
+        [str(exe), "--xcp", f"127.0.0.1:{port}", "--key", str(tmp / "xcp.key"), "--no-rt",
+         "--pwm", f"udp:127.0.0.1:{free_udp_port()}", "--can",
+         f"udp:127.0.0.1:{free_udp_port()}", "--cmd", f"127.0.0.1:{cmd}", "--duration", "120"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert target.stdout is not None and "ready" in target.stdout.readline()
+        a2l = A2l.load(exe.parent / "sewt-target.a2l")
+        a2l.port = port
+        with XcpClient(a2l, secret) as x:
+            x.unlock()
+            yield x
+    finally:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            sock.sendto(b"quit", ("127.0.0.1", cmd))
+        target.communicate(timeout=20)
 
-    def read(self, name: str) -> float:
-        return self.values[name]
 
-    def write(self, name: str, value: float) -> None:
-        self.values[name] = value
+def _committed(x: XcpClient, name: str, want: float) -> float:
+    """The value once the target committed it (the next step); a guard, not a timing."""
+    end = time.monotonic() + 10.0
+    v = x.read(f"host_cmd.{name}")
+    while v != want and time.monotonic() < end:
+        v = x.read(f"host_cmd.{name}")
+    return v
 
 
-def test_fly_keys() -> None:
+def test_fly_keys(live_target: XcpClient) -> None:
     import curses
 
     from sewt.host.commands.monitor import _fly_key
 
-    x = _FakeXcp()
-    assert _fly_key(x, curses.KEY_RIGHT, 0.0, 2.5, 15.0) == 2.5  # type: ignore[arg-type]
-    assert _fly_key(x, curses.KEY_LEFT, -14.0, 2.5, 15.0) == -15.0  # type: ignore[arg-type]
-    assert _fly_key(x, ord(" "), 7.5, 2.5, 15.0) == 0.0  # type: ignore[arg-type]
-    assert _fly_key(x, ord("a"), 1.0, 2.5, 15.0) == 1.0  # type: ignore[arg-type]
-    assert x.values["cmd_arm_count"] == 5.0  # one arm request
-    _fly_key(x, ord("c"), 0.0, 2.5, 15.0)  # type: ignore[arg-type]
-    assert x.values["cmd_ctrl_enable"] == 1.0
-    assert _fly_key(x, ord("q"), 0.0, 2.5, 15.0) is None  # type: ignore[arg-type]
+    x = live_target
+    arms = x.read("cmd_arm_count")
+    assert _fly_key(x, curses.KEY_RIGHT, 0.0, 2.5, 15.0) == 2.5
+    assert _fly_key(x, curses.KEY_LEFT, -14.0, 2.5, 15.0) == -15.0
+    assert _fly_key(x, ord(" "), 7.5, 2.5, 15.0) == 0.0
+    assert _fly_key(x, ord("a"), 1.0, 2.5, 15.0) == 1.0
+    assert _committed(x, "arm_count", arms + 1.0) == arms + 1.0  # one arm request
+    assert x.read("tm.state") == 1.0  # DISARMED: no DAQ, no supervision here, refused
+    _fly_key(x, ord("c"), 0.0, 2.5, 15.0)
+    assert _committed(x, "ctrl_enable", 1.0) == 1.0
+    _fly_key(x, ord("c"), 0.0, 2.5, 15.0)  # toggles back
+    assert _committed(x, "ctrl_enable", 0.0) == 0.0
+    assert _fly_key(x, ord("q"), 0.0, 2.5, 15.0) is None
