@@ -125,13 +125,16 @@ def connect(session: Session, unlock: bool = False, key_file: Path | None = None
     """An XCP session with the target; `unlock` runs seed & key (and then, with
     `supervise`, this session supervises the target: authenticated heartbeats).
 
-    `via_agent` (the one-shot verbs): use the supervising agent's session when one runs
-    (and no other key is given). Otherwise a running agent hands its link over for the
-    duration (refused while the target is armed) and takes it back after."""
+    With a supervising agent running (and no other key given), the verb uses the agent's
+    session when `via_agent` (the one-shot verbs) or when it does not unlock (reads and
+    DAQ: `record`, `monitor`). A verb that unlocks (`fly`, `scenario run`) gets the link
+    handed over for the duration instead (refused while the target is armed) and
+    supervises the target itself; the agent takes the link back after."""
     from sewt.host.supervising import AgentClient, agent_alive, handed_over
 
     agent = agent_path(session)
-    if via_agent and key_file is None and agent is not None and agent_alive(agent):
+    if ((via_agent or not unlock) and key_file is None and agent is not None
+            and agent_alive(agent)):
         yield AgentClient(agent, session.a2l_model())  # type: ignore[misc]
         return
     with handed_over(agent) if agent is not None else contextlib.nullcontext():

@@ -11,17 +11,26 @@ station serves the same session to its web page.
 The local API is one JSON object per line each way:
     {"op": "ping"} | {"op": "read", "name": N} | {"op": "write", "name": N, "value": V}
     | {"op": "write_unchecked", ...} | {"op": "locked"} | {"op": "yield", "pid": P}
-    | {"op": "resume"} | {"op": "quit"}
+    | {"op": "resume"} | {"op": "quit"} | {"op": "daq", "names": [...]}
 → {"ok": true, ...} or {"ok": false, "error": "target"|"client"|"agent", ...}.
+After a "daq" answer ({"ok": true, "header": [...]}) the connection carries the samples,
+binary: frames of `n_rows:u32 n_cols:u32`, n_rows timestamps (u64), n_rows × n_cols
+float64 (little-endian), every DAQ_FORWARD_S, until the verb closes the connection or
+sends a line (then the DAQ list stops). `record`, `monitor` thus run through the agent,
+also while the target is armed.
 """
 
 from __future__ import annotations
 
+import array
 import contextlib
 import json
 import os
+import select
 import socket
 import socketserver
+import struct
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -29,11 +38,13 @@ from pathlib import Path
 from typing import Any
 
 from sewt.errors import UserError
-from sewt.host.xcp_client import A2l, XcpClient, XcpClientError, XcpTargetError
+from sewt.host.xcp_client import A2l, DaqStream, XcpClient, XcpClientError, XcpTargetError
 
 AGENT_SOCKET = "agent.sock"
 ARMED_STATES = {2.0, 3.0}  # ARMED, ACTIVE (host/link.STATES)
 RECONNECT_S = 0.25
+DAQ_FORWARD_S = 0.02
+FRAME = struct.Struct("<II")
 
 
 class SupervisingSession:
@@ -47,6 +58,7 @@ class SupervisingSession:
         self._lock = threading.RLock()
         self.yielded_to = 0  # pid holding the link instead of us, 0 = none
         self._resume = threading.Event()
+        self._daq = threading.Lock()
 
     # -- the link ----------------------------------------------------------------------------
 
@@ -120,6 +132,16 @@ class SupervisingSession:
 
     def locked(self) -> bool:
         return self.client.calibration_locked()
+
+    @contextlib.contextmanager
+    def daq_slot(self) -> Iterator[None]:
+        """One DAQ list at a time on the link (pyxcp serves one policy)."""
+        if not self._daq.acquire(blocking=False):
+            raise UserError("a DAQ stream through the supervising session is running already")
+        try:
+            yield
+        finally:
+            self._daq.release()
 
     # -- hand-over -----------------------------------------------------------------------------
 
@@ -236,8 +258,48 @@ class _Handler(socketserver.StreamRequestHandler):
                 req = json.loads(line)
             except json.JSONDecodeError:
                 req = {}
+            if req.get("op") == "daq":
+                self.stream_daq([str(n) for n in req.get("names", [])])
+                return
             self.wfile.write((json.dumps(self.server.answer(req)) + "\n").encode())
             self.wfile.flush()
+
+    def stream_daq(self, names: list[str]) -> None:
+        """One DAQ list on the session's link, forwarded until the verb lets go."""
+        session = self.server.session
+        try:
+            with session.daq_slot():
+                client = session.client
+                stream = client.start_daq(names)
+                try:
+                    self._send_json({"ok": True, "header": stream.header})
+                    self._forward(stream.policy, len(stream.header))
+                finally:
+                    client.stop_daq(stream)
+        except (OSError, ValueError):
+            return  # the verb went away
+        except Exception as exc:
+            with contextlib.suppress(OSError):
+                self._send_json(_error(exc))
+
+    def _send_json(self, doc: dict[str, Any]) -> None:
+        self.wfile.write((json.dumps(doc) + "\n").encode())
+        self.wfile.flush()
+
+    def _forward(self, policy: Any, n_cols: int) -> None:
+        while True:
+            readable, _, _ = select.select([self.connection], [], [], DAQ_FORWARD_S)
+            if readable:
+                return  # a line or EOF: stop
+            n = len(policy.rows)  # the DAQ thread appends; take what is there now
+            if n == 0:
+                continue
+            rows = [v for r in policy.rows[:n] for v in r]
+            self.wfile.write(FRAME.pack(n, n_cols)
+                             + array.array("Q", policy.timestamps[:n]).tobytes()
+                             + array.array("d", rows).tobytes())
+            self.wfile.flush()
+            del policy.rows[:n], policy.timestamps[:n]  # the verb keeps them, not the agent
 
 
 def serve(path: Path, session: SupervisingSession) -> None:
@@ -252,12 +314,13 @@ def serve(path: Path, session: SupervisingSession) -> None:
         while not server.stop.wait(0.2):
             pass
     finally:
+        server.stop.set()
+        keeper.join(timeout=5.0)
+        session.close(disarm=True)  # first: when the API is gone, so is the session
         server.shutdown()
         server.server_close()
         with contextlib.suppress(FileNotFoundError):
             path.unlink()
-        server.stop.set()
-        session.close(disarm=True)
 
 
 # ---- the verbs' side ----------------------------------------------------------------------
@@ -327,8 +390,60 @@ class AgentClient:
     def calibration_locked(self) -> bool:
         return bool(self._ask({"op": "locked"})["value"])
 
-    def close(self) -> None:
-        pass
+    def status(self) -> None:
+        """The keep-alive of a long DAQ: the agent's heartbeat does the real work."""
+        self._ask({"op": "ping"})
+
+    def start_daq(self, names: list[str], event: str | None = None) -> DaqStream:
+        del event  # the A2L's first event: the agent's client decides the same way
+        sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        sock.connect(str(self.path))
+        sock.sendall((json.dumps({"op": "daq", "names": list(names)}) + "\n").encode())
+        reader = sock.makefile("rb")
+        line = reader.readline()
+        res = json.loads(line) if line else {"ok": False, "message": "no answer"}
+        if not res.get("ok"):
+            sock.close()
+            if res.get("error") == "target":
+                raise XcpTargetError(int(res["code"]), str(res["name"]), "agent DAQ")
+            raise UserError(f"supervising agent: {res.get('message')}")
+        policy = _ForwardedDaq(sock, reader)
+        return DaqStream(list(res["header"]), policy)
+
+    def stop_daq(self, stream: DaqStream) -> None:
+        stream.policy.stop()
+
+
+class _ForwardedDaq:
+    """The verb's side of a DAQ stream through the agent: `rows` and `timestamps` grow as
+    pyxcp's collector's would (host/xcp_client.py)."""
+
+    def __init__(self, sock: socket.socket, reader: Any) -> None:
+        self.sock, self.reader = sock, reader
+        self.rows: list[list[float]] = []
+        self.timestamps: list[int] = []
+        self._thread = threading.Thread(target=self._read, daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        with contextlib.suppress(OSError, ValueError):
+            while head := self.reader.read(FRAME.size):
+                n_rows, n_cols = FRAME.unpack(head)
+                ts = array.array("Q")
+                ts.frombytes(self.reader.read(8 * n_rows))
+                vals = array.array("d")
+                vals.frombytes(self.reader.read(8 * n_rows * n_cols))
+                if sys.byteorder != "little":
+                    ts.byteswap()
+                    vals.byteswap()
+                self.timestamps.extend(ts)
+                self.rows.extend(list(vals[k * n_cols:(k + 1) * n_cols]) for k in range(n_rows))
+
+    def stop(self) -> None:
+        with contextlib.suppress(OSError):
+            self.sock.sendall(b"stop\n")
+        self._thread.join(timeout=2.0)  # the frames already under way
+        self.sock.close()
 
 
 @contextlib.contextmanager

@@ -206,6 +206,24 @@ def test_record_and_monitor_lose_no_samples(rig: Rig, tmp_path: Path,
     assert rc == 0 and "samples at 1 kHz, 0 lost in 0 gaps" in out
 
 
+def test_record_while_armed_goes_through_the_supervising_agent(
+        rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The agent supervises the armed target and streams the DAQ to `record`: the link is
+    never handed over, so supervision never lapses."""
+    from sewt.host.recording import read_mf4
+
+    assert _run(["arm", *rig.args()], capsys)[0] == 0
+    try:
+        rc, out, _ = _run(["record", "--seconds", "2", "--out", str(tmp_path / "a.mf4"),
+                           *rig.args()], capsys)
+        assert rc == 0 and ", 0 lost in 0 gaps" in out, out
+        rec = read_mf4(tmp_path / "a.mf4")
+        assert rec.samples >= 500 and set(rec.data["tm.state"]) == {2.0}  # ARMED throughout
+        assert rig.target()["state"] == "ARMED"
+    finally:
+        assert _run(["disarm", *rig.args()], capsys)[0] == 0
+
+
 HOST = textwrap.dedent("""
     import sys, time
     from pathlib import Path
@@ -305,10 +323,10 @@ def _agent_read(rig: Rig, name: str) -> float:
 def _start_agent(rig: Rig) -> None:
     from sewt.host.supervising import agent_alive
 
-    subprocess.Popen([sys.executable, "-m", "sewt.host.cli", "supervise", *rig.args()],
+    subprocess.Popen([sys.executable, "-m", "sewt.host.commands.supervise", *rig.args()],
                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                      start_new_session=True)
-    assert _wait(lambda: agent_alive(_agent(rig)), 20.0)
+    assert _wait(lambda: agent_alive(_agent(rig)), 60.0)
 
 
 def test_a_forged_disconnect_does_not_end_the_supervised_session(
@@ -353,9 +371,12 @@ def test_disarm_always_works_while_a_squatter_competes(
 def test_without_an_agent_arm_is_refused_and_a_keyed_verb_preempts_a_squatter(
         rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:
     from sewt.host.supervising import agent_alive, ask
+    from sewt.host.xcp_client import hello
 
     ask(_agent(rig), {"op": "quit"})
     assert _wait(lambda: not agent_alive(_agent(rig)))
+    info = hello("127.0.0.1", rig.xcp_port)
+    assert info is not None and not info.connected  # the agent ended its session
     try:
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as squatter:
             squatter.settimeout(3.0)

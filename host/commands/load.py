@@ -203,10 +203,10 @@ def _start_agent(root: Path) -> tuple[int, Path]:
     path = (root / AGENT_SOCKET).resolve()
     log = root / "supervise.log"
     with log.open("w") as out:
-        proc = subprocess.Popen([sys.executable, "-m", "sewt.host.cli", "supervise",
+        proc = subprocess.Popen([sys.executable, "-m", "sewt.host.commands.supervise",
                                  "--build-dir", str(root)], stdout=out, stderr=subprocess.STDOUT,
                                 stdin=subprocess.DEVNULL, start_new_session=True)
-    end = time.monotonic() + 20.0
+    end = time.monotonic() + 60.0  # a loaded machine takes seconds to import Python
     while time.monotonic() < end:
         if agent_alive(path):
             return proc.pid, path

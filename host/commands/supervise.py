@@ -23,6 +23,10 @@ from sewt.host.supervising import AGENT_SOCKET, SupervisingSession, agent_alive,
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("supervise", help="hold the XCP link as the supervising session "
                        "(heartbeat) and serve the one-shot verbs (started by 'sewt load')")
+    _options(p)
+
+
+def _options(p: argparse.ArgumentParser) -> None:
     add_build_dir(p)
     p.add_argument("--key", type=Path, metavar="FILE",
                    help="seed & key secret (default: the session's DIR/xcp.key)")
@@ -53,3 +57,21 @@ def run(args: argparse.Namespace) -> int:
         pass
     print("supervise: session ended", flush=True)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m sewt.host.commands.supervise`: what `sewt load` starts; it skips the
+    import of every other verb (seconds on a loaded machine)."""
+    from sewt.errors import UserError
+
+    p = argparse.ArgumentParser(prog="sewt supervise")
+    _options(p)
+    try:
+        return run(p.parse_args(argv))
+    except UserError as exc:
+        print(f"sewt supervise: {exc}", flush=True)
+        return exc.exit_code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
