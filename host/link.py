@@ -4,10 +4,10 @@
 and writes DIR/target.json; every other operator verb reads it and talks XCP to that target
 with the A2L and key named there. The XCP slave serves one master at a time. `sewt load`
 also starts the supervising agent (`sewt supervise`, host/supervising.py), which holds
-that one link: the one-shot verbs go through its local socket; `monitor`, `record`, `fly`
-and `scenario run` get the link handed over while the target is disarmed (and supervise
-it themselves when they unlock). Without an agent a verb connects directly, but a
-one-shot verb does not supervise, so the target will not arm for it.
+that one link: the one-shot verbs, `monitor` and `record` (DAQ streamed by the agent) go
+through its local socket; `fly` and `scenario run` unlock, so they get the link handed
+over while the target is disarmed and supervise it themselves. Without an agent a verb
+connects directly, but a one-shot verb does not supervise: the target will not arm for it.
 """
 
 from __future__ import annotations

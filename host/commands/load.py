@@ -242,6 +242,7 @@ def run(args: argparse.Namespace) -> int:
             time.sleep(0.1)
         if still:
             raise UserError(f"--restart: {still} still; stop it first (its key stays)")
+    _stop_agent(old)  # an agent left from a target that died holds the old key
     expected = manifest_hash(root)
     session = _start_remote(args, root) if args.remote else _start_local(args, root)
     session.started = datetime.now(UTC).isoformat(timespec="seconds")
