@@ -151,6 +151,8 @@ class SupervisingSession:
         if self.read("tm.state") in ARMED_STATES:
             raise UserError("the target is armed and this session supervises it: disarm first "
                             "(or use the verb through the supervising session)")
+        if self._daq.locked():
+            raise UserError("a DAQ stream (record, monitor) runs through this session")
         self.yielded_to = pid
         self._resume.clear()
         self.close(disarm=False)
@@ -172,7 +174,9 @@ class SupervisingSession:
             if self.yielded_to and not (gone or self._resume.is_set()):
                 continue
             try:
-                self.open(preempt="any" if gone or not self.yielded_to else "unkeyed")
+                # a keyed holder is pre-empted only when it is the process we handed the
+                # link to and it died; another keyed master that took the link keeps it
+                self.open(preempt="any" if gone else "unkeyed")
                 print(f"supervise: link taken back (from pid {self.yielded_to})"
                       if self.yielded_to else "supervise: link re-established", flush=True)
                 self.yielded_to = 0

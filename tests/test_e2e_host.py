@@ -272,6 +272,7 @@ def test_scenario3_live_gla_reduction_agrees_with_sil(
     rec = tmp_path / "s3.mf4"
     rc, out, err = _run(["scenario", "run", "3", "--json", "--vwt", f"127.0.0.1:{rig.vwt_port}",
                          "--out", str(rec), *rig.args()], capsys)
+    assert out, err  # (rc 1: the SIL's strict acceptance is not met on this VM, docs/host.md)
     live = json.loads(out)
     assert live["samples_lost"] == 0 and "FAULT" not in live["states"], err
     assert live["states"] == ["ACTIVE", "ARMED"]  # GLA off (ARMED), then on (ACTIVE)

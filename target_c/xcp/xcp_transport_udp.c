@@ -223,7 +223,7 @@ static int same_peer(const struct sockaddr_in *a, const struct sockaddr_in *b)
 }
 
 /* While connected only the connected master is heard; right after a PREEMPT only the
- * pre-empting source may CONNECT (for a second); otherwise the sender of the latest
+ * pre-empting source may CONNECT (for a second, or until it has); otherwise the sender of the latest
  * datagram becomes the peer that responses go to. */
 static int accept_source(xcp_udp_t *u, const xcp_slave_t *x, const struct sockaddr_in *from,
                          uint64_t now_ns)
@@ -290,6 +290,9 @@ void xcp_udp_poll(xcp_udp_t *u, xcp_slave_t *x, uint64_t now_ns)
             serve_foreign(u, x, &from, (size_t)n, now_ns);
         } else {
             (void)xcp_eth_dispatch(x, u->rx, (size_t)n, now_ns);
+            if (xcp_is_connected(x)) {
+                u->reserved_until_ns = 0u; /* the reservation is used up by its CONNECT */
+            }
             take_preemption(u, x, &from, now_ns);
         }
         if (x->stats.disarms != disarms) { /* who disarmed: kept for the log and the A2L */
