@@ -23,13 +23,12 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from sewt.errors import UserError
+from sewt.host.supervisor_codes import FAULTS, STATES
 from sewt.host.xcp_client import A2l, XcpClient, XcpClientError, XcpTargetError, read_secret
 
 T = TypeVar("T")
 SESSION = "target.json"
 KEY = "xcp.key"
-STATES = ["BOOT", "DISARMED", "ARMED", "ACTIVE", "FAULT"]
-FAULTS = ["DAQ_TIMEOUT", "NONFINITE", "OUT_OF_RANGE", "OVERRUN", "PWM_WRITE", "HOST_LINK"]
 ERR_ACCESS_LOCKED = 0x25
 DEG = math.pi / 180.0
 

@@ -105,9 +105,12 @@ static int open_socket(struct sewt_target *t, char *err, size_t err_size)
 static int register_memory(struct sewt_target *t)
 {
     int rc = sewt_xcp_attach_model(&sewt_xcp, &t->model, &t->params_shadow);
-    /* all of the target (inputs, outputs, telemetry, commands) is readable; it holds no
-     * secret. The model's part overlaps what attach_model registered, harmlessly. */
-    rc |= xcp_add_region(&sewt_xcp, t, (uint32_t)sizeof *t);
+    /* the pointer-free parts of the target the host measures: inputs, outputs, telemetry,
+     * commands as committed. Not the rest: its options point into the stack (argv). */
+    rc |= xcp_add_region(&sewt_xcp, &t->in, (uint32_t)sizeof t->in);
+    rc |= xcp_add_region(&sewt_xcp, &t->out, (uint32_t)sizeof t->out);
+    rc |= xcp_add_region(&sewt_xcp, &t->tm, (uint32_t)sizeof t->tm);
+    rc |= xcp_add_region(&sewt_xcp, &t->host_cmd, (uint32_t)sizeof t->host_cmd);
     rc |= xcp_add_region(&sewt_xcp, &sewt_xcp.stats, (uint32_t)sizeof sewt_xcp.stats);
     rc |= xcp_add_cal_segment(&sewt_xcp, &t->host_cmd, &t->host_cmd_shadow,
                               (uint32_t)sizeof t->host_cmd, host_cmd_bounds,

@@ -57,6 +57,12 @@ static const char *arm_refusal(const sup_inputs_t *in)
     if (in->host_link_lost) {
         return "host link lost";
     }
+    if (in->step_gap) {
+        return "step gap over its limit";
+    }
+    if (in->watchdog_tripped) {
+        return "watchdog tripped";
+    }
     if (in->daq_integrity) {
         return "DAQ integrity (second stream)";
     }

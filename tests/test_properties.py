@@ -2,24 +2,19 @@
 flap outputs stay inside their limits and slew, and the supervisor ends in a safe state.
 
 The hand-written C (flap limiter, supervisor) is compiled with the pinned flags into a
-small library and driven through cffi; hypothesis generates the input sequences.
+small library (tests/supervisor_ffi.py) and driven through cffi; hypothesis generates the
+input sequences.
 """
 
 from __future__ import annotations
 
 import math
-import re
-import subprocess
-from pathlib import Path
 
-import cffi
 import numpy as np
 import pytest
+import supervisor_ffi
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from sewt.codegen.build import PINNED_CFLAGS
-from sewt.paths import TARGET_C
 
 LIMIT, RATE, TS = math.radians(15.0), math.radians(500.0), 0.001
 STEP = RATE * TS
@@ -32,23 +27,9 @@ FAST = settings(max_examples=300, deadline=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
-def _declarations(header: Path) -> str:
-    """The header without preprocessor lines and comments: what cffi's cdef can parse."""
-    text = re.sub(r"/\*.*?\*/", "", header.read_text(), flags=re.S)
-    lines = [ln for ln in text.splitlines() if not ln.lstrip().startswith("#")]
-    return "\n".join(lines).replace("FLAP_LIMITS_N", "4")
-
-
 @pytest.fixture(scope="module")
 def c(tmp_path_factory: pytest.TempPathFactory):
-    out = tmp_path_factory.mktemp("props") / "libprops.so"
-    sources = [TARGET_C / "flap_limits.c", TARGET_C / "supervisor.c"]
-    subprocess.run(["cc", *PINNED_CFLAGS, "-D_POSIX_C_SOURCE=200809L", "-fPIC", "-shared",
-                    *map(str, sources), "-o", str(out), "-lm"], check=True)
-    ffi = cffi.FFI()
-    ffi.cdef(_declarations(TARGET_C / "flap_limits.h"))
-    ffi.cdef(_declarations(TARGET_C / "supervisor.h"))
-    return ffi, ffi.dlopen(str(out))
+    return supervisor_ffi.build(tmp_path_factory.mktemp("props"))
 
 
 @FAST
@@ -87,7 +68,15 @@ def test_flap_limiter_passes_a_well_behaved_command_bit_for_bit(c, commands) -> 
 
 SUP_FIELDS = ["daq_fresh", "inputs_finite", "inputs_in_range", "overrun_limit", "pwm_ok",
               "params_match", "ctrl_enabled", "flaps_at_zero", "arm_request",
-              "disarm_request", "ack_request"]
+              "disarm_request", "ack_request", "host_link_lost", "step_gap", "watchdog_tripped",
+              "daq_integrity", "model_state_bad"]
+
+
+def healthy(k: dict[str, bool]) -> bool:
+    """No fault cause present (what ARMED/ACTIVE must see, and `ack` needs)."""
+    return (k["daq_fresh"] and k["inputs_finite"] and k["inputs_in_range"]
+            and not k["overrun_limit"] and k["pwm_ok"] and not k["host_link_lost"]
+            and not k["step_gap"] and not k["watchdog_tripped"] and not k["daq_integrity"])
 
 
 @FAST
@@ -104,18 +93,30 @@ def test_supervisor_moves_flaps_only_when_healthy_and_armed(c, steps) -> None:
         before = names[int(s.state)]
         inp = ffi.new("sup_inputs_t *", k)
         state = names[int(lib.supervisor_step(s, inp))]
-        healthy = (k["daq_fresh"] and k["inputs_finite"] and k["inputs_in_range"]
-                   and not k["overrun_limit"] and k["pwm_ok"])
         follows = bool(lib.supervisor_flaps_follow_model(s))
         assert follows == (state == "SUP_ACTIVE")
         if follows:
-            assert healthy, (k, before, state)  # never follow the model through a fault
-        if before in ("SUP_ARMED", "SUP_ACTIVE") and not healthy:
+            assert healthy(k), (k, before, state)  # never follow the model through a fault
+        if before in ("SUP_ARMED", "SUP_ACTIVE") and not healthy(k):
             assert state == "SUP_FAULT", (k, before, state)
         if before == "SUP_FAULT" and state != "SUP_FAULT":
-            assert k["ack_request"] and healthy, (k, state)  # latched until acknowledged
+            assert k["ack_request"] and healthy(k), (k, state)  # latched until acknowledged
         if before == "SUP_DISARMED" and state in ("SUP_ARMED", "SUP_ACTIVE"):
-            assert k["arm_request"] and healthy and k["params_match"], k
+            assert k["arm_request"] and healthy(k) and k["params_match"], k
+            assert not k["model_state_bad"], k  # arming checks the model's states too
+
+
+def test_host_names_of_states_and_faults_are_the_targets(c) -> None:
+    """host/link.py's STATES/FAULTS come from supervisor.h; the C name functions agree."""
+    from sewt.host.link import FAULTS, STATES
+
+    ffi, lib = c
+    for i, name in enumerate(STATES):
+        assert ffi.string(lib.supervisor_state_name(i)).decode() == name
+    buf = ffi.new("char[64]")
+    for bit, name in enumerate(FAULTS):
+        assert ffi.string(lib.supervisor_fault_names(1 << bit, buf, 64)).decode() == name
+    assert ffi.string(lib.supervisor_fault_names(1 << len(FAULTS), buf, 64)) == b"none"
 
 
 @FAST

@@ -1,12 +1,15 @@
 """The supervisor's transitions that the fault tests do not already walk, on the real
-process in lockstep, and the state table in docs/supervisor.md against the C."""
+process in lockstep, and the state and fault tables in docs/supervisor.md against the C:
+the transitions the code makes are exactly the documented ones."""
 
 from __future__ import annotations
 
+import random
 import re
 from pathlib import Path
 
 import pytest
+import supervisor_ffi
 
 from sewt.codegen.build_target import build_target
 from sewt.codegen.config import Config
@@ -14,7 +17,6 @@ from sewt.codegen.interfaces import CanDaq, build_interfaces
 from sewt.codegen.library import ModelLibrary
 from sewt.codegen.pipeline import Layout
 from sewt.host.target_lockstep import StepResult, TargetProcess, daq_frames, make_sysfs_tree
-from sewt.paths import TARGET_C
 
 NEUTRAL = [760000] * 4
 STICK = 0.2617993877991494
@@ -86,13 +88,60 @@ def test_fault_ignores_arm_and_disarm_until_ack(target_exe: Path, tmp_path: Path
         assert t.status()["last_faults"] == "OUT_OF_RANGE"
 
 
-def test_documented_table_matches_the_code() -> None:
-    doc = (Path(__file__).resolve().parent.parent / "docs" / "supervisor.md").read_text()
-    code = (TARGET_C / "supervisor.c").read_text() + (TARGET_C / "supervisor.h").read_text()
-    states = re.findall(r"SUP_(BOOT|DISARMED|ARMED|ACTIVE|FAULT)\b", code)
-    for s in set(states):
-        assert f"| {s} |" in doc, s
-    faults = re.findall(r"SUP_FAULT_([A-Z_]+) = 1u << (\d)", code)
-    assert len(faults) == 9  # STEP_GAP, WATCHDOG, DAQ_INTEGRITY: supervision in time (issue 10)
-    for name, bit in faults:
-        assert re.search(rf"\| {name} \|.*\| 0x{1 << int(bit):02x} \|", doc), name
+DOC = Path(__file__).resolve().parent.parent / "docs" / "supervisor.md"
+STATE_NAMES = ("BOOT", "DISARMED", "ARMED", "ACTIVE", "FAULT")
+
+
+def documented_transitions() -> set[tuple[str, str]]:
+    """(from, to) for every `→ STATE` in the "left by" column of the doc's state table."""
+    out = set()
+    for line in DOC.read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 4 and cells[0] in STATE_NAMES:
+            out |= {(cells[0], to) for to in re.findall(r"→ ([A-Z]+)", cells[3])}
+    return out
+
+
+@pytest.fixture(scope="module")
+def c(tmp_path_factory: pytest.TempPathFactory):
+    return supervisor_ffi.build(tmp_path_factory.mktemp("sup"))
+
+
+def test_documented_transitions_are_the_codes_both_ways(c) -> None:
+    """Drive the C supervisor with random inputs (every field of sup_inputs_t, from the
+    header): every transition it makes is in the doc's table, and every transition in the
+    table is made."""
+    ffi, lib = c
+    fields = [name for name, _ in ffi.typeof("sup_inputs_t").fields]
+    rng = random.Random(10)
+    seen = set()
+    for _ in range(200):
+        s = ffi.new("supervisor_t *")
+        lib.supervisor_initialize(s)
+        lib.supervisor_boot_done(s)
+        seen.add(("BOOT", STATE_NAMES[int(s.state)]))
+        for _ in range(50):
+            before = STATE_NAMES[int(s.state)]
+            # mostly healthy, so that ARMED/ACTIVE are reached and left every way
+            k = {f: rng.random() < P_TRUE.get(f, 0.97) for f in fields}
+            after = STATE_NAMES[int(lib.supervisor_step(s, ffi.new("sup_inputs_t *", k)))]
+            if after != before:
+                seen.add((before, after))
+    documented = documented_transitions()
+    assert seen - documented == set(), "transitions the code makes, missing from the doc"
+    assert documented - seen == set(), "transitions the doc promises, never made"
+
+
+# how often each input is true (default 0.97: the health checks); a fault cause is rare
+P_TRUE = {"overrun_limit": 0.02, "host_link_lost": 0.02, "step_gap": 0.02,
+          "watchdog_tripped": 0.02, "daq_integrity": 0.02, "model_state_bad": 0.02,
+          "arm_request": 0.2, "disarm_request": 0.05, "ack_request": 0.2, "ctrl_enabled": 0.7,
+          "flaps_at_zero": 0.3}
+
+
+def test_documented_fault_bits_match_the_code() -> None:
+    from sewt.host.link import FAULTS
+
+    doc = DOC.read_text()
+    for bit, name in enumerate(FAULTS):
+        assert re.search(rf"\| {name} \|.*\| 0x{1 << bit:02x} \|", doc), name

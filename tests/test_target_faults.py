@@ -5,6 +5,9 @@ second interleaved DAQ stream, a model state outside its range at arming, `reset
 
 from __future__ import annotations
 
+import socket
+import struct
+import subprocess
 from pathlib import Path
 
 import can
@@ -23,6 +26,7 @@ from sewt.host.target_lockstep import (
     free_udp_port,
     make_sysfs_tree,
 )
+from sewt.host.xcp_client import A2l
 
 NEUTRAL = [760000] * 4
 STICK = 0.2617993877991494
@@ -197,3 +201,39 @@ def test_default_daq_ranges_are_physical_and_fire(target_exe: Path, tmp_path: Pa
         r = step(t, daq, acc1=31000)
         assert r.state == "FAULT" and r.pulse_ns == NEUTRAL, r
         assert t.status()["faults"] == "OUT_OF_RANGE"
+
+
+def _xcp(sock: socket.socket, packet: bytes) -> bytes:
+    sock.send(struct.pack("<HH", len(packet), 0) + packet)
+    data = sock.recv(2048)
+    return data[4 : 4 + struct.unpack("<H", data[:2])[0]]
+
+
+def _upload(sock: socket.socket, address: int, size: int) -> bytes:
+    return _xcp(sock, struct.pack("<BBBBI", 0xF4, size, 0, 0, address))  # SHORT_UPLOAD
+
+
+def test_xcp_readable_memory_holds_no_pointers(target_exe: Path, tmp_path: Path) -> None:
+    """The target struct starts with its options, whose strings point into the stack (argv);
+    the model holds CasADi's work pointers. Neither is readable; the telemetry is."""
+    key = tmp_path / "xcp.key"
+    key.write_text("ab" * 32 + "\n")
+    port = free_udp_port()
+    nm = subprocess.run(["nm", str(target_exe)], capture_output=True, text=True, check=True)
+    target = next(int(ln.split()[0], 16) for ln in nm.stdout.splitlines()
+                  if ln.split()[-1] == "target")
+    a2l = A2l.load(target_exe.parent / "sewt-target.a2l")
+    # the model's active parameters end its readable part; CasADi's pointers follow
+    after_params = 8 + max(s.address for s in a2l.signals.values() if s.name.endswith("_active"))
+    root = make_sysfs_tree(tmp_path / "pwm")
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=False,  # XCP is served per step
+                       extra_args=["--xcp", f"127.0.0.1:{port}", "--key", str(key), "--no-rt",
+                                   "--watchdog-ms", "0"]) as t:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            sock.settimeout(2.0)
+            sock.connect(("127.0.0.1", port))
+            assert _xcp(sock, b"\xff\x00")[:1] == b"\xff"  # CONNECT
+            assert _upload(sock, a2l.signals["tm.step_counter"].address, 4)[:1] == b"\xff"
+            assert _upload(sock, target, 8)[:1] == b"\xfe"  # target.opt.can_spec: refused
+            assert _upload(sock, after_params, 8)[:1] == b"\xfe"  # model.arg[0]: refused
+        assert t.status()["state"] == "DISARMED"

@@ -62,6 +62,35 @@ int __printf_chk(int flag, const char *fmt, ...)
 COUNTED(void *, malloc, (size_t s), (s))
 COUNTED(void *, realloc, (void *p, size_t s), (p, s))
 
+/* calloc: dlsym itself callocs, so while the real one is being looked up a static buffer
+ * serves (zeroed, never freed to the real allocator) */
+static char boot_heap[8192];
+static size_t boot_used;
+static int looking_up;
+void *calloc(size_t n, size_t size)
+{
+    static void *(*real)(size_t, size_t);
+    if (!real) {
+        if (looking_up) {
+            void *p = boot_heap + boot_used;
+            boot_used += (n * size + 15u) & ~(size_t)15u;
+            return boot_used <= sizeof boot_heap ? p : NULL;
+        }
+        looking_up = 1;
+        real = (void *(*)(size_t, size_t))dlsym(RTLD_NEXT, "calloc");
+        looking_up = 0;
+    }
+    if (ready) after_ready++;
+    return real(n, size);
+}
+void free(void *p)
+{
+    static void (*real)(void *);
+    if ((char *)p >= boot_heap && (char *)p < boot_heap + sizeof boot_heap) return;
+    if (!real) real = (void (*)(void *))dlsym(RTLD_NEXT, "free");
+    real(p);
+}
+
 __attribute__((destructor)) static void report(void)
 {
     dprintf(2, "allocations after ready: %lu\n", after_ready);
@@ -69,15 +98,47 @@ __attribute__((destructor)) static void report(void)
 """
 
 
-def test_no_allocation_after_initialization(default_lib: ModelLibrary, default_layout: Layout,
-                                            tmp_path: Path) -> None:
-    exe = build_target(default_layout.gen, default_layout.root, "cc")
+CONTROL = r"""
+#include <stdio.h>
+#include <stdlib.h>
+int main(void)
+{
+    printf("control: ready %d\n", 1); /* a format: the compiler keeps printf */
+    fflush(stdout);
+    void *volatile a = malloc(8), *volatile b = calloc(2, 8), *volatile c = realloc(NULL, 8);
+    free(a);
+    free(b);
+    free(c);
+    return 0;
+}
+"""
+
+
+def _shim(tmp_path: Path) -> Path:
     (tmp_path / "shim.c").write_text(SHIM)
     shim = tmp_path / "shim.so"
     res = subprocess.run(["cc", "-shared", "-fPIC", "-O2", str(tmp_path / "shim.c"), "-o",
                           str(shim), "-ldl"], capture_output=True, text=True)
     if res.returncode != 0:
         pytest.skip(f"cannot build the malloc-counting shim: {res.stderr.strip()[:200]}")
+    return shim
+
+
+def test_the_shim_counts_malloc_calloc_and_realloc(tmp_path: Path) -> None:
+    """The control: three allocations after `ready`, one of each kind, are three."""
+    shim = _shim(tmp_path)
+    (tmp_path / "control.c").write_text(CONTROL)
+    subprocess.run(["cc", "-O0", str(tmp_path / "control.c"), "-o", str(tmp_path / "control")],
+                   check=True)
+    res = subprocess.run([str(tmp_path / "control")], capture_output=True, text=True,
+                         env={**os.environ, "LD_PRELOAD": str(shim)}, timeout=30)
+    assert "allocations after ready: 3" in res.stderr, res.stderr
+
+
+def test_no_allocation_after_initialization(default_lib: ModelLibrary, default_layout: Layout,
+                                            tmp_path: Path) -> None:
+    exe = build_target(default_layout.gen, default_layout.root, "cc")
+    shim = _shim(tmp_path)
     daq = build_interfaces(Config()).can
     root = make_sysfs_tree(tmp_path / "pwm")
     t = TargetProcess(exe, f"sysfs:{root}", lockstep=True, extra_args=["--verbose"])
