@@ -10,22 +10,33 @@ first neutral PWM datagram arrives, clear the cause, ack, re-arm.
 Faults: `daq_stop` (DAQ dropped for 50 ms and 150 datagrams at least → DAQ_TIMEOUT), `nan`
 (`stick nan` → NONFINITE), `out_of_range` (`stick 1.0`, beyond 2 × the stick limit →
 OUT_OF_RANGE), `slow` (`inject slow 1500 8`: eight 1.5 ms steps → OVERRUN after 5
-consecutive).
+consecutive), and the attacks of issue 10: `freeze` (`kill -STOP` for 200 ms → the
+watchdog's neutral datagram after 20 ms, then STEP_GAP|WATCHDOG when the loop resumes),
+`kill` (`kill -9` → the watchdog's neutral datagram; the target is started again),
+`forgery` (the relay holds the real DAQ back while an in-range feed from another port
+arrives → dropped as foreign, DAQ_TIMEOUT), `flood` (0.5 s of 65 kB datagrams to the DAQ
+port from a separate process → the step keeps its schedule: no OVERRUN or STEP_GAP; the
+crowded-out DAQ may end, safely, in DAQ_TIMEOUT). The squatter (an XCP master without the
+key) needs the host link and is left to the XCP soak.
 Reports faults injected, detected (the expected cause in the target's status within 1 s;
 otherwise the state and causes it showed instead),
 time to neutral (injection → first neutral PWM datagram; a 50 ms DAQ stop includes the
 5 ms timeout), spontaneous faults (none injected: VM stalls starve the DAQ), and samples
 lost: DAQ frames vwt → relay → target, PWM steps target → relay.
 
-usage: bench/soak.py [--minutes M] [--seed S] [--json]     (default 10 minutes)
+usage: bench/soak.py [--minutes M] [--seed S] [--json] [--max-step-gap-ms T]
+                     [--watchdog-ms T]     (default 10 minutes, 50 ms, 20 ms: a shared VM
+                     stalls for more than the target's default 3 ms gap limit)
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
 import select
+import signal
 import socket
 import statistics
 import struct
@@ -45,7 +56,15 @@ from sewt.host.target_lockstep import free_udp_port
 
 NEUTRAL_NS = 760000
 EXPECTED = {"daq_stop": "DAQ_TIMEOUT", "nan": "NONFINITE", "out_of_range": "OUT_OF_RANGE",
-            "slow": "OVERRUN"}
+            "slow": "OVERRUN", "freeze": "STEP_GAP", "kill": "neutral", "forgery": "DAQ_TIMEOUT",
+            "flood": "schedule kept"}
+STICK_RAD_S = 0.0872664625997165  # 5 °/s
+WATCHDOG_STEP = 0xFFFFFFFF  # the step field of the watchdog's datagrams (docs/target.md)
+FREEZE_S = 0.2
+FLOOD_S = 0.5
+# an in-range DAQ feed from a port that is not the DAQ's (raw counts 2000 on every channel)
+FORGED = bytes.fromhex("0200000002") + bytes.fromhex("0000010002d007") + \
+    bytes.fromhex("0000010108") + bytes.fromhex("d007") * 4
 DAQ_STOP_DATAGRAMS = 150  # 50 ms of the vwt's 3 kHz samples (one datagram each)
 
 
@@ -105,10 +124,15 @@ class Relay:
                     continue
                 _, step, _, *duty = struct.unpack(">7I", data)
                 self.pwm_datagrams += 1
-                if self.last_step >= 0 and step != self.last_step + 1:
-                    self.pwm_step_gaps += 1
-                    self.pwm_steps_missing += max(step - self.last_step - 1, 0)
-                self.last_step = step
+                if step == WATCHDOG_STEP:
+                    pass  # the watchdog's neutral datagram: not one of the loop's steps
+                elif self.last_step >= 0 and step < self.last_step:
+                    self.last_step = step  # a new target (after a kill) counts from 0
+                else:
+                    if self.last_step >= 0 and step != self.last_step + 1:
+                        self.pwm_step_gaps += 1
+                        self.pwm_steps_missing += step - self.last_step - 1
+                    self.last_step = step
                 neutral = all(d == NEUTRAL_NS for d in duty)
                 with self.lock:
                     self.last_neutral = neutral
@@ -129,7 +153,7 @@ def _wait_state(t: RunningTarget, want: str, timeout_s: float) -> dict[str, str]
 
 
 def _rearm(t: RunningTarget) -> bool:
-    t.command("stick 0x0p+0")
+    t.command(f"stick {STICK_RAD_S.hex()}")  # rolling: the flaps are off neutral
     t.command("ctrl 1")
     t.command("gla 1")
     for _ in range(20):
@@ -145,7 +169,23 @@ def _rearm(t: RunningTarget) -> bool:
 
 
 def _inject(t: RunningTarget, relay: Relay, kind: str) -> None:
-    if kind == "daq_stop":
+    if kind == "freeze":
+        os.kill(t.proc.pid, signal.SIGSTOP)
+        time.sleep(FREEZE_S)
+        os.kill(t.proc.pid, signal.SIGCONT)
+    elif kind == "kill":
+        os.kill(t.proc.pid, signal.SIGKILL)
+        t.proc.wait(timeout=10)
+    elif kind == "forgery":
+        relay.drop_daq = True
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            for _ in range(30):  # 30 ms of forged feed while the real one is held back
+                s.sendto(FORGED, ("127.0.0.1", relay.target_can))
+                time.sleep(0.001)
+    elif kind == "flood":
+        subprocess.run([sys.executable, "-m", "sewt.host.flood", "can", "127.0.0.1",
+                        str(relay.target_can), str(FLOOD_S)], capture_output=True, timeout=60)
+    elif kind == "daq_stop":
         relay.drop_until = time.monotonic() + 0.05
         relay.drop_next = DAQ_STOP_DATAGRAMS
     elif kind == "nan":
@@ -159,11 +199,23 @@ def _inject(t: RunningTarget, relay: Relay, kind: str) -> None:
 def _clear(t: RunningTarget, relay: Relay, kind: str) -> None:
     relay.drop_next = 0
     relay.drop_until = 0.0
+    relay.drop_daq = False
     if kind in ("nan", "out_of_range"):
-        t.command("stick 0x0p+0")
+        t.command(f"stick {STICK_RAD_S.hex()}")
 
 
-def soak(minutes: float, seed: int) -> dict[str, Any]:
+def _outcome(kind: str, st: dict[str, str], killed: bool) -> bool:
+    """Did the target (or, for a kill, its watchdog) handle the injected fault as stated?"""
+    causes = (st.get("faults", "") + "|" + st.get("last_faults", "")).split("|")
+    if kind == "kill":
+        return killed
+    if kind == "flood":
+        return "OVERRUN" not in causes and "STEP_GAP" not in causes
+    return st.get("state") == "FAULT" and EXPECTED[kind] in causes
+
+
+def soak(minutes: float, seed: int, gap_ms: float = 50.0,
+         watchdog_ms: int = 20) -> dict[str, Any]:
     rng = random.Random(seed)
     seconds = minutes * 60.0
     target_can = free_udp_port()
@@ -181,8 +233,15 @@ def soak(minutes: float, seed: int) -> dict[str, Any]:
     th = threading.Thread(target=relay.run, daemon=True)
     th.start()
     # the target's PWM goes to the relay; its CAN port is the one the relay forwards to
-    t = start_target(["--allow-inject"], can_port=target_can,
-                     pwm_port=relay.pwm_in.getsockname()[1], duration_s=seconds + 60)
+    target_args = ["--allow-inject", "--max-step-gap-ms", f"{gap_ms:g}", "--watchdog-ms",
+                   str(watchdog_ms)]
+
+    def launch() -> RunningTarget:
+        return start_target(target_args, can_port=target_can,
+                            pwm_port=relay.pwm_in.getsockname()[1], duration_s=seconds + 60)
+
+    t = launch()
+    restarts = 0  # after a kill the dead target's frame count is unknown
     injected: dict[str, int] = {k: 0 for k in EXPECTED}
     detected: dict[str, int] = {k: 0 for k in EXPECTED}
     to_neutral: dict[str, list[float]] = {k: [] for k in EXPECTED}
@@ -223,10 +282,22 @@ def soak(minutes: float, seed: int) -> dict[str, Any]:
                 while ((relay.drop_next > 0 or time.monotonic() < relay.drop_until)
                        and time.monotonic() < end):
                     time.sleep(0.005)
-            st = _wait_state(t, "FAULT", 1.0)
+            killed = kind == "kill"
+            if killed:  # the watchdog's neutral datagram, then a new target
+                end = time.monotonic() + 1.0
+                while relay.neutral_at is None and time.monotonic() < end:
+                    time.sleep(0.005)
+                killed = relay.neutral_at is not None
+                restarts += 1
+                t.stop()
+                t = launch()
+                st: dict[str, str] = {}
+            elif kind == "flood":
+                st = t.status()
+            else:
+                st = _wait_state(t, "FAULT", 1.0)
             t_report = time.monotonic() - t0
-            causes = (st.get("faults", "") + "|" + st.get("last_faults", "")).split("|")
-            if st.get("state") == "FAULT" and EXPECTED[kind] in causes:
+            if _outcome(kind, st, killed):
                 detected[kind] += 1
                 to_report[kind].append(t_report * 1e3)
             else:
@@ -281,7 +352,9 @@ def soak(minutes: float, seed: int) -> dict[str, Any]:
         "soak_daq_frames_relay_in": relay.daq_frames_in,
         "soak_daq_frames_forwarded": relay.daq_frames_out,
         "soak_daq_frames_target_received": target_frames,
-        "soak_daq_frames_lost_relay_to_target": relay.daq_frames_out - target_frames,
+        "soak_daq_frames_lost_relay_to_target": (relay.daq_frames_out - target_frames
+                                                 if restarts == 0 else None),
+        "soak_target_restarts": restarts,
         "soak_vwt_samples_skipped": int(vwt_kv.get("skipped", "0")),
         "soak_pwm_datagrams": relay.pwm_datagrams,
         "soak_pwm_steps_missing": relay.pwm_steps_missing,
@@ -294,8 +367,10 @@ def main() -> int:
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--max-step-gap-ms", type=float, default=50.0)
+    ap.add_argument("--watchdog-ms", type=int, default=20)
     a = ap.parse_args()
-    r = soak(a.minutes, a.seed)
+    r = soak(a.minutes, a.seed, a.max_step_gap_ms, a.watchdog_ms)
     print(json.dumps(r) if a.json else json.dumps(r, indent=1))
     return 0
 

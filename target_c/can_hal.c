@@ -1,7 +1,6 @@
 #include "can_hal.h"
 
 #include <poll.h>
-#include <sys/socket.h>
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
@@ -45,11 +44,6 @@ int can_hal_open(can_hal_t *h, const char *spec, char *err, size_t err_size)
         }
         h->kind = CAN_HAL_UDP;
         h->fd = net_udp_bind(&where, err, err_size);
-        if (h->fd >= 0) {
-            /* a small queue: under a flood the kernel drops, the step does not wade through */
-            const int rcvbuf = CAN_HAL_RCVBUF_BYTES;
-            (void)setsockopt(h->fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
-        }
         return h->fd < 0 ? -1 : 0;
     }
     if (strncmp(spec, "socketcan:", 10) == 0) {

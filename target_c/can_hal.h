@@ -14,7 +14,7 @@
 /* The input's budget per step counts WORK, not datagrams: bytes copied out of the kernel
  * (every datagram costs at least CAN_HAL_DATAGRAM_COST_BYTES, its system call) and frames
  * delivered. A 3 kHz DAQ brings ~6 frames and ~100 bytes per step; a flood meets the budget
- * and waits, and what the kernel cannot queue (a small receive buffer) it drops. */
+ * and waits, and what the kernel cannot queue it drops. */
 #define CAN_HAL_MAX_DATAGRAMS_PER_POLL (256u) /* SocketCAN: frames per poll */
 #define CAN_HAL_BUDGET_BYTES (16384u)
 #define CAN_HAL_BUDGET_FRAMES (128u)
@@ -22,7 +22,6 @@
 /* Cannelloni fills at most one Ethernet frame: anything longer is not a DAQ datagram, and
  * only its first bytes are ever copied (MSG_TRUNC tells the real length). */
 #define CAN_HAL_MAX_DATAGRAM_BYTES (1472u)
-#define CAN_HAL_RCVBUF_BYTES (65536)
 
 /* Who may feed the DAQ: `udp:[ADDR:]PORT=PEER[:PEERPORT]` names the sender (any port of
  * PEER when PEERPORT is absent or 0); without it the first sender is learnt and kept. Any

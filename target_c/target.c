@@ -124,7 +124,7 @@ static void daq_sink(void *ctx, const can_frame_t *f)
     }
     for (uint32_t i = 0u; i < SEWT_CAN_DAQ_N_MESSAGES; ++i) {
         if (t->daq.msg[i].frames_step != 0u) {
-            t->daq_rx_ns[i] = t->rx_now_ns; /* the message this frame belongs to */
+            t->daq_rx_ns[i] = t->rx_now_ns; /* every message heard since the last step */
         }
     }
 }

@@ -100,6 +100,7 @@ int watchdog_start(const pwm_hal_t *pwm, const uint32_t neutral_ns[PWM_HAL_N_CHA
         static pwm_hal_t own; /* the child's copy of the open outputs */
         static uint32_t neutral[PWM_HAL_N_CHANNELS];
         own = *pwm;
+        own.step = WATCHDOG_UDP_STEP; /* its UDP datagrams are told from the loop's */
         memcpy(neutral, neutral_ns, sizeof neutral);
         signal(SIGINT, SIG_IGN); /* a Ctrl-C is the target's to handle: it writes neutral */
         signal(SIGPIPE, SIG_IGN);

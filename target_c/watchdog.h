@@ -17,6 +17,9 @@
 
 #include "pwm_hal.h"
 
+/* The step field of the watchdog's UDP PWM datagrams (the loop's count from 0). */
+#define WATCHDOG_UDP_STEP (0xFFFFFFFFu)
+
 typedef struct {
     uint32_t timeout_ms; /* heartbeat silent this long: neutral */
     bool realtime;       /* mlockall + SCHED_FIFO at priority + 1 */

@@ -7,7 +7,9 @@ watchdog's own measurements (the gap the target reports, the silence the watchdo
 and, for UDP PWM, the kernel's receive timestamps (SO_TIMESTAMPNS) of the datagrams: the
 neutral one must follow the last live one by at most the watchdog time plus its 1 ms look
 interval and a margin. The DAQ feeder is a Python thread, so the build gives the DAQ a
-500 ms timeout (as in test_target_freerun.py).
+500 ms timeout (as in test_target_freerun.py). The target runs real-time (SCHED_FIFO, its
+watchdog one priority above), as on a rig: at normal priority on this shared VM the
+watchdog's own wake-ups are late by milliseconds.
 """
 
 from __future__ import annotations
@@ -43,7 +45,9 @@ NEUTRAL = (760000,) * 4
 STICK = 0.2617993877991494
 WATCHDOG_MS = 20
 LOOK_MS = 1  # the watchdog looks every millisecond
+PERIOD_MS = 1  # and may see the last heartbeat up to one loop period late
 MARGIN_MS = 4  # receive path and scheduling of the watchdog itself
+SILENCE_MAX_US = (WATCHDOG_MS + LOOK_MS + PERIOD_MS) * 1000
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
 
 
@@ -139,7 +143,7 @@ class PwmSink:
 
 
 def start(exe: Path, pwm: str, *extra: str) -> TargetProcess:
-    t = TargetProcess(exe, pwm, lockstep=False, extra_args=["--no-rt", *extra])
+    t = TargetProcess(exe, pwm, lockstep=False, extra_args=list(extra))
     t.start()
     return t
 
@@ -280,7 +284,7 @@ def test_target_killed_watchdog_drives_udp_pwm_neutral(exe: Path, daq: CanDaq) -
         feeder.close()
         out = t.stop()
         sink.close()
-    assert _watchdog_report(out) <= (WATCHDOG_MS + LOOK_MS) * 1000, out[-400:]
+    assert _watchdog_report(out) <= SILENCE_MAX_US, out[-400:]
 
 
 def test_target_killed_watchdog_drives_sysfs_neutral(exe: Path, daq: CanDaq,
@@ -321,7 +325,7 @@ def test_target_killed_watchdog_drives_sysfs_neutral(exe: Path, daq: CanDaq,
         feeder.close()
         out = t.stop()
         os.close(reader)
-    assert _watchdog_report(out) <= (WATCHDOG_MS + LOOK_MS) * 1000, out[-400:]
+    assert _watchdog_report(out) <= SILENCE_MAX_US, out[-400:]
 
 
 def test_frozen_loop_watchdog_neutral_then_watchdog_fault(exe: Path, daq: CanDaq) -> None:
@@ -337,7 +341,7 @@ def test_frozen_loop_watchdog_neutral_then_watchdog_fault(exe: Path, daq: CanDaq
         assert wait_for(lambda: t.status()["state"] == "FAULT"), t.status()
         st = t.status()
         assert st["faults"] == "WATCHDOG", st
-        assert int(st["watchdog_silence_us"]) <= (WATCHDOG_MS + LOOK_MS) * 1000, st
+        assert int(st["watchdog_silence_us"]) <= SILENCE_MAX_US, st
         seen = list(sink.seen)
         live = max(i for i, (_, duty) in enumerate(seen) if duty != NEUTRAL)
         # the watchdog's neutral datagram, then (after the freeze) the loop's own, neutral
