@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 from slycot import sb10fd
+from slycot.exceptions import SlycotArithmeticError
 
 from sewt.codegen.synthesis.lti import SS, lft_lower
 
@@ -31,7 +32,9 @@ def controller_at(p: SS, nmeas: int, ncon: int, gamma: float) -> SS | None:
     np_ = p.c.shape[0]
     try:
         ak, bk, ck, dk, _ = sb10fd(n, m, np_, ncon, nmeas, gamma, p.a, p.b, p.c, p.d)
-    except Exception:  # slycot raises SlycotArithmeticError / ValueError when γ is too small
+    except SlycotArithmeticError:
+        # INFO > 0: γ too small (no admissible controller) or a Riccati / SVD failure at this
+        # γ. A SlycotParameterError (INFO < 0) is a bug in the call and must propagate.
         return None
     return SS(np.asarray(ak), np.asarray(bk), np.asarray(ck), np.asarray(dk))
 
