@@ -1,0 +1,123 @@
+"""`sewt analyze`: the linearised whole loop against the SIL of the real blocks, the margins
+against each other, the envelope against a loop known to go unstable."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from sewt.codegen.chain import build_definitions
+from sewt.codegen.config import Config, ErrorController, default_config
+from sewt.codegen.synthesis import closed_loop as cl
+from sewt.codegen.synthesis import loop_analysis as la
+from sewt.host.cli import main
+from sewt.host.sil import runner
+from sewt.host.sil.scenarios import Scenario
+from sewt.host.wing import load_wing
+
+DEG = math.pi / 180.0
+TS = 0.001
+
+
+@pytest.fixture(scope="module")
+def wing():
+    return load_wing()
+
+
+@pytest.fixture(scope="module")
+def lin():
+    return cl.linearize_chain(build_definitions(default_config()))
+
+
+@pytest.fixture(scope="module")
+def loop(lin, wing):
+    return cl.close(lin, cl.lift_wing(wing, TS))
+
+
+def _sil(wing, stick, gust, ctrl: float, duration: float):
+    sc = Scenario(0, "analysis check", duration, stick, gust, lambda t: ctrl, lambda t: ctrl)
+    cfg = default_config()
+    return runner.run(cfg, wing, sc, runner.casadi_instances(cfg))
+
+
+def test_linear_loop_follows_the_sil_stick_response(loop, wing) -> None:
+    """Small stick step through the real blocks (CasADi evaluation, PWM latch, DAQ
+    quantisation, 3 kHz wing) against the lifted linear loop from the same input."""
+    tr = _sil(wing, lambda t: 3 * DEG if 0.5 <= t < 2.5 else 0.0, lambda t: 0.0, 1.0, 4.0)
+    w = np.zeros((len(tr.t_s), 6))
+    w[:, cl.Loop.W_STICK] = tr.stick_rad_s
+    z = cl.simulate(loop, w)
+    flaps = np.stack([tr[f"flap{i}_cmd_rad"] for i in range(1, 5)], axis=1)
+    for sil, linear, tol in ((tr["p_rad_s"], z[:, cl.Loop.Z_P], 0.01),
+                             (tr["phi_rad"], z[:, cl.Loop.Z_PHI], 0.01),
+                             (flaps, z[:, cl.Loop.Z_FLAP], 0.01),
+                             (tr["mx_wt_nm"], z[:, cl.Loop.Z_MX], 0.01)):
+        assert np.max(np.abs(sil - linear)) <= tol * np.max(np.abs(sil))
+
+
+def test_gla_sweep_matches_the_sil_at_the_design_frequency(lin, wing) -> None:
+    """The 8.5 Hz reduction from the frequency response against RMS ratios of two SIL runs
+    (controller on / off) in steady state."""
+    def gust(t: float) -> float:
+        return 0.3 * math.sin(2 * math.pi * 8.5 * t)
+
+    k = slice(1500, 3000)
+    on = _sil(wing, lambda t: 0.0, gust, 1.0, 3.0)["mx_wt_nm"][k]
+    off = _sil(wing, lambda t: 0.0, gust, 0.0, 3.0)["mx_wt_nm"][k]
+    sil_reduction = 1 - np.std(on) / np.std(off)
+    sweep = la.gla_sweep(lin, cl.lift_wing(wing, TS), TS)
+    assert sweep["gla_reduction_at_hz"]["8.5"] == pytest.approx(sil_reduction, abs=0.01)
+
+
+def test_disk_margin_is_consistent_with_the_common_gain_margin(lin, wing) -> None:
+    """A simultaneous disk of size α guarantees every common real gain in
+    [(2−α)/(2+α), (2+α)/(2−α)]; the bisection on the eigenvalues must find at least that."""
+    lw = cl.lift_wing(wing, TS)
+    dm = la.disk_margins(lin, lw, TS, la.margin_grid(TS, 150))
+    cg = la.common_gain_margin(lin, lw)
+    alpha = dm["disk_margin_simultaneous_alpha"]
+    lo, hi = cg["common_gain_range"]
+    assert lo <= (2 - alpha) / (2 + alpha) * 1.002
+    assert hi >= (2 + alpha) / (2 - alpha) / 1.002
+    assert dm["disk_margin_simultaneous_db"] <= dm["disk_margin_loop_at_a_time_db"]
+    # and the gain limit is a real stability boundary of the loop
+    assert cl.close(lin, lw, flap_gain=hi * 0.99).spectral_radius() < 1.0
+    assert cl.close(lin, lw, flap_gain=hi * 1.01).spectral_radius() > 1.0
+
+
+def test_envelope_finds_the_unstable_corner_of_a_fast_outer_loop(wing) -> None:
+    """Outer-loop poles at (s + 2)³ leave too little margin: the envelope must flag points
+    (and list their parameters); the grid is the full product of its axes."""
+    cfg = Config(error_controller=ErrorController(k_rate_1_s=6.0, k_angle_1_s2=12.0,
+                                                  k_int_1_s3=8.0))
+    lin = cl.linearize_chain(build_definitions(cfg))
+    env = la.Envelope(airspeed_m_s=(30.0, 40.0), flap_effectiveness=(1.0, 2.0),
+                      bending_frequency_factor=(1.0,), damping_factor=(1.0,), delay_s=(0.002,))
+    res = la.envelope(lin, wing, TS, env)
+    assert res["envelope_points"] == 4
+    assert res["envelope_unstable_points"] >= 1
+    worst = res["envelope_unstable"][0]
+    assert set(worst) >= {"airspeed_m_s", "flap_effectiveness", "bending_frequency_factor",
+                          "damping_factor", "delay_s", "spectral_radius"}
+    assert worst["spectral_radius"] >= 1.0
+
+
+def test_trim_point_is_at_rest(lin) -> None:
+    """Linearised where the controller is engaged and at rest (nothing drifts there)."""
+    assert np.all(np.isfinite(lin.a)) and lin.a.shape[0] == len(lin.x_trim)
+    assert np.max(np.abs(lin.x_trim)) == 0.0
+
+
+def test_analyze_json_has_the_contract_keys(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["analyze", "--json"])
+    res = json.loads(capsys.readouterr().out)
+    for key in ("disk_margin_simultaneous_db", "disk_margin_loop_at_a_time_db",
+                "common_gain_margin_db", "spectral_radius", "envelope_points",
+                "envelope_unstable_points", "envelope_unstable", "gla_amplification_max",
+                "gla_reduction_at_hz", "torsion_change_design_hz", "accepted"):
+        assert key in res
+    assert res["envelope_points"] == 5 * 6 * 3 * 3 * 4
+    assert code == (0 if res["accepted"] else 1)
