@@ -10,11 +10,12 @@ import control as ct
 import numpy as np
 import pytest
 from scipy.signal import cont2discrete
+from slycot.exceptions import SlycotArithmeticError
 
 from sewt.codegen.design_file import load_design
-from sewt.codegen.synthesis import analysis, hinf, robust
+from sewt.codegen.synthesis import analysis, dk, fit, free_allocation, hinf, robust
 from sewt.codegen.synthesis import generalized_plant as gp
-from sewt.codegen.synthesis.lti import SS, lft_lower, tf_ss, tustin
+from sewt.codegen.synthesis.lti import SS, lft_lower, series, tf_ss, tustin
 from sewt.codegen.synthesis.run import allocate, nominal_plant, synthesize
 from sewt.codegen.synthesis.weights import Weights
 from sewt.host.cli import main
@@ -114,6 +115,74 @@ def test_hinf_check_rejects_a_destabilising_controller(plant) -> None:
     ok, norm, _ = hinf.check(pn, bad, plant.nmeas, plant.ncon, np.logspace(-1, 3, 20))
     assert not ok and norm == math.inf
     assert hinf.controller_at(pn, plant.nmeas, plant.ncon, 1e-3) is None  # γ below optimum
+
+
+def test_controller_at_propagates_programming_errors(plant) -> None:
+    """Only SLICOT's 'no controller at this γ' means infeasible; a bad call must raise."""
+    pn = nominal_plant(plant)
+    with pytest.raises(Exception) as exc:
+        hinf.controller_at(pn, pn.shape[0], plant.ncon, 10.0)  # more measurements than outputs
+    assert not isinstance(exc.value, SlycotArithmeticError)
+
+
+def test_magnitude_fit_recovers_a_known_minimum_phase_filter() -> None:
+    truth = series(tf_ss([1.0, 3.0], [1.0, 30.0]), tf_ss([1.0, 2.0, 400.0], [1.0, 20.0, 100.0]))
+    w = np.logspace(-1, 3, 80)
+    mag = np.abs(truth.freqresp(w)[:, 0, 0])
+    f = fit.fit_magnitude(w, mag, 3)
+    assert f.rms_log_error < 0.02
+    got = f.ss.freqresp(w)[:, 0, 0]
+    assert np.max(np.abs(np.log(np.abs(got) / mag))) < 0.05
+    assert f.ss.is_stable() and fit.invert(f.ss).is_stable()  # minimum phase: D⁻¹ stable
+    assert fit.fit_auto(w, np.full_like(w, 2.5)).order == 0
+
+
+def test_dk_iteration_on_a_small_problem_lowers_mu() -> None:
+    """One SISO loop, multiplicative input uncertainty (one δ) and a sensitivity objective:
+    D-K with fitted dynamic D gives a robust-performance bound no worse than the first
+    (D = 1) H∞ step, the bound is valid (recomputed here on the closed loop), K stabilises."""
+    def named(sys: SS, i: str, o: str) -> ct.StateSpace:
+        return ct.ss(sys.a, sys.b, sys.c, sys.d, inputs=[i], outputs=[o], name=f"{i}_{o}")
+
+    blocks = [
+        named(tf_ss([2.0], [1.0, 1.0]), "ut", "yg"),                # plant
+        named(tf_ss([1.0, 0.4], [0.02, 1.0]), "wd", "wdu"),          # 40 % → 5000 % at HF
+        named(tf_ss([0.5, 1.0], [1.0, 0.01]), "e", "zs"),            # sensitivity weight
+        ct.summing_junction(inputs=["u", "wdu"], output="ut", name="in"),
+        ct.summing_junction(inputs=["yg", "d"], output="e", name="out"),
+        ct.ss([], [], [], [[-1.0]], inputs=["e"], outputs=["y"], name="meas"),
+        ct.ss([], [], [], [[1.0]], inputs=["u"], outputs=["zd"], name="zdelta"),
+    ]
+    sys = ct.interconnect(blocks, inplist=["wd", "d", "u"], outlist=["zd", "zs", "y"],
+                          check_unused=False)
+    p = SS(np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C), np.asarray(sys.D))
+    omega = np.logspace(-2, 3, 40)
+    res = dk.iterate(p, 1, 1, 1, iterations=2, omega=omega)
+    cl = lft_lower(p, res.k, 1, 1)
+    assert cl.is_stable()
+    first = res.history[0]["mu_rp_upper"]
+    assert res.mu_rp <= first
+    again = max(robust.rp_upper(m, 1) for m in cl.freqresp(omega))
+    assert again == pytest.approx(res.mu_rp, rel=0.02)
+    assert all(0 <= o <= dk.MAX_D_ORDER for o in res.d_orders)
+
+
+def test_free_allocation_plant_has_no_allocation_and_relative_gla_weights(wing) -> None:
+    """Four flap commands straight from the controller; the wing-root weights are the
+    inverse of target × the wing's own gust response (within the fit's accuracy)."""
+    w = free_allocation.FreeWeights()
+    g = free_allocation.build(wing, w)
+    assert g.ncon == 4 and np.array_equal(g.alloc, np.eye(4))
+    omega = 2 * np.pi * np.logspace(np.log10(0.5), np.log10(20.0), 30)
+    open_loop = np.abs(wing.freqresp(omega)[:, 5, 4])
+    wp = np.abs(free_allocation.w_perf(w, wing, bending=True).freqresp(omega)[:, 0, 0])
+    product = wp * free_allocation.perf_target(w, omega, True) * open_loop * w.gust_m_s
+    assert np.max(np.abs(np.log(product))) < 0.15
+    # inner flaps expensive at the first mode, outer ones cheap: GLA goes outboard
+    mode = np.array([w.perf_omega_rad_s])
+    inner = abs(free_allocation.w_flap(w, True).freqresp(mode)[0, 0, 0])
+    outer = abs(free_allocation.w_flap(w, False).freqresp(mode)[0, 0, 0])
+    assert inner / outer > 50
 
 
 def test_mu_upper_bound_on_known_cases() -> None:

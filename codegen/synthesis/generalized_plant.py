@@ -32,6 +32,7 @@ class GeneralizedPlant:
     n_unc: int  # first n_unc inputs/outputs are the uncertainty channels
     w_names: list[str]
     z_names: list[str]
+    alloc: np.ndarray  # flap commands = alloc · controller outputs (B_ALLOC here)
 
 
 def _named(s: SS, inputs: list[str], outputs: list[str], name: str) -> ct.StateSpace:
@@ -92,4 +93,5 @@ def build(wing: WingModel, w: wt.Weights, pade_order: int = 1) -> GeneralizedPla
     nz = len(z_names)
     if np.any(np.abs(p.d[nz:, len(w_names):]) > 0):
         raise AssertionError("generalised plant: D22 must be zero")
-    return GeneralizedPlant(p, len(meas), len(v), N_UNC_IN + N_UNC_OUT, w_names, z_names)
+    return GeneralizedPlant(p, len(meas), len(v), N_UNC_IN + N_UNC_OUT, w_names, z_names,
+                            B_ALLOC)

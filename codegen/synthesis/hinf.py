@@ -55,12 +55,17 @@ def synthesize(
     p: SS, nmeas: int, ncon: int, omega: np.ndarray, margin: float = 1.1,
     rel_tol: float = 0.01, max_iter: int = 40,
 ) -> HinfResult:
+    verified: dict[float, SS] = {}
+
     def feasible(g: float) -> bool:
         k = controller_at(p, nmeas, ncon, g)
         if k is None:
             return False
         ok, norm, _ = check(p, k, nmeas, ncon, omega)
-        return ok and norm <= g * 1.0001
+        if ok and norm <= g * 1.0001:
+            verified[g] = k
+            return True
+        return False
 
     hi = 1.0
     for _ in range(max_iter):
@@ -79,9 +84,10 @@ def synthesize(
             lo = mid
     gamma = margin * hi
     k = controller_at(p, nmeas, ncon, gamma)
-    if k is None:
-        raise RuntimeError(f"H∞ synthesis: SB10FD failed at γ = {gamma:g}")
-    ok, norm, cl = check(p, k, nmeas, ncon, omega)
-    if not ok:
-        raise RuntimeError(f"H∞ synthesis: controller at γ = {gamma:g} does not stabilise")
+    ok, norm, cl = check(p, k, nmeas, ncon, omega) if k is not None else (False, 0.0, None)
+    if not ok or cl is None:
+        # SB10FD is not monotonic in γ on ill-conditioned (D-scaled) plants: fall back to
+        # the controller verified at the smallest feasible γ
+        gamma, k = hi, verified[hi]
+        ok, norm, cl = check(p, k, nmeas, ncon, omega)
     return HinfResult(k, gamma, hi, norm, cl)

@@ -13,7 +13,7 @@ import control as ct
 import numpy as np
 
 from sewt.codegen.design_file import Design
-from sewt.codegen.synthesis import analysis, dk, hinf
+from sewt.codegen.synthesis import analysis, dk, free_allocation, hinf
 from sewt.codegen.synthesis import generalized_plant as gp
 from sewt.codegen.synthesis.lti import SS, tustin
 from sewt.codegen.synthesis.weights import Weights
@@ -21,7 +21,8 @@ from sewt.host.wing.model import WingModel
 from sewt.paths import ROOT
 
 METHOD_HINF = "hinf"
-METHOD_DK = "dk"
+METHOD_MU = "mu"
+METHODS = (METHOD_HINF, METHOD_MU)
 
 
 def _shown_path(source: str) -> str:
@@ -47,9 +48,16 @@ def nominal_plant(g: gp.GeneralizedPlant) -> SS:
     return SS(p.a, p.b[:, kw], p.c[kz], p.d[np.ix_(kz, kw)])
 
 
-def allocate(kv: SS) -> SS:
-    """K = B_alloc · K_v: three allocation directions → four flap commands."""
-    return SS(kv.a, kv.b, gp.B_ALLOC @ kv.c, gp.B_ALLOC @ kv.d, kv.dt)
+def allocate(kv: SS, alloc: np.ndarray = gp.B_ALLOC) -> SS:
+    """K = alloc · K_v: controller outputs → four flap commands (identity for a plant
+    without a built-in allocation)."""
+    return SS(kv.a, kv.b, alloc @ kv.c, alloc @ kv.d, kv.dt)
+
+
+def build_plant(wing: WingModel, w: Weights) -> gp.GeneralizedPlant:
+    if isinstance(w, free_allocation.FreeWeights):
+        return free_allocation.build(wing, w)
+    return gp.build(wing, w)
 
 
 def reduce(kv: SS, g: gp.GeneralizedPlant, tol: float = 1e-5, max_order: int | None = None,
@@ -75,29 +83,36 @@ def reduce(kv: SS, g: gp.GeneralizedPlant, tol: float = 1e-5, max_order: int | N
 
 def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.001,
                method: str = METHOD_HINF, dk_iterations: int = 3, name: str = "robust",
+               dk_grid: np.ndarray | None = None,
                gamma_margin: float = 1.1, reduce_tol: float = 1e-5,
                max_order: int | None = None, mu_grid: np.ndarray | None = None,
                ) -> SynthesisReport:
     t0 = time.perf_counter()
-    w = weights or Weights()
-    g = gp.build(wing, w)
+    w = weights or (free_allocation.FreeWeights() if method == METHOD_MU else Weights())
+    g = build_plant(wing, w)
     grid = np.logspace(-2, 4, 200)
-    if method == METHOD_DK:
-        d0 = 1.0 / np.array([0.2] * 4 + [20.0, 30.0, 30.0, 50.0, 50.0])
-        res = dk.iterate(g.p, g.nmeas, g.ncon, g.n_unc, d0, dk_iterations, gamma_margin)
-        kv, gamma, gamma_min = res.k, res.gamma, res.gamma / gamma_margin
-        extra: dict[str, Any] = {"dk_history": res.history, "dk_scales": res.d.tolist()}
-        pn = dk.scale(g.p, res.d, g.n_unc)
-        nmeas = g.nmeas
-    else:
+    nmeas = g.nmeas
+    extra: dict[str, Any] = {}
+    if method == METHOD_MU:
+        # the K-step's γ is on the D-scaled plant; the nominal γ is recomputed below
+        pn = nominal_plant(g)
+        res = dk.iterate(g.p, g.nmeas, g.ncon, g.n_unc, dk_iterations, gamma_margin,
+                         omega=dk_grid)
+        kv = res.k
+        gamma = gamma_min = float("nan")
+        extra = {"dk_history": res.history, "dk_best_iteration": res.iteration,
+                 "dk_d_orders": res.d_orders, "dk_mu_rp_upper": res.mu_rp}
+    elif method == METHOD_HINF:
         pn = nominal_plant(g)
         h = hinf.synthesize(pn, g.nmeas, g.ncon, grid, margin=gamma_margin)
         kv, gamma, gamma_min = h.k, h.gamma, h.gamma_min
-        extra = {}
-        nmeas = g.nmeas
+    else:
+        raise ValueError(f"synthesis method {method!r}: expected one of {METHODS}")
     ok, norm_full, _ = hinf.check(pn, kv, nmeas, g.ncon, grid)
     if not ok:
         raise RuntimeError("synthesised controller does not stabilise the generalised plant")
+    if method == METHOD_MU:
+        gamma = gamma_min = norm_full
     mu_grid = analysis.OMEGA if mu_grid is None else mu_grid
     mu_full, _, _ = analysis.rs_mu(g, kv, mu_grid)
 
@@ -106,10 +121,10 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
     mu_red, _, _ = analysis.rs_mu(g, kr, mu_grid)
 
     kd_v = tustin(kr, ts_s)
-    kd = allocate(kd_v)
+    kd = allocate(kd_v, g.alloc)
     stable_d, rho = analysis.discrete_loop(wing, kd)
     stable_d_nogla, rho_nogla = analysis.discrete_loop(wing, kd, gla=False)
-    kc = allocate(analysis.inverse_tustin(kd_v))
+    kc = allocate(analysis.inverse_tustin(kd_v), g.alloc)
     margins = analysis.disk_margins(wing, kc)
     alloc = analysis.allocation(wing, kc)
     mu_disc, mu_w_disc, _ = analysis.rs_mu(g, analysis.inverse_tustin(kd_v), mu_grid)
@@ -119,8 +134,9 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
     summary: dict[str, Any] = {
         "method": ("H-infinity (SLICOT SB10FD, own gamma bisection) on the Fig. 10 plant; "
                    "robust stability by a D-scaled mu upper bound" if method == METHOD_HINF else
-                   "D-K iteration with constant D scales around SB10FD; robust stability by a "
-                   "frequency-wise D-scaled mu upper bound"),
+                   "mu-synthesis: D-K iteration with dynamic D scales (stable minimum-phase "
+                   "fits, order 0-4 chosen per block) around SB10FD"),
+        "synthesis_method": method,
         "gamma": gamma,
         "gamma_min_found": gamma_min,
         "gamma_recomputed_full_order": norm_full,
@@ -131,6 +147,7 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
         "mu_rs_peak_frequency_rad_s": mu_w_disc,
         "robustly_stable": bool(mu_disc < 1.0),
         "mu_rp_upper_bound": mu_rp,
+        "mu_rp_upper": mu_rp,
         "mu_rp_peak_frequency_rad_s": mu_rp_w,
         "robust_performance": bool(mu_rp < 1.0),
         "mu_grid": {"from_rad_s": float(mu_grid[0]), "to_rad_s": float(mu_grid[-1]),
@@ -147,7 +164,9 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
         "plant_sha256": wing.digest(),
         "plant_source": _shown_path(wing.source),
         "plant_delay_s": wing.delay_s,
-        "allocation_matrix": gp.B_ALLOC.tolist(),
+        "allocation_matrix": g.alloc.tolist(),
+        "allocation": ("fixed tracking direction 1:1:1/2:1/2 + outer-flap GLA directions"
+                       if g.alloc.shape[1] < 4 else "from the per-flap weights (no matrix)"),
         "weights": w.as_dict(),
         "uncertainty": "Eq. 9: multiplicative input (4 flaps) and output (M_x, acc1..4) "
                        "complex diagonal uncertainty, weights W_i, W_o in weights.py",

@@ -7,12 +7,14 @@ import json
 import sys
 from pathlib import Path
 
-from sewt.codegen.synthesis.run import METHOD_HINF, synthesize
+from sewt.codegen.synthesis.run import METHOD_HINF, METHODS, synthesize
+from sewt.errors import UserError
 from sewt.host.commands._common import add_config, config_of
 from sewt.host.wing.model import load_wing
 
 _SHOWN = [
-    "gamma", "gamma_recomputed_reduced", "mu_rs_upper_bound_full_order",
+    "synthesis_method", "mu_rp_upper", "gamma", "gamma_recomputed_reduced",
+    "mu_rs_upper_bound_full_order",
     "mu_rs_upper_bound_discrete", "robustly_stable", "mu_rp_upper_bound", "order_full",
     "order_reduced",
     "discrete_loop_stable", "discrete_loop_stable_gla_off", "track_inner_over_outer",
@@ -34,6 +36,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="FILE", type=Path, default=Path("robust_inner_loop.json"),
                    help="design file to write (default ./robust_inner_loop.json)")
     p.add_argument("--name", default="robust", help="design name written into the file")
+    p.add_argument("--method", choices=METHODS, default=METHOD_HINF,
+                   help="hinf: H∞ at fixed γ (default); mu: μ-synthesis, D-K iteration with "
+                   "dynamic D scales (slow: minutes)")
+    p.add_argument("--iterations", type=int, default=3, metavar="N",
+                   help="D-K iterations for --method mu (default 3)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -42,8 +49,11 @@ def run(args: argparse.Namespace) -> int:
     cfg = config_of(args)
     wing = load_wing(args.wing)
     print(f"sewt design: wing {wing.source} ({wing.n_states} states, delay "
-          f"{wing.delay_s * 1e3:g} ms), H-infinity + mu bound", file=sys.stderr)
-    rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=METHOD_HINF, name=args.name)
+          f"{wing.delay_s * 1e3:g} ms), method {args.method}", file=sys.stderr)
+    if args.iterations < 1:
+        raise UserError(f"--iterations {args.iterations}: must be at least 1")
+    rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=args.method, name=args.name,
+                     dk_iterations=args.iterations)
     rep.design.save(args.out)
     s = rep.summary
     if args.json:
