@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sewt.codegen.chain import build_definitions
-from sewt.codegen.config import Config, ErrorController, default_config
+from sewt.codegen.config import Config, ErrorController, InnerLoop, default_config
 from sewt.codegen.synthesis import closed_loop as cl
 from sewt.codegen.synthesis import loop_analysis as la
 from sewt.host.cli import main
@@ -121,3 +121,19 @@ def test_analyze_json_has_the_contract_keys(capsys: pytest.CaptureFixture[str]) 
         assert key in res
     assert res["envelope_points"] == 5 * 6 * 3 * 3 * 4
     assert code == (0 if res["accepted"] else 1)
+
+
+def test_free_allocation_trial_design_improves_the_whole_loop(wing) -> None:
+    """The shipped trial design (codegen/designs/free_hinf_inner_loop.json) against the
+    default, as stated in docs/synthesis.md: larger simultaneous disk margin, smaller gust
+    amplification, allocation from the weights (tracking ≈ 2 : 1 without a matrix)."""
+    figures = {}
+    for name in ("robust", "free_hinf"):
+        lin = cl.linearize_chain(build_definitions(Config(inner_loop=InnerLoop(design_file=name))))
+        lw = cl.lift_wing(wing, TS)
+        figures[name] = la.disk_margins(lin, lw, TS, la.margin_grid(TS, 150)) | la.gla_sweep(
+            lin, lw, TS)
+    old, new = figures["robust"], figures["free_hinf"]
+    assert new["disk_margin_simultaneous_db"] > old["disk_margin_simultaneous_db"] + 1.5
+    assert new["gla_amplification_max"] < old["gla_amplification_max"] - 1.0
+    assert new["gla_reduction_design_hz"] >= 0.66
