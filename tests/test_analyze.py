@@ -45,16 +45,19 @@ def _sil(wing, stick, gust, ctrl: float, duration: float):
 
 def test_linear_loop_follows_the_sil_stick_response(loop, wing) -> None:
     """Small stick step through the real blocks (CasADi evaluation, PWM latch, DAQ
-    quantisation, 3 kHz wing) against the lifted linear loop from the same input."""
+    quantisation, 3 kHz wing) against the lifted linear loop from the same input
+    (measured: 0.09 %, 0.016 %, 0.2 %, 0.28 % of the peaks)."""
     tr = _sil(wing, lambda t: 3 * DEG if 0.5 <= t < 2.5 else 0.0, lambda t: 0.0, 1.0, 4.0)
     w = np.zeros((len(tr.t_s), 6))
     w[:, cl.Loop.W_STICK] = tr.stick_rad_s
     z = cl.simulate(loop, w)
     flaps = np.stack([tr[f"flap{i}_cmd_rad"] for i in range(1, 5)], axis=1)
-    for sil, linear, tol in ((tr["p_rad_s"], z[:, cl.Loop.Z_P], 0.01),
-                             (tr["phi_rad"], z[:, cl.Loop.Z_PHI], 0.01),
-                             (flaps, z[:, cl.Loop.Z_FLAP], 0.01),
-                             (tr["mx_wt_nm"], z[:, cl.Loop.Z_MX], 0.01)):
+    # tolerances of a fraction of the peak; the PWM latch taken as no delay at all would
+    # miss each of them (0.25 %, 0.04 %, 0.53 %, 0.69 % measured)
+    for sil, linear, tol in ((tr["p_rad_s"], z[:, cl.Loop.Z_P], 0.0015),
+                             (tr["phi_rad"], z[:, cl.Loop.Z_PHI], 0.0003),
+                             (flaps, z[:, cl.Loop.Z_FLAP], 0.004),
+                             (tr["mx_wt_nm"], z[:, cl.Loop.Z_MX], 0.004)):
         assert np.max(np.abs(sil - linear)) <= tol * np.max(np.abs(sil))
 
 
