@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 from slycot import sb10fd
+from slycot.exceptions import SlycotArithmeticError
 
 from sewt.codegen.synthesis.lti import SS, lft_lower
 
@@ -31,7 +32,9 @@ def controller_at(p: SS, nmeas: int, ncon: int, gamma: float) -> SS | None:
     np_ = p.c.shape[0]
     try:
         ak, bk, ck, dk, _ = sb10fd(n, m, np_, ncon, nmeas, gamma, p.a, p.b, p.c, p.d)
-    except Exception:  # slycot raises SlycotArithmeticError / ValueError when γ is too small
+    except SlycotArithmeticError:
+        # INFO > 0: γ too small (no admissible controller) or a Riccati / SVD failure at this
+        # γ. A SlycotParameterError (INFO < 0) is a bug in the call and must propagate.
         return None
     return SS(np.asarray(ak), np.asarray(bk), np.asarray(ck), np.asarray(dk))
 
@@ -52,12 +55,17 @@ def synthesize(
     p: SS, nmeas: int, ncon: int, omega: np.ndarray, margin: float = 1.1,
     rel_tol: float = 0.01, max_iter: int = 40,
 ) -> HinfResult:
+    verified: dict[float, SS] = {}
+
     def feasible(g: float) -> bool:
         k = controller_at(p, nmeas, ncon, g)
         if k is None:
             return False
         ok, norm, _ = check(p, k, nmeas, ncon, omega)
-        return ok and norm <= g * 1.0001
+        if ok and norm <= g * 1.0001:
+            verified[g] = k
+            return True
+        return False
 
     hi = 1.0
     for _ in range(max_iter):
@@ -76,9 +84,10 @@ def synthesize(
             lo = mid
     gamma = margin * hi
     k = controller_at(p, nmeas, ncon, gamma)
-    if k is None:
-        raise RuntimeError(f"H∞ synthesis: SB10FD failed at γ = {gamma:g}")
-    ok, norm, cl = check(p, k, nmeas, ncon, omega)
-    if not ok:
-        raise RuntimeError(f"H∞ synthesis: controller at γ = {gamma:g} does not stabilise")
+    ok, norm, cl = check(p, k, nmeas, ncon, omega) if k is not None else (False, 0.0, None)
+    if not ok or cl is None:
+        # SB10FD is not monotonic in γ on ill-conditioned (D-scaled) plants: fall back to
+        # the controller verified at the smallest feasible γ
+        gamma, k = hi, verified[hi]
+        ok, norm, cl = check(p, k, nmeas, ncon, omega)
     return HinfResult(k, gamma, hi, norm, cl)
