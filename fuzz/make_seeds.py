@@ -95,13 +95,20 @@ class Encoder:
 
 
 def unlock(resource: int) -> list[bytes | str]:
-    return [bytes([0xF8, 0x00, resource]), bytes([0xF7, 32]) + bytes(32)]
+    """GET_SEED and UNLOCK, each in a datagram of its own: until something is unlocked the
+    slave handles only the first message of a datagram."""
+    return [bytes([0xF8, 0x00, resource]), STEP, bytes([0xF7, 32]) + bytes(32), STEP]
+
+
+def stepped(items: list[bytes | str]) -> list[bytes | str]:
+    """Each command in its own datagram, as pyxcp sends them."""
+    return [x for i in items for x in ([i, STEP] if isinstance(i, bytes) else [i])]
 
 
 def every_command(measure: int, shadow: int) -> list[bytes | str]:
     """Each command once, unlocked: the corpus reaches every handler from the start."""
     return [
-        CONNECT, *unlock(RES_CAL_PAG), *unlock(RES_DAQ), bytes([0xFD]), bytes([0xFC]),
+        CONNECT, STEP, *unlock(RES_CAL_PAG), *unlock(RES_DAQ), bytes([0xFD]), bytes([0xFC]),
         bytes([0xFB]), bytes([0xF6, 0, 0, 0]) + struct.pack("<I", measure), bytes([0xF5, 8]),
         bytes([0xF4, 8, 0, 0]) + struct.pack("<I", measure),
         bytes([0xF6, 0, 0, 0]) + struct.pack("<I", shadow),
@@ -126,18 +133,18 @@ def daq_setup(measure: int) -> list[bytes | str]:
 
 
 def sessions(measure: int, shadow: int) -> dict[str, list[bytes | str]]:
-    unlocked = [CONNECT, *unlock(RES_CAL_PAG), *unlock(RES_DAQ)]
+    unlocked = [CONNECT, STEP, *unlock(RES_CAL_PAG), *unlock(RES_DAQ)]
     return {
         "connect": [CONNECT],
-        "status": [CONNECT, bytes([0xFD]), bytes([0xFB]), bytes([0xFC]),
-                   bytes([0xF4, 8, 0, 0]) + struct.pack("<I", measure), bytes([0xFE])],
+        "status": stepped([CONNECT, bytes([0xFD]), bytes([0xFB]), bytes([0xFC]),
+                           bytes([0xF4, 8, 0, 0]) + struct.pack("<I", measure), bytes([0xFE])]),
         "calibrate": [*unlocked, bytes([0xF6, 0, 0, 0]) + struct.pack("<I", shadow),
                       bytes([0xF0, 8]) + struct.pack("<d", 0.5),
                       bytes([0xED, 8, 0, 0]) + struct.pack("<I", shadow + 8)
                       + struct.pack("<d", 2.0), STEP, STEP],
         "daq": [*unlocked, *daq_setup(measure), bytes([0xDE, 0x02, 0, 0]), bytes([0xDD, 0x01]),
                 bytes([0xDC]), STEP, STEP, STEP],
-        "issue9": [*issue9_packets(measure, measure), STEP, STEP],
+        "issue9": [*stepped(issue9_packets(measure, measure)), STEP],  # locked: one a datagram
         "issue9_unlocked": [*unlocked, *issue9_packets(measure, measure)[1:], STEP, STEP],
         "every_command": every_command(measure, shadow),
     }  # fmt: skip
@@ -171,9 +178,7 @@ def main() -> None:
     enc = Encoder(read_ops(binary), [(measure, 512), (shadow, 64), (active, 64)])
     for name, items in sessions(measure, shadow).items():
         (out / name).write_bytes(enc.program(items))
-        # each command in its own datagram, as pyxcp sends them
-        single = [x for i in items for x in ([i, STEP] if isinstance(i, bytes) else [i])]
-        (out / f"{name}_stepped").write_bytes(enc.program(single))
+        (out / f"{name}_stepped").write_bytes(enc.program(stepped(items)))
 
 
 if __name__ == "__main__":

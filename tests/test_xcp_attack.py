@@ -187,13 +187,19 @@ def test_issue9_sequence_without_the_key_is_refused_and_the_loop_goes_on(
     assert live.dtos == []
 
 
-def test_a_blind_daq_setup_without_the_key_streams_nothing(live: LiveTarget) -> None:
-    """Issue 10 item 16 (DAQ reflection): CONNECT and a whole DAQ setup packed in one
-    datagram, sent blind (a spoofed source would never see the answers): the target answers
-    each command once and sends no DTO while the loop runs on."""
+def _frames(packets: list[bytes]) -> bytes:
+    return b"".join(struct.pack("<HH", len(p), 0) + p for p in packets)
+
+
+def test_a_blind_sender_gets_one_answer_a_datagram_and_no_dto(live: LiveTarget) -> None:
+    """Issue 10 item 16 (reflection): a CONNECT with a whole DAQ setup packed behind it, then
+    a datagram of 200 packed 248-byte UPLOADs, sent blind (a spoofed source never sees the
+    answers). Without the key the target answers the first message of each datagram only
+    and sends no DTO, while the loop runs on."""
     seq = issue9_sequence(live.small, live.small)
-    packed = b"".join(struct.pack("<HH", len(p), 0) + p for p in [*seq[:8], *seq[8:9], seq[-1]])
-    live.master.sendto(packed, ("127.0.0.1", live.xcp_port))
+    live.master.sendto(_frames([*seq[:9], seq[-1]]), ("127.0.0.1", live.xcp_port))
+    upload = bytes([0xF4, 248, 0, 0]) + struct.pack("<I", live.big)
+    live.master.sendto(_frames([upload] * 200), ("127.0.0.1", live.xcp_port))
     steps = live.pwm_steps(PWM_STEPS)
     assert _consecutive(steps)
     answers = []
@@ -203,8 +209,8 @@ def test_a_blind_daq_setup_without_the_key_streams_nothing(live: LiveTarget) -> 
             answers.append(live.master.recv(2048)[4:])
     except BlockingIOError:
         pass
-    assert len(answers) == 10 and answers[0][0] == 0xFF
-    assert answers[1:] == [bytes([0xFE, ERR_ACCESS_LOCKED])] * 9  # and no DTO among them
+    assert [a[0] for a in answers] == [0xFF, 0xFF]  # CONNECT, the first UPLOAD; no DTO
+    assert len(answers[1]) == 1 + 248
 
 
 def test_issue9_sequence_with_the_key_is_refused_and_the_loop_goes_on(

@@ -385,8 +385,22 @@ def test_framing_errors_after_a_good_packet(h: Harness) -> None:
 
 def test_two_packets_in_one_datagram_are_both_answered(h: Harness) -> None:
     h.connect()
+    h.unlock()
     res = h.datagram(frame(b"\xfd", 1) + frame(b"\xfb", 2))
     assert [r[0] for r in res] == [0xFF, 0xFF] and len(res[1]) == 8
+
+
+def test_a_locked_session_gets_one_answer_per_datagram(h: Harness) -> None:
+    """Before any unlock the master may be a spoofed source: a datagram packed with UPLOADs
+    must not reflect one 252-byte answer per 6-byte message at someone else."""
+    upload = bytes([0xF4, 248, 0, 0]) + struct.pack("<I", h.regions["active"][0])
+    res = h.datagram(frame(b"\xff\x00") + frame(upload) * 200)
+    assert len(res) == 1 and res[0][0] == 0xFF  # CONNECT only
+    res = h.datagram(frame(upload) * 200)
+    assert len(res) == 1 and len(res[0]) == 249
+    assert h.stats()["rx_locked_cut"] == 2
+    h.unlock(resource=RES_DAQ)  # a master that read the seed receives what it is sent
+    assert len(h.datagram(frame(upload) * 5)) == 5
 
 
 @pytest.mark.parametrize(

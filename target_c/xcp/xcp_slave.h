@@ -89,6 +89,7 @@ typedef struct {
     uint32_t dto_sent;
     uint32_t dto_dropped; /* DTOs the transport could not send */
     uint32_t link_losses;
+    uint32_t rx_locked_cut; /* datagrams cut after their first message: nothing unlocked yet */
 } xcp_stats_t;
 
 typedef struct {

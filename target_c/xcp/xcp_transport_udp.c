@@ -1,5 +1,7 @@
 #include "xcp_transport_udp.h"
 
+#include "xcp_internal.h"
+
 #include <arpa/inet.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -20,6 +22,15 @@ static void put_u16(uint8_t *p, uint16_t v)
     p[1] = (uint8_t)(v >> 8);
 }
 
+/* Until the master has unlocked something it has not shown that it receives what the slave
+ * sends (seed & key needs the seed): it may be a spoofed source aiming the answers at someone
+ * else. Then one datagram gets one answer, not one per packed message (a 1,500-byte datagram
+ * of UPLOADs would otherwise reflect ~64 kB). */
+static int locked_session(const xcp_slave_t *x)
+{
+    return (x->protection & XCP_PROTECTED_RESOURCES) == XCP_PROTECTED_RESOURCES;
+}
+
 int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t now_ns)
 {
     size_t pos = 0u;
@@ -32,6 +43,10 @@ int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t
         const uint16_t len = get_u16(&dgram[pos]);
         if (len == 0u || len > size - pos - XCP_UDP_HEADER) {
             xcp_count_malformed(x);
+            return n;
+        }
+        if (n > 0 && locked_session(x)) {
+            x->stats.rx_locked_cut++;
             return n;
         }
         /* A LEN above MAX_CTO is well framed but too long: the slave answers CMD_SYNTAX. */

@@ -79,10 +79,11 @@ static void print_stats(void)
     const xcp_stats_t *s = &g_x.stats;
     printf("S rx_packets=%u rx_malformed=%u rx_unconnected=%u cmd_errors=%u cmd_unknown=%u "
            "cmd_syntax=%u unlock_failures=%u writes_rejected=%u writes_accepted=%u commits=%u "
-           "dto_sent=%u dto_dropped=%u connected=%d protection=%u\n",
+           "dto_sent=%u dto_dropped=%u rx_locked_cut=%u connected=%d protection=%u\n",
            s->rx_packets, s->rx_malformed, s->rx_unconnected, s->cmd_errors, s->cmd_unknown,
            s->cmd_syntax, s->unlock_failures, s->writes_rejected, s->writes_accepted, s->commits,
-           s->dto_sent, s->dto_dropped, xcp_is_connected(&g_x), g_x.protection);
+           s->dto_sent, s->dto_dropped, s->rx_locked_cut, xcp_is_connected(&g_x),
+           g_x.protection);
 }
 
 static void hmac_cmd(char *args)
