@@ -26,7 +26,7 @@ STEP = "step"  # a datagram boundary and a step (commit, event, link check)
 def issue9_packets(small: int, big: int) -> list[bytes]:
     """Issue 9's reproducer, as XCP packets (no transport header): select a list holding one
     4-byte entry at `small`, then fill its ODT with 19 entries of 248 bytes at `big` and start
-    it with START_STOP_SYNCH. No unlock. Before the fix: 4,717 bytes copied into the 1,024-byte
+    it with START_STOP_SYNCH. No unlock. Before the fix: 4,721 bytes copied into the 1,024-byte
     DTO buffer at the next event."""
     return [
         CONNECT,
