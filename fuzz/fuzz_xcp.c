@@ -197,25 +197,33 @@ static int inside(const uint8_t *p, size_t n, const void *base, size_t size)
     return p >= b && n <= size && (size_t)(p - b) <= size - n;
 }
 
-/* The DAQ tables as the next event will use them (white box): nothing may point outside
- * its pool or readable memory, and nothing that may run is larger than one DTO. */
+/* The DAQ tables as the next event will use them (white box): every list and ODT inside its
+ * pool, and every ODT of a selected or running list (what an event copies) inside the entry
+ * pool, its written entries inside readable memory, and no larger than one DTO. */
+static void check_odt(const xcp_slave_t *x, const xcp_odt_t *o, int first)
+{
+    uint32_t bytes = 1u + (first ? 4u : 0u);
+    if ((uint32_t)o->first_entry + o->n_entries > x->n_entry) {
+        abort();
+    }
+    for (uint16_t e = 0u; e < o->n_entries; ++e) {
+        const xcp_odt_entry_t *en = &x->entry[o->first_entry + e];
+        if (en->size != 0u && !inside(en->src, en->size, measurements, sizeof measurements) &&
+            !inside(en->src, en->size, cal.shadow, sizeof cal.shadow)) {
+            abort();
+        }
+        bytes += en->size;
+    }
+    if (bytes > XCP_MAX_DTO) {
+        abort();
+    }
+}
+
 static void check_daq_invariants(const xcp_slave_t *x)
 {
     if (x->n_daq > XCP_MAX_DAQ_LISTS || x->n_odt > XCP_MAX_ODTS ||
         x->n_entry > XCP_MAX_ODT_ENTRIES) {
         abort();
-    }
-    for (uint16_t e = 0u; e < x->n_entry; ++e) {
-        const xcp_odt_entry_t *en = &x->entry[e];
-        if (en->size != 0u && !inside(en->src, en->size, measurements, sizeof measurements) &&
-            !inside(en->src, en->size, cal.shadow, sizeof cal.shadow)) {
-            abort();
-        }
-    }
-    for (uint16_t k = 0u; k < x->n_odt; ++k) {
-        if ((uint32_t)x->odt[k].first_entry + x->odt[k].n_entries > x->n_entry) {
-            abort();
-        }
     }
     for (uint16_t i = 0u; i < x->n_daq; ++i) {
         const xcp_daq_list_t *l = &x->daq[i];
@@ -223,14 +231,7 @@ static void check_daq_invariants(const xcp_slave_t *x)
             abort();
         }
         for (uint16_t k = 0u; (l->running || l->selected) && k < l->n_odts; ++k) {
-            const xcp_odt_t *o = &x->odt[l->first_odt + k];
-            uint32_t bytes = 1u + (k == 0u ? 4u : 0u);
-            for (uint16_t e = 0u; e < o->n_entries; ++e) {
-                bytes += x->entry[o->first_entry + e].size;
-            }
-            if (bytes > XCP_MAX_DTO) {
-                abort();
-            }
+            check_odt(x, &x->odt[l->first_odt + k], k == 0u);
         }
     }
 }

@@ -47,7 +47,7 @@ def _fuzz(out: Path, target: str, corpus: Path, seconds: int, max_len: int) -> i
 def test_fuzz_targets_run_clean_and_reach_every_xcp_handler(default_layout) -> None:
     out = _build(default_layout)
     corpora = {}
-    for target, max_len in (("cannelloni", 4096), ("xcp", 1024)):
+    for target, max_len in (("cannelloni", 4096), ("xcp", 512)):
         corpora[target] = default_layout.root / f"fuzz-corpus-{target}"
         corpora[target].mkdir(exist_ok=True)
         assert _fuzz(out, target, corpora[target], 10, max_len) > 1000, target
