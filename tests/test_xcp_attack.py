@@ -11,6 +11,7 @@ came" into a failure.
 from __future__ import annotations
 
 import itertools
+import json
 import shutil
 import socket
 import struct
@@ -56,8 +57,6 @@ def asan_exe(
 
     if shutil.which("clang") is None:
         pytest.skip("needs clang")
-    import json
-
     out = tmp_path_factory.mktemp("asan_target")
     gen = default_layout.gen
     render_xcp_bounds(json.loads((gen / "manifest.json").read_text()), out)
