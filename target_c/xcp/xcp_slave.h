@@ -116,6 +116,7 @@ typedef struct {
     uint32_t unlock_backoffs;  /* GET_SEED/PREEMPT refused during the back-off */
     uint32_t key_cmds_dropped; /* a second GET_SEED/UNLOCK/PREEMPT in one datagram */
     uint32_t sessions_terminated; /* EV_SESSION_TERMINATED sent */
+    uint32_t rx_locked_cut; /* datagrams cut after their first message: nothing unlocked yet */
 } xcp_stats_t;
 
 typedef struct {
