@@ -167,7 +167,21 @@ def _direct(session: Session, unlock: bool, key_file: Path | None, timeout_s: fl
                 raise UserError(f"unlock failed: {exc}") from None
         yield client
     finally:
+        settle(client)
         client.close()
+
+
+def settle(client: XcpClient, steps: int = 2, timeout_s: float = 0.5) -> None:
+    """Before a supervising session ends: let the target commit and act on its last writes
+    (a disarm committed in the step its supervisor also sees the session end would be
+    judged armed and unsupervised: HOST_LINK). Waits `steps` target steps."""
+    if not client.keyed or "tm.step_counter" not in client.a2l.signals:
+        return
+    with contextlib.suppress(Exception):
+        start = client.read("tm.step_counter")
+        end = time.monotonic() + timeout_s
+        while client.read("tm.step_counter") < start + steps and time.monotonic() < end:
+            time.sleep(0.001)
 
 
 def quiet_pyxcp() -> None:

@@ -85,6 +85,8 @@ class SupervisingSession:
 
     def close(self, disarm: bool = True) -> None:
         """End the session; first disarm an armed target, so leaving is not a fault."""
+        from sewt.host.link import settle
+
         with self._lock:
             client, self._client = self._client, None
         if client is None:
@@ -95,6 +97,7 @@ class SupervisingSession:
                 end = time.monotonic() + 1.0
                 while client.read("tm.state") in ARMED_STATES and time.monotonic() < end:
                     time.sleep(0.01)
+        settle(client)
         client.close()
 
     @property
