@@ -4,10 +4,10 @@
 and writes DIR/target.json; every other operator verb reads it and talks XCP to that target
 with the A2L and key named there. The XCP slave serves one master at a time. `sewt load`
 also starts the supervising agent (`sewt supervise`, host/supervising.py), which holds
-that one link: the one-shot verbs, `monitor` and `record` (DAQ streamed by the agent) go
-through its local socket; `fly` and `scenario run` unlock, so they get the link handed
-over while the target is disarmed and supervise it themselves. Without an agent a verb
-connects directly, but a one-shot verb does not supervise: the target will not arm for it.
+that one link: every verb goes through its local socket (DAQ streamed by the agent for
+`monitor`, `record`, `scenario run`). With `--key FILE`, or without an agent, a verb
+connects directly; `fly` and `scenario run` then supervise the target themselves, a
+one-shot verb does not: the target will not arm for it.
 """
 
 from __future__ import annotations
@@ -120,21 +120,19 @@ def key_of(session: Session, key_file: Path | None = None) -> bytes:
 
 @contextmanager
 def connect(session: Session, unlock: bool = False, key_file: Path | None = None,
-            timeout_s: float = 2.0, via_agent: bool = False, supervise: bool = True
-            ) -> Iterator[XcpClient]:
+            timeout_s: float = 2.0, supervise: bool = True) -> Iterator[XcpClient]:
     """An XCP session with the target; `unlock` runs seed & key (and then, with
     `supervise`, this session supervises the target: authenticated heartbeats).
 
-    With a supervising agent running (and no other key given), the verb uses the agent's
-    session when `via_agent` (the one-shot verbs) or when it does not unlock (reads and
-    DAQ: `record`, `monitor`). A verb that unlocks (`fly`, `scenario run`) gets the link
-    handed over for the duration instead (refused while the target is armed) and
-    supervises the target itself; the agent takes the link back after."""
+    With a supervising agent running (and no other key given) every verb uses the agent's
+    session: its heartbeat comes from the agent's process, so a busy verb (a recording
+    converted with numpy holds the GIL for a while) cannot starve it. With `--key`, or
+    without an agent, the verb connects directly (a running agent hands its link over for
+    the duration, refused while the target is armed)."""
     from sewt.host.supervising import AgentClient, agent_alive, handed_over
 
     agent = agent_path(session)
-    if ((via_agent or not unlock) and key_file is None and agent is not None
-            and agent_alive(agent)):
+    if key_file is None and agent is not None and agent_alive(agent):
         yield AgentClient(agent, session.a2l_model())  # type: ignore[misc]
         return
     with handed_over(agent) if agent is not None else contextlib.nullcontext():

@@ -228,7 +228,10 @@ HOST = textwrap.dedent("""
     import sys, time
     from pathlib import Path
     from sewt.host.link import Session, bump, connect, wait_state, write
-    with connect(Session.load(Path(sys.argv[1])), unlock=True) as x:
+    s = Session.load(Path(sys.argv[1]))
+    # its own key file: a direct session (the agent hands the link over), which
+    # supervises the target itself: this process is the host that crashes
+    with connect(s, unlock=True, key_file=Path(s.key)) as x:
         write(x, "cmd_ctrl_enable", 1.0)
         write(x, "cmd_stick_roll_rate_rad_s", 0.1)
         bump(x, "cmd_arm_count")
@@ -418,7 +421,7 @@ def test_a_switch_takes_exactly_0_or_1(rig: Rig) -> None:
     from sewt.host.link import connect
     from sewt.host.xcp_client import XcpTargetError
 
-    with connect(Session.load(rig.root), via_agent=True) as xcp:
+    with connect(Session.load(rig.root)) as xcp:  # through the agent
         with pytest.raises(XcpTargetError) as exc:
             xcp.write_unchecked("cmd_ctrl_enable", 0.5)
         assert exc.value.code == 0x22  # ERR_OUT_OF_RANGE, from the target's write check

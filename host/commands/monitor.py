@@ -58,11 +58,10 @@ def run_monitor(args: argparse.Namespace) -> int:
     from sewt.host.recording import LiveCount, measurements, record
 
     session = Session.load(args.build_dir)
-    if args.once:  # one frame of reads: through the supervising agent when it runs
-        with connect(session, via_agent=True) as xcp:
-            print(frame(read_frame(xcp)))  # type: ignore[arg-type]
-        return 0
     with connect(session) as xcp:
+        if args.once:
+            print(frame(read_frame(xcp)))
+            return 0
         tet = TetMean()
         last = [0.0]
         clear = "" if args.plain or not sys.stdout.isatty() else CLEAR

@@ -101,7 +101,7 @@ def status_line(xcp: XcpClient) -> str:
 def run_status(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
     try:
-        with connect(session, via_agent=True) as xcp:
+        with connect(session) as xcp:
             print(status_line(xcp))
     except UserError:
         # another master (monitor, record) holds the XCP link: a local target still
@@ -121,7 +121,7 @@ def _reject_reason(session: Session) -> str:
 def _state_anyhow(session: Session) -> str:
     """The supervisor state through the agent, a direct session or the text port; '?'."""
     try:
-        with connect(session, via_agent=True, timeout_s=1.0) as xcp:
+        with connect(session, timeout_s=1.0) as xcp:
             return state_name(read(xcp, "tm.state"))
     except UserError:
         line = command_port(session, "status")
@@ -146,7 +146,7 @@ def run_request(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
     if args.request == "disarm":
         return run_disarm(session)
-    with connect(session, unlock=True, key_file=args.key, via_agent=True,
+    with connect(session, unlock=True, key_file=args.key,
                  supervise=False) as xcp:
         before = state_name(read(xcp, "tm.state"))
         if args.request == "ack" and before != "FAULT":
@@ -172,7 +172,7 @@ def run_request(args: argparse.Namespace) -> int:
 def run_switch(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
     name = {"ctrl": "cmd_ctrl_enable", "gla": "cmd_gla_enable"}[args.verb]
-    with connect(session, unlock=True, key_file=args.key, via_agent=True,
+    with connect(session, unlock=True, key_file=args.key,
                  supervise=False) as xcp:
         write(xcp, name, 1.0 if args.switch == "on" else 0.0)
         state = wait_state(xcp, {"ACTIVE"} if args.verb == "ctrl" and args.switch == "on"
@@ -183,7 +183,7 @@ def run_switch(args: argparse.Namespace) -> int:
 
 def run_stick(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
-    with connect(session, unlock=True, key_file=args.key, via_agent=True,
+    with connect(session, unlock=True, key_file=args.key,
                  supervise=False) as xcp:
         sig = xcp.a2l["cmd_stick_roll_rate_rad_s"]
         rad = args.deg_per_s * DEG  # degrees at the edge, SI inside
@@ -196,7 +196,7 @@ def run_stick(args: argparse.Namespace) -> int:
 
 def run_get(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
-    with connect(session, via_agent=True) as xcp:
+    with connect(session) as xcp:
         sig = xcp.a2l[args.name] if args.name in xcp.a2l.signals else None
         if sig is None:
             raise UserError(f"no parameter or measurement '{args.name}' in {session.a2l}")
@@ -218,7 +218,7 @@ def run_set(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.value) and sig.lo <= args.value <= sig.hi):
         raise UserError(f"{args.name} = {args.value!r} outside [{sig.lo!r}, {sig.hi!r}]"
                         f"{' ' + sig.unit if sig.unit else ''}")
-    with connect(session, unlock=True, key_file=args.key, via_agent=True,
+    with connect(session, unlock=True, key_file=args.key,
                  supervise=False) as xcp:
         write(xcp, args.name, args.value)
         print(f"{args.name} = {args.value!r} {sig.unit}".rstrip())

@@ -90,7 +90,8 @@ typedef struct {
 typedef struct {
     uint32_t rx_packets;     /* well-framed packets handed to the command parser */
     uint32_t rx_malformed;   /* datagrams or frames rejected by the framing (short, bad LEN) */
-    uint32_t rx_foreign;     /* packets from another peer while connected (ignored) */
+    uint32_t rx_foreign;     /* datagrams from another peer while connected (DISARM, HELLO,
+                                PREEMPT in them served) */
     uint32_t rx_unconnected; /* commands other than CONNECT while disconnected (ignored) */
     uint32_t cmd_errors;     /* ERR packets sent, all causes */
     uint32_t cmd_unknown;    /* ERR_CMD_UNKNOWN */

@@ -223,8 +223,8 @@ static int same_peer(const struct sockaddr_in *a, const struct sockaddr_in *b)
 }
 
 /* While connected only the connected master is heard; right after a PREEMPT only the
- * pre-empting source may CONNECT (for a second, or until it has); otherwise the sender of the latest
- * datagram becomes the peer that responses go to. */
+ * pre-empting source may CONNECT (for a second, or until it has); otherwise the sender of
+ * the latest datagram becomes the peer that responses go to. */
 static int accept_source(xcp_udp_t *u, const xcp_slave_t *x, const struct sockaddr_in *from,
                          uint64_t now_ns)
 {

@@ -82,7 +82,8 @@ void xcp_udp_poll(xcp_udp_t *u, xcp_slave_t *x, uint64_t now_ns);
  * than a header, LEN 0, LEN past the end of the datagram) are counted and the rest of the
  * datagram dropped: after a bad LEN nothing that follows can be trusted. A second
  * GET_SEED/UNLOCK/PREEMPT in one datagram is dropped with the rest of it (counted in
- * key_cmds_dropped). Returns the number of packets handed on. No socket involved, so tests can feed it directly. */
+ * key_cmds_dropped). Returns the number of packets handed on. No socket involved, so
+ * tests can feed it directly. */
 int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t now_ns);
 
 /* CLOCK_MONOTONIC in ns. */
