@@ -16,7 +16,6 @@ static int parse_peer(const char *text, can_udp_peer_t *peer)
         || net_parse_endpoint(with_port, "0.0.0.0", &peer->addr) != 0) {
         return -1;
     }
-    peer->configured = true;
     peer->known = true;
     return 0;
 }

@@ -28,9 +28,8 @@
  * other source is dropped and counted. A second stream from the peer's own address shows
  * in the cannelloni sequence numbers: a repeated or backward seq_no is an anomaly. */
 typedef struct {
-    struct sockaddr_in addr;
-    bool configured; /* from the spec; else learnt from the first datagram */
-    bool known;
+    struct sockaddr_in addr; /* port 0: any port of the address */
+    bool known; /* from the spec, or learnt from the first datagram */
     bool have_seq;
     uint8_t last_seq;
     bool anomaly_step; /* an anomaly since the supervisor last looked: DAQ_INTEGRITY */

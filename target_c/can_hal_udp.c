@@ -1,7 +1,6 @@
 /* CAN over UDP, cannelloni format: works on any machine, bridges to a real bus through
  * cannelloni, and is what the tests and the virtual wind tunnel use. */
 #include <errno.h>
-#include <string.h>
 #include <sys/socket.h>
 
 #include "can_hal.h"
