@@ -136,6 +136,14 @@ def test_text_port_refuses_operator_commands_under_xcp(rig: Rig) -> None:
     assert rig.target()["state"] == "DISARMED"
 
 
+def test_reset_while_disarmed_counts_over_xcp(rig: Rig,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    before = int(rig.target()["resets"])
+    rc, out, err = _run(["reset", *rig.args()], capsys)
+    assert rc == 0 and out.strip() == "reset: DISARMED -> DISARMED", (out, err)
+    assert _wait(lambda: int(rig.target()["resets"]) == before + 1), rig.target()
+
+
 def test_wrong_key_leaves_calibration_locked_and_the_target_disarmed(
         rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     wrong = tmp_path / "wrong.key"
