@@ -66,6 +66,7 @@ _MONITOR = [
     ("roll_sim", "phi_rad"),
     ("roll_sim", "p_rad_s"),
     ("roll_sim", "pdot_rad_s2"),
+    ("error_controller", "correction_rad_s2"),
 ]
 
 
@@ -91,7 +92,7 @@ def build_definitions(cfg: Config) -> Definitions:
         "roll_sim": roll_sim.build(cfg),
         "pilot_command": pilot_command.build(cfg),
         "reference_model": reference_model.build(cfg),
-        "error_controller": error_controller.build(cfg),
+        "error_controller": error_controller.build(cfg, design),
         "control_interface": control_interface.build(cfg),
         "inner_loop": inner_loop.build(cfg, design),
         "pwm_map": pwm_map.build(cfg),

@@ -50,10 +50,33 @@ class Pilot(_Section):
 
 
 class Reference(_Section):
-    """Second-order reference model with rate feed-forward, §5.1."""
+    """Second-order reference model with rate feed-forward, §5.1, written as a command
+    filter whose demanded rate is saturated at the stick rate limit (docs/control_law.md)."""
 
     omega0_rad_s: float = Field(2.0, gt=0, le=50)
     zeta: float = Field(0.8, gt=0, le=2)
+    accel_limit_deg_s2: float = Field(
+        60.0, gt=0, le=1000,
+        description="limit of the reference roll acceleration (bounds the commanded moment of "
+        "a stick reversal; a full-stick step needs 2*zeta*omega0*15 = 48 deg/s^2)",
+    )
+
+
+class Engagement(_Section):
+    """Bumpless engagement (docs/control_law.md): fade-in times after the controller engages."""
+
+    fade_s: float = Field(
+        1.0, ge=0.001, le=10,
+        description="the inner-loop inputs fade in over this time after engagement (smoothstep)",
+    )
+    stick_fade_s: float = Field(
+        2.0, ge=0.001, le=10,
+        description="the stick authority fades in over this time after engagement (smoothstep)",
+    )
+    gla_fade_s: float = Field(
+        1.0, ge=0.001, le=10,
+        description="the GLA acceleration feedback fades in (and out) over this time",
+    )
 
 
 class ErrorController(_Section):
@@ -65,6 +88,14 @@ class ErrorController(_Section):
     k_int_1_s3: float = Field(1.0, ge=0, le=1e5, description="integral of angle error gain")
     integrator_limit_rad_s2: float = Field(
         2.0, gt=0, le=100, description="clamp of the common integrator (anti-windup-ready)"
+    )
+    ideal_omega_rad_s: float | None = Field(
+        None, ge=0.1, le=200,
+        description="W_ref of the inner loop the errors are taken against (default: the "
+        "design file's weights ref_omega_rad_s, else 10)",
+    )
+    ideal_zeta: float | None = Field(
+        None, ge=0.1, le=2, description="damping of that W_ref (default: ref_zeta, else 0.7)"
     )
 
 
@@ -183,6 +214,7 @@ class Config(_Section):
     timing: Timing = Timing()
     pilot: Pilot = Pilot()
     reference: Reference = Reference()
+    engagement: Engagement = Engagement()
     error_controller: ErrorController = ErrorController()
     control_interface: ControlInterface = ControlInterface()
     inner_loop: InnerLoop = InnerLoop()

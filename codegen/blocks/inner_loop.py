@@ -1,17 +1,28 @@
 """Inner-loop integrated controller (paper §5.2): K = [K_r K_y] from a design file.
 
-    x_k+1 = A x_k + B u_k,   δ_raw = C x_k + D u_k,   u = [M_x,cmd, M_x, g · acc1..4]
+    x_k+1 = A x_k + B u_k,   δ_raw = C x_k + D u_k,   u = c · [M_x,cmd, M_x, g · acc1..4]
 
-g is the GLA switch (0/1) on the acceleration feedback. With the controller disabled its
-state is held at zero (a clean start when it is switched on) and the target is neutral.
 The command is then rate-limited against the previous output and saturated at ±flap_limit,
 in that order, so the output never leaves the limit and never moves faster than the slew.
 The target runtime applies the same limits once more, last, in hand-written C.
+
+Engagement (docs/control_law.md), independent of the design's matrices:
+- while ctrl_enable is 0 the controller state is held at zero and the target is neutral,
+  so the flaps slew back to zero and a later engagement starts from x = 0, δ = 0;
+- after engagement every controller input is scaled by c = smoothstep(f_c), f_c rising from
+  0 to 1 over `engage_fade_s`: the first engaged output is C·0 + D·(0·u) = 0, continuous
+  with neutral, and the controller's state evolves with the inputs it is actually given
+  (the inputs are faded, not the output, so nothing inside the controller winds up);
+- the GLA accelerations (the design's `gla_inputs`) are scaled by g = smoothstep(f_g), f_g
+  moving towards gla_enable (0/1) by Ts/`gla_fade_s` per step and reset to 0 while not
+  engaged: switching GLA on (or engaging with it on) fades it in, switching it off fades
+  it out. smoothstep(f) = 3f² − 2f³, polynomial, bit-exact with any libm.
 """
 
 import casadi as ca
 
 from sewt.codegen.block import Block, Param, Signal, Symbols, clamp, make_function
+from sewt.codegen.blocks.pilot_command import fade_next, smoothstep
 from sewt.codegen.config import DEG, Config
 from sewt.codegen.design_file import Design, load_design
 
@@ -23,6 +34,10 @@ INPUTS = [
     Signal("gla_enable", "1", "GLA feedback path enable (0/1)"),
 ]
 OUTPUTS = [Signal(f"flap{i}_cmd_rad", "rad", f"flap {i} command, limited") for i in range(1, 5)]
+FADE_STATES = [
+    Signal("ctrl_fade", "1", "controller input fade-in since engagement, 0..1"),
+    Signal("gla_fade", "1", "GLA feedback fade, 0..1"),
+]
 
 
 def build(cfg: Config, design: Design | None = None) -> Block:
@@ -31,18 +46,24 @@ def build(cfg: Config, design: Design | None = None) -> Block:
     n = design.order
     states = [Signal(f"k{i}", "1", "controller state") for i in range(n)]
     states += [Signal(f"flap{i}_prev_rad", "rad", "previous flap command") for i in range(1, 5)]
+    states += FADE_STATES
     params = [
         Param("flap_limit_rad", "rad", c.flap_limit_deg * DEG, 0.0, 30 * DEG),
         Param("flap_rate_limit_rad_s", "rad/s", c.flap_rate_limit_deg_s * DEG, 0.0, 5000 * DEG),
+        Param("engage_fade_s", "s", cfg.engagement.fade_s, 0.001, 10.0),
+        Param("gla_fade_s", "s", cfg.engagement.gla_fade_s, 0.001, 10.0),
     ]
     x, u, p = Symbols(states, "x"), Symbols(INPUTS, "u"), Symbols(params, "p")
     enabled = u["ctrl_enable"] > 0.5
-    gla = ca.if_else(u["gla_enable"] > 0.5, 1.0, 0.0)
+    gla_step = ca.if_else(u["gla_enable"] > 0.5, 1.0, -1.0) * ts / p["gla_fade_s"]
+    ctrl_fade_next = fade_next(x["ctrl_fade"], enabled, ts / p["engage_fade_s"])
+    gla_fade_next = ca.if_else(enabled, clamp(x["gla_fade"] + gla_step, 0.0, 1.0), 0.0)
+    fade, gla = smoothstep(x["ctrl_fade"]), smoothstep(x["gla_fade"])
     gated = {f"acc{i}_m_s2": f"acc{i}_m_s2" in design.gla_inputs for i in range(1, 5)}
     ctrl_in = [u["mx_cmd_wt_nm"], u["mx_wt_nm"]] + [
         gla * u[name] if gate else u[name] for name, gate in gated.items()
     ]
-    uc = ca.vertcat(*ctrl_in)
+    uc = fade * ca.vertcat(*ctrl_in)
     xc = ca.vertcat(*[x[f"k{i}"] for i in range(n)]) if n else ca.SX(0, 1)
     x_next = ca.mtimes(ca.DM(design.a), xc) + ca.mtimes(ca.DM(design.b), uc) if n else xc
     raw = (ca.mtimes(ca.DM(design.c), xc) if n else 0) + ca.mtimes(ca.DM(design.d), uc)
@@ -55,6 +76,7 @@ def build(cfg: Config, design: Design | None = None) -> Block:
         target = ca.if_else(enabled, raw[i], 0.0)
         flaps.append(clamp(prev + clamp(target - prev, -step, step), -lim, lim))
     k_next = [ca.if_else(enabled, x_next[i], 0.0) for i in range(n)]
-    f = make_function("inner_loop", x, u, p, [*k_next, *flaps], flaps)
+    x_all = [*k_next, *flaps, ctrl_fade_next, gla_fade_next]
+    f = make_function("inner_loop", x, u, p, x_all, flaps)
     doc = (__doc__ or "") + f"\nDesign: {design.name} (order {n}, sha256 {design.sha256[:12]})."
     return Block("inner_loop", doc, INPUTS, OUTPUTS, states, params, f, "§5.2 Fig. 10")

@@ -7,7 +7,14 @@ M_x,AC (both wings) comes from the tunnel via the simulation interface; roll dam
 and the other components' moment are estimates of what the clamped wing cannot show. Integrated with
 semi-implicit Euler at Ts: p_k+1 = p_k + Ts ṗ_k, then Φ_k+1 = Φ_k + Ts p_k+1. The outputs are
 the state at the start of the step (what the controller sees) and ṗ_k.
+
+The simulated flight starts at engagement: while ctrl_enable is 0 (disarmed, controller off,
+fault) the aircraft is parked wings level at rest (Φ = p = ṗ = 0). A balance that reads a
+bias or a gust with the flaps neutral would otherwise roll the simulated aircraft away
+(a 1 N·m bias gives p → 30 °/s), and the controller would engage on a runaway.
 """
+
+import casadi as ca
 
 from sewt.codegen.block import Block, Param, Signal, Symbols, make_function
 from sewt.codegen.config import Config
@@ -15,6 +22,7 @@ from sewt.codegen.config import Config
 INPUTS = [
     Signal("mx_ac_nm", "N*m", "wing roll moment, aircraft scale"),
     Signal("mz_ac_nm", "N*m", "yaw moment, aircraft scale (negligible in the paper's test)"),
+    Signal("ctrl_enable", "1", "controller engaged (0/1): the simulated flight runs"),
 ]
 OUTPUTS = [
     Signal("phi_rad", "rad", "roll angle"),
@@ -40,5 +48,7 @@ def build(cfg: Config) -> Block:
     pdot = (jzz * mx + jzx * u["mz_ac_nm"]) / (jxx * jzz - jzx * jzx)
     rate_next = rate + ts * pdot
     phi_next = phi + ts * rate_next
-    f = make_function("roll_sim", x, u, p, [phi_next, rate_next], [phi, rate, pdot])
+    flying = u["ctrl_enable"] > 0.5
+    x_next = [ca.if_else(flying, phi_next, 0.0), ca.if_else(flying, rate_next, 0.0)]
+    f = make_function("roll_sim", x, u, p, x_next, [phi, rate, ca.if_else(flying, pdot, 0.0)])
     return Block("roll_sim", __doc__ or "", INPUTS, OUTPUTS, STATES, params, f, "Eqs. 5-6")

@@ -1,5 +1,5 @@
 """sewt sil SCENARIO [--json] [--plots DIR] [--trace FILE] [--config FILE] [--wing FILE]
-[--build-dir DIR]"""
+[--build-dir DIR] [--gust-amplitude M_S] [--gust-hz F]"""
 
 from __future__ import annotations
 
@@ -21,10 +21,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "generated shared library, the wing integrated at 3 kHz, DAQ at 3000 Hz (mean per "
         "step, raw counts), PWM at 560 Hz. Scenarios: 1 full right stick and release "
         "(Fig. 11), 2 alternating stick (Fig. 12), 3 harmonic 8.5 Hz gust with the "
-        "controller switched on part-way (Figs. 13-14). Exit 0 when the scenario's "
+        "controller switched on part-way (Figs. 13-14), 4 engagement after 20 s not engaged "
+        "with biased sensors, the gust and the stick deflected. Exit 0 when the scenario's "
         "acceptance holds, 1 otherwise.",
     )
-    p.add_argument("scenario", type=int, choices=[1, 2, 3], help="scenario number")
+    p.add_argument("scenario", type=int, choices=[1, 2, 3, 4], help="scenario number")
     add_config(p)
     add_build_dir(p)
     p.add_argument("--wing", metavar="FILE",
@@ -33,6 +34,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--gust-amplitude", type=float, metavar="M_S",
                    help="scenario 3 gust amplitude in m/s (default: the wing file's "
                    "[gust] harmonic_amplitude_m_s, 0.5 m/s for a .mat/.npz model)")
+    p.add_argument("--gust-hz", type=float, metavar="F", default=8.5,
+                   help="scenarios 3 and 4: gust frequency in Hz (default 8.5, the first "
+                   "bending mode; for a frequency sweep)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--plots", metavar="DIR", type=Path, help="write PNG figures into DIR")
     p.add_argument("--trace", metavar="FILE", type=Path, help="write every signal as CSV")
@@ -44,8 +48,10 @@ def run(args: argparse.Namespace) -> int:
     wing = load_wing(args.wing)
     if args.gust_amplitude is not None and not 0.0 < args.gust_amplitude <= 5.0:
         raise UserError(f"--gust-amplitude {args.gust_amplitude}: expected 0 < m/s <= 5")
+    if not 0.1 <= args.gust_hz <= 100.0:
+        raise UserError(f"--gust-hz {args.gust_hz}: expected 0.1 <= Hz <= 100")
     res = session.run(cfg, args.scenario, wing, build_root=args.build_dir,
-                      gust_amplitude_m_s=args.gust_amplitude)
+                      gust_amplitude_m_s=args.gust_amplitude, gust_frequency_hz=args.gust_hz)
     written = session.write_outputs(res, cfg, args.plots, args.trace)
     if args.json:
         doc = {"scenario": args.scenario, "title": res.scenario.title,

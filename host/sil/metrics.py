@@ -26,6 +26,50 @@ def _rate_rms_error(tr: Trace) -> float:
     return _rms((tr["phi_dot_ref_rad_s"] - tr["p_rad_s"]) * D)
 
 
+LIMIT_CYCLE_DEG = 0.5      # a flap still swinging more than ± this after settling is one
+RATE_OVERSHOOT = 1.1       # p may exceed the stick limit by 10 % (p_ref: not at all)
+RATE_RMS_OF_LIMIT = 0.2    # scenario 2: rate-tracking RMS ≤ 20 % of the stick limit ...
+RATE_MAX_OF_LIMIT = 0.5    # ... and its largest error ≤ 50 %
+GLA_FLAP_PEAK_DEG = 8.0
+ENGAGE_JUMP_DEG, ENGAGE_PEAK_DEG = 0.5, 5.0
+ENGAGE_JUMP_S, ENGAGE_PEAK_S = 0.2, 2.0
+
+
+def peak_abs(x: np.ndarray) -> float:
+    """Largest magnitude of a signal (0 for an empty one)."""
+    return float(np.abs(x).max()) if x.size else 0.0
+
+
+def oscillation_amplitude(x: np.ndarray) -> float:
+    """Half the peak-to-peak swing of each column, the largest over the columns: a settled
+    signal gives ≈ 0, a limit cycle pinned at ±15° gives 15."""
+    x = x.reshape(len(x), -1)
+    return float(np.max(x.max(axis=0) - x.min(axis=0)) / 2.0) if x.size else 0.0
+
+
+def largest_step(x: np.ndarray) -> float:
+    """Largest change from one sample to the next over all columns."""
+    x = x.reshape(len(x), -1)
+    return float(np.abs(np.diff(x, axis=0)).max()) if len(x) > 1 else 0.0
+
+
+def rms_change(x: np.ndarray, off: np.ndarray, on: np.ndarray) -> float:
+    """Relative change of the fluctuation (std about the window mean) from `off` to `on`:
+    +0.2 = 20 % more."""
+    base = float(np.std(x[off])) if off.any() else 0.0
+    return float(np.std(x[on])) / base - 1.0 if base > 0 else 0.0
+
+
+def _limit_cycle(flaps_deg: np.ndarray, settled: np.ndarray) -> dict[str, Any]:
+    amplitude = oscillation_amplitude(flaps_deg[settled])
+    return {"limit_cycle": amplitude, "no_limit_cycle": amplitude <= LIMIT_CYCLE_DEG}
+
+
+def _rate_limit(tr: Trace) -> dict[str, float]:
+    return {"p_max_deg_s": peak_abs(tr["p_rad_s"]) * D,
+            "p_ref_max_deg_s": peak_abs(tr["phi_dot_ref_rad_s"]) * D}
+
+
 def scenario1(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
     phi = tr["phi_rad"] * D
     f = _flaps(tr)
@@ -41,6 +85,8 @@ def scenario1(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
         "inner_flap_max_deg": float(np.abs(f[:, :2]).max()),
         "outer_flap_max_deg": float(np.abs(f[:, 2:]).max()),
         "mx_tracking_rms_error_nm": _rms(tr["mx_cmd_wt_nm"] - tr["mx_wt_nm"]),
+        **_rate_limit(tr),
+        **_limit_cycle(f, tr.t_s >= sc.settled_s),
     }
 
 
@@ -55,6 +101,8 @@ def scenario2(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
         "flap_max_deg": float(np.abs(f).max()),
         "inner_flap_max_deg": float(np.abs(f[:, :2]).max()),
         "outer_flap_max_deg": float(np.abs(f[:, 2:]).max()),
+        **_rate_limit(tr),
+        **_limit_cycle(f, tr.t_s >= sc.settled_s),
     }
 
 
@@ -96,29 +144,73 @@ def scenario3(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
     m["m_wr_x_rms_reduction"] = 1.0 - float(np.std(tr.m_wr_x_nm[on]) / np.std(tr.m_wr_x_nm[off]))
     m["gust_amplitude_m_s"] = float(np.abs(tr.gust_m_s[off]).max())
     m["gust_frequency_hz"] = sc.gust_frequency_hz
+    # the whole on phase, switch-on included: what the wing actually sees
+    f = _flaps(tr)
+    switched_on = t >= sc.t_switch_s
+    m["gla_flap_peak_deg"] = peak_abs(f[switched_on])
+    m["inner_flap_gla_peak_deg"] = peak_abs(f[switched_on, :2])
+    m["torsion_rms_change"] = rms_change(tr.m_wr_y_nm, off, on)
     return m
 
 
+def scenario4(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
+    """The flaps around engagement; the jump counts from the last disengaged step."""
+    f, t, te = _flaps(tr), tr.t_s, sc.t_engage_s
+    k = int(np.searchsorted(t, te - 1e-9))
+    before = t < te
+    jump = (t >= t[max(k - 1, 0)]) & (t < te + ENGAGE_JUMP_S)
+    return {
+        "engage_flap_jump_deg": largest_step(f[jump]),
+        "engage_flap_peak_deg": peak_abs(f[(t >= te) & (t < te + ENGAGE_PEAK_S)]),
+        "engage_pdot_cmd_peak_deg_s2": peak_abs(
+            tr["pdot_cmd_ac_rad_s2"][(t >= te) & (t < te + ENGAGE_PEAK_S)]) * D,
+        "disengaged_flap_max_deg": peak_abs(f[before]),
+        "disengaged_integrator_max_rad_s2": peak_abs(tr["correction_rad_s2"][before]),
+        "disengaged_phi_max_deg": peak_abs(tr["phi_rad"][before]) * D,
+        "phi_after_engage_max_deg": peak_abs(tr["phi_rad"][~before]) * D,
+        **_rate_limit(tr),
+        "t_engage_s": te,
+    }
+
+
 def compute(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
-    fn = {1: scenario1, 2: scenario2, 3: scenario3}[sc.number]
+    fn = {1: scenario1, 2: scenario2, 3: scenario3, 4: scenario4}[sc.number]
     return fn(tr, sc, cfg)
 
 
 ACCEPTANCE = {
     1: "Φ reaches 60° (overshoot ≤ 1°), settles at 35° ± 0.5°, flaps within ±15°, "
-       "inner/outer 1.6–2.4",
-    2: "|Φ| ≤ 35°, rate tracking error stated",
-    3: "gla_rms_reduction ≥ 0.66, gla_flap_max_deg ≤ 8, inner flaps unused (≤ 5 % of outer)",
+       "inner/outer 1.6–2.4, p_ref ≤ stick limit, p ≤ 1.1 × stick limit, no limit cycle "
+       f"(flaps settled within ±{LIMIT_CYCLE_DEG}°)",
+    2: "|Φ| ≤ 35°, rate-tracking error RMS ≤ 20 % and max ≤ 50 % of the stick limit, "
+       "p_ref ≤ stick limit, p ≤ 1.1 × stick limit, no limit cycle",
+    3: "gla_rms_reduction ≥ 0.66, gla_flap_max_deg ≤ 8, gla_flap_peak_deg (switch-on "
+       "included) ≤ 8, inner flaps unused (≤ 5 % of outer)",
+    4: f"engage_flap_jump_deg ≤ {ENGAGE_JUMP_DEG}, engage_flap_peak_deg ≤ {ENGAGE_PEAK_DEG}",
 }
 
 
+def _rate_ok(m: dict[str, Any], cfg: Config) -> bool:
+    limit = cfg.pilot.stick_rate_limit_deg_s
+    return (m["p_ref_max_deg_s"] <= limit and m["p_max_deg_s"] <= RATE_OVERSHOOT * limit
+            and m["no_limit_cycle"])
+
+
 def accepted(number: int, m: dict[str, Any], cfg: Config) -> bool:
+    limit = cfg.pilot.stick_rate_limit_deg_s
     if number == 1:
         return (abs(m["phi_overshoot_deg"]) <= 1.0 and m["phi_max_deg"] >= cfg.pilot.bank_limit_deg
                 - 0.5 and abs(m["phi_final_deg"] - cfg.pilot.rcah_limit_deg) <= 0.5
                 and m["flap_max_deg"] <= cfg.inner_loop.flap_limit_deg
-                and 1.6 <= m["inner_outer_ratio"] <= 2.4)
+                and 1.6 <= m["inner_outer_ratio"] <= 2.4 and _rate_ok(m, cfg))
     if number == 2:
-        return m["phi_max_abs_deg"] <= cfg.pilot.rcah_limit_deg
-    return (m["gla_rms_reduction"] >= 0.66 and m["gla_flap_max_deg"] <= 8.0
-            and m["inner_over_outer_gla"] <= 0.05)
+        return (m["phi_max_abs_deg"] <= cfg.pilot.rcah_limit_deg
+                and m["rate_rms_error_deg_s"] <= RATE_RMS_OF_LIMIT * limit
+                and m["rate_max_abs_error_deg_s"] <= RATE_MAX_OF_LIMIT * limit
+                and _rate_ok(m, cfg))
+    if number == 3:
+        return (m["gla_rms_reduction"] >= 0.66 and m["gla_flap_max_deg"] <= GLA_FLAP_PEAK_DEG
+                and m["gla_flap_peak_deg"] <= GLA_FLAP_PEAK_DEG
+                and m["inner_over_outer_gla"] <= 0.05)
+    return (m["engage_flap_jump_deg"] <= ENGAGE_JUMP_DEG
+            and m["engage_flap_peak_deg"] <= ENGAGE_PEAK_DEG)

@@ -153,6 +153,7 @@ def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None 
     pending = np.asarray(pwm_map.step(np.zeros(4)))
     latched = pending.copy()
     next_edge = 0.0
+    bias = np.asarray(sc.sensor_bias, dtype=float)
     u = np.zeros(8)
     for k in range(n):
         u[0], u[1], u[2] = stick[k], ctrl[k], gla[k]
@@ -167,7 +168,7 @@ def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None 
                 latched = pending
                 next_edge += pwm.period_s * math.floor((tj - next_edge) / pwm.period_s + 1.0)
             out = plant.step(pwm.angle(latched), gust_sub[k, j])
-            samples[j] = daq.counts(out.measured())
+            samples[j] = daq.counts(out.measured() + bias)
         m_wr[k] = out.m_wr_x_nm, out.m_wr_y_nm
     return Trace(t, stick, ctrl, gla, gust_sub[:, 0],
                  {name: y_all[:, i] for i, name in enumerate(outputs)}, applied,

@@ -1,4 +1,5 @@
-"""The paper's three validation scenarios (§6, Figs. 11–14) as time functions."""
+"""The paper's three validation scenarios (§6, Figs. 11–14) and the engagement scenario 4
+as time functions."""
 
 from __future__ import annotations
 
@@ -26,6 +27,10 @@ class Scenario:
     gust_frequency_hz: float = 0.0
     stick_on_s: float = 0.0
     stick_off_s: float = 0.0
+    t_engage_s: float = 0.0                # scenario 4: controller engaged
+    settled_s: float = 0.0                 # from here on the flaps should be at rest
+    # added to what the sensors measure (balance M_x [N·m], acc1..4 [m/s²]) before the DAQ
+    sensor_bias: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def _on(_: float) -> float:
@@ -42,7 +47,7 @@ def full_stick(rate_deg_s: float = 15.0, t_on: float = 1.0, t_release: float = 1
     def stick(t: float) -> float:
         return rate_deg_s * DEG if t_on <= t < t_release else 0.0
     return Scenario(1, "full right stick and release", duration, stick, _zero, _on, _on,
-                    stick_on_s=t_on, stick_off_s=t_release)
+                    stick_on_s=t_on, stick_off_s=t_release, settled_s=t_release + 8.0)
 
 
 # (start s, end s, stick °/s): right, hold, left through zero, hold, right, back to zero
@@ -66,12 +71,14 @@ def _slewed(segments: list[tuple[float, float, float]], duration: float,
     return lambda t: float(out[min(max(round(t / dt), 0), n - 1)])
 
 
-def alternating(duration: float = 25.0, slew_deg_s2: float = 60.0) -> Scenario:
+def alternating(duration: float = 28.0, slew_deg_s2: float = 60.0) -> Scenario:
     """Fig. 12: alternating left-right stick with returns to zero, staying within ±35°.
-    The stick moves at 60 °/s² (full deflection in a quarter second)."""
+    The stick moves at 60 °/s² (full deflection in a quarter second); 6 s of released stick
+    at the end show whether the loop comes to rest."""
     stick = _slewed(_ALTERNATING, duration, slew_deg_s2)
     return Scenario(2, "alternating left-right stick", duration, stick, _zero, _on, _on,
-                    stick_on_s=_ALTERNATING[0][0], stick_off_s=_ALTERNATING[-1][1])
+                    stick_on_s=_ALTERNATING[0][0], stick_off_s=_ALTERNATING[-1][1],
+                    settled_s=_ALTERNATING[-1][1] + 4.0)
 
 
 def harmonic_gust(amplitude_m_s: float, frequency_hz: float = 8.5, t_switch: float = 6.0,
@@ -91,11 +98,33 @@ def harmonic_gust(amplitude_m_s: float, frequency_hz: float = 8.5, t_switch: flo
                     gust_frequency_hz=frequency_hz)
 
 
-def get(number: int, gust_amplitude_m_s: float) -> Scenario:
+ENGAGE_BIAS = (1.0, 0.5, -0.5, 0.5, -0.5)  # N·m, m/s²: a balance and accelerometers off zero
+
+
+def engagement(gust_amplitude_m_s: float, frequency_hz: float = 8.5, t_engage: float = 20.0,
+               duration: float = 26.0, stick_deg_s: float = 15.0) -> Scenario:
+    """Bumpless engagement (issue 10): 20 s not engaged (disarmed or controller off: the model
+    sees ctrl_enable = 0 either way) with biased sensors (ENGAGE_BIAS), the harmonic gust
+    running and the stick held fully deflected; then the controller and GLA are engaged
+    together. The gust is half the wing file's amplitude: its steady GLA flap (≈ 2.4°) then
+    leaves half of the 5° budget to the engagement itself, instead of GLA alone filling it."""
+    gust = harmonic_gust(0.5 * gust_amplitude_m_s, frequency_hz, t_engage, duration)
+
+    def stick(t: float) -> float:
+        return stick_deg_s * DEG if t >= 0.5 else 0.0
+    return Scenario(4, f"engage at {t_engage:g} s with biased sensors, {frequency_hz:g} Hz gust "
+                    f"and the stick at {stick_deg_s:g} °/s", duration, stick, gust.gust,
+                    gust.ctrl_enable, gust.gla_enable, gust_frequency_hz=frequency_hz,
+                    t_engage_s=t_engage, sensor_bias=ENGAGE_BIAS)
+
+
+def get(number: int, gust_amplitude_m_s: float, gust_frequency_hz: float = 8.5) -> Scenario:
     if number == 1:
         return full_stick()
     if number == 2:
         return alternating()
     if number == 3:
-        return harmonic_gust(gust_amplitude_m_s)
-    raise UserError(f"scenario {number}: expected 1, 2 or 3")
+        return harmonic_gust(gust_amplitude_m_s, gust_frequency_hz)
+    if number == 4:
+        return engagement(gust_amplitude_m_s, gust_frequency_hz)
+    raise UserError(f"scenario {number}: expected 1, 2, 3 or 4")

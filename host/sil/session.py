@@ -21,9 +21,10 @@ class SilResult:
 
 def run(cfg: Config, number: int, wing: WingModel | None = None,
         instances: runner.Instances | None = None,
-        build_root: Path | None = None, gust_amplitude_m_s: float | None = None) -> SilResult:
+        build_root: Path | None = None, gust_amplitude_m_s: float | None = None,
+        gust_frequency_hz: float = 8.5) -> SilResult:
     wing = wing or load_wing()
-    sc = scenarios.get(number, gust_amplitude_m_s or wing.gust_amplitude_m_s)
+    sc = scenarios.get(number, gust_amplitude_m_s or wing.gust_amplitude_m_s, gust_frequency_hz)
     tr = runner.run(cfg, wing, sc, instances or runner.library_instances(cfg, build_root))
     m = metrics.compute(tr, sc, cfg)
     return SilResult(sc, tr, m, metrics.accepted(number, m, cfg))
