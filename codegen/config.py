@@ -56,9 +56,9 @@ class Reference(_Section):
     omega0_rad_s: float = Field(2.0, gt=0, le=50)
     zeta: float = Field(0.8, gt=0, le=2)
     accel_limit_deg_s2: float = Field(
-        60.0, gt=0, le=1000,
-        description="limit of the reference roll acceleration (bounds the commanded moment of "
-        "a stick reversal; a full-stick step needs 2*zeta*omega0*15 = 48 deg/s^2)",
+        30.0, gt=0, le=1000,
+        description="limit of the reference roll acceleration: its feed-forward moment "
+        "(1/2 J k a = 8 N*m at 30 deg/s^2) stays inside the flap authority in a stick reversal",
     )
 
 

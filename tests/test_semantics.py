@@ -72,12 +72,18 @@ def test_reference_rate_never_exceeds_the_stick_limit(default_lib, profile) -> N
 
 
 def test_reference_full_stick_is_a_smoothed_stick(default_lib) -> None:
-    """Full stick: p_ref rises monotonically to 15 °/s with the lag 1/(2ζω0), no overshoot."""
+    """Full stick: p_ref rises monotonically to 15 °/s, no overshoot. First at the
+    acceleration limit a (30 °/s²), then, from p_1 = 15 − a/(2ζω0), along the lag
+    1/(2ζω0): p_ref = 15 − (15 − p_1) e^(−2ζω0 (t − t_1)), t_1 = p_1 / a."""
     t = np.arange(0, 4, TS)
     p_ref = _reference(default_lib, np.full(len(t), 15.0))["phi_dot_ref_rad_s"] / DEG
     assert np.all(np.diff(p_ref) >= 0.0)
-    tau = 1 / (2 * 0.8 * 2.0)
-    assert p_ref[round(tau / TS)] == pytest.approx(15 * (1 - math.exp(-1)), rel=2e-3)
+    a, k = Config().reference.accel_limit_deg_s2, 2 * 0.8 * 2.0
+    assert p_ref[100] == pytest.approx(0.1 * a, rel=1e-9)  # on the acceleration limit
+    p1 = 15.0 - a / k
+    t1 = p1 / a
+    at = t1 + 1 / k
+    assert p_ref[round(at / TS)] == pytest.approx(15 - (15 - p1) * math.exp(-1), rel=2e-3)
     assert p_ref[-1] == pytest.approx(15.0, rel=1e-4)
 
 

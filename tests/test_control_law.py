@@ -1,0 +1,136 @@
+"""The outer loop as a pilot meets it (issue 11 item 1) and engagement (issue 10 item 1):
+the generated library in the SIL loop with the stand-in wing, and the chained model alone."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+from sewt.codegen.config import DEG, Config
+from sewt.host.sil import runner, scenarios, session
+from sewt.host.wing import load_wing
+
+LIMIT_DEG_S = 15.0
+
+
+@pytest.fixture(scope="module")
+def instances(tmp_path_factory: pytest.TempPathFactory):
+    return runner.library_instances(Config(), tmp_path_factory.mktemp("lawbuild"))
+
+
+def _segments(segs: list[tuple[float, float, float]]) -> Callable[[float], float]:
+    return lambda t: next((r for a, b, r in segs if a <= t < b), 0.0) * DEG
+
+
+PROFILES = {
+    # −15 → +15 °/s in one step, inside the RCAH range (issue 11: p_ref 30.9, p 33.3 before)
+    "reversal": _segments([(1, 3, -15), (3, 5, 15)]),
+    # the same at a hand's 60 °/s² slew
+    "reversal_slewed": scenarios._slewed([(1, 3, -15), (3, 5, 15)], 14.0, 60.0),
+    # fast reversals inside the RCAH range: full stick flipped every 0.3 s and every 1 s
+    "fast_reversal_0.3s": _segments([(1 + 0.3 * i, 1.3 + 0.3 * i, 15 if i % 2 else -15)
+                                     for i in range(10)]),
+    "fast_reversal_1s": _segments([(1 + i, 2 + i, 15 if i % 2 else -15) for i in range(6)]),
+    "half_stick": _segments([(1, 4, 7.5)]),
+    "beyond_the_limit": _segments([(1, 4, 40)]),  # the stick limit clamps 40 °/s
+    # into attitude mode (60°) and back through the blend band with full opposite stick
+    "through_attitude_mode": _segments([(1, 6, 15), (6, 12, -15)]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(PROFILES))
+def test_rate_limit_holds_for_every_stick_profile(instances, name: str) -> None:
+    sc = scenarios.Scenario(1, name, 14.0, PROFILES[name], scenarios._zero, scenarios._on,
+                            scenarios._on)
+    tr = runner.run(Config(), load_wing(), sc, instances)
+    p_ref = np.abs(tr["phi_dot_ref_rad_s"])
+    assert p_ref.max() <= LIMIT_DEG_S * DEG  # exactly, no tolerance
+    assert np.abs(tr["p_rad_s"]).max() <= 1.1 * LIMIT_DEG_S * DEG
+    assert np.abs(tr["phi_rad"]).max() <= 61.0 * DEG
+
+
+@pytest.fixture(scope="module")
+def full_stick(instances) -> runner.Trace:
+    return session.run(Config(), 1, load_wing(), instances).trace
+
+
+def test_rcah_to_attitude_switch_is_continuous(full_stick: runner.Trace) -> None:
+    """Issue 11: around 35° the rate dipped and rebounded (15 → 3 → 12 °/s) and the moment
+    spiked to −11 N·m. Through the switch (Φ from 30° to 45°) p_ref now stays at the limit
+    and the moment at its small steady value; every signal moves by a bounded step."""
+    tr, cfg = full_stick, Config()
+    phi = tr["phi_rad"] / DEG
+    window = (phi >= 30.0) & (phi <= 45.0) & (tr.t_s < 10.0)
+    assert window.sum() > 500  # the switch is in the window (≈ 1 s at 15 °/s)
+    assert tr["attitude_weight"][window].min() == 0.0
+    assert tr["attitude_weight"][window].max() == 1.0
+    p_ref = tr["phi_dot_ref_rad_s"][window] / DEG
+    assert p_ref.min() >= 14.9  # no dip
+    assert np.abs(tr["p_rad_s"][window] / DEG - LIMIT_DEG_S).max() <= 0.5
+    mx = tr["mx_cmd_wt_nm"][window]
+    assert np.abs(mx).max() <= 1.5  # no moment spike
+    assert np.abs(np.diff(mx)).max() <= 0.01  # N·m per step
+    # Φ_cmd is Lipschitz in Φ across the blend band: a jump would break this bound
+    band = (cfg.pilot.bank_limit_deg - cfg.pilot.rcah_limit_deg) / cfg.pilot.blend_band_deg
+    d_cmd = np.abs(np.diff(tr["phi_cmd_rad"][window])) / DEG
+    d_phi = np.abs(np.diff(phi[window]))
+    assert np.all(d_cmd <= (band + 1.0) * d_phi + LIMIT_DEG_S * cfg.timing.ts_s + 1e-9)
+
+
+def test_released_stick_returns_to_the_rcah_limit_and_holds(full_stick: runner.Trace) -> None:
+    tr = full_stick
+    late = tr.t_s >= 20.0
+    assert np.abs(tr["phi_rad"][late] / DEG - 35.0).max() <= 0.5
+    assert np.abs(tr["phi_dot_ref_rad_s"][tr.t_s >= 14.0]).max() <= LIMIT_DEG_S * DEG
+
+
+def _model_columns(model, n: int, **cols: np.ndarray | float) -> np.ndarray:
+    u = np.zeros((n, len(model.inputs)))
+    for name, value in cols.items():
+        u[:, model.inputs.index(name)] = value
+    return u
+
+
+def test_chained_model_tracks_while_not_engaged_and_engages_from_neutral(default_lib) -> None:
+    """Issue 10: 20 s not engaged with a biased balance, noisy accelerometers and the stick
+    deflected; no state runs open loop, and the first engaged step commands neutral flaps."""
+    model = default_lib.instance("model")
+    rng = np.random.default_rng(7)
+    n = 20_000
+    off = _model_columns(model, n, stick_roll_rate_rad_s=15 * DEG, ctrl_enable=0.0,
+                         gla_enable=1.0, balance_mx_raw=200.0 + rng.normal(0, 50, n),
+                         acc1_raw=rng.normal(0, 2000, n), acc3_raw=rng.normal(300, 2000, n))
+    y_off, x_off = model.run_with_states(off)
+    out, states = model.outputs, model.states
+    assert np.all(y_off[:, :4] == 0.0)  # flaps neutral
+    for name in ("error_controller_integrator_rad_s2", "roll_sim_phi_rad", "roll_sim_p_rad_s",
+                 "reference_model_phi_ref_rad", "pilot_command_phi_cmd_int_rad",
+                 "pilot_command_stick_fade", "inner_loop_ctrl_fade", "inner_loop_gla_fade"):
+        assert np.all(x_off[:, states.index(name)] == 0.0), name
+    assert np.all(y_off[:, out.index("correction_rad_s2")] == 0.0)
+    assert np.all(y_off[:, out.index("mx_cmd_wt_nm")] == 0.0)
+    on = off[:2000].copy()
+    on[:, model.inputs.index("ctrl_enable")] = 1.0
+    y_on = model.run(on)
+    flaps = y_on[:, :4]
+    assert np.all(flaps[0] == 0.0)  # continuous with neutral
+    slew = Config().inner_loop.flap_rate_limit_deg_s * DEG * Config().timing.ts_s
+    assert np.abs(np.diff(flaps[:200], axis=0)).max() < 0.5 * slew  # no rate-limited kick
+    assert np.abs(flaps).max() > 0.0  # and it did engage
+
+
+def test_disengaging_resets_so_the_next_engagement_is_clean(default_lib) -> None:
+    """After a run that left the integrator somewhere, controller off then on again starts
+    from the same clean state as a fresh model (the live case of issue 10)."""
+    model = default_lib.instance("model")
+    n = 6000
+    busy = _model_columns(model, n, stick_roll_rate_rad_s=15 * DEG, ctrl_enable=1.0,
+                          gla_enable=1.0, balance_mx_raw=-400.0)
+    model.run(busy)
+    z = model.states.index("error_controller_integrator_rad_s2")
+    assert model.get_state()[z] != 0.0
+    model.run(_model_columns(model, 100, ctrl_enable=0.0))  # flaps slew back: ≤ 30 steps
+    fresh = default_lib.instance("model").get_state()
+    assert np.array_equal(model.get_state(), fresh)
