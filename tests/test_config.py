@@ -58,6 +58,27 @@ def test_pwm_range_that_does_not_fit_560_hz_names_the_channel(write_toml) -> Non
         load_config(path)
 
 
+def test_engagement_and_reference_keys(write_toml, default_lib) -> None:
+    c = Config()
+    assert (c.engagement.fade_s, c.engagement.stick_fade_s, c.engagement.gla_fade_s) == (
+        1.0, 2.0, 1.0)
+    assert c.reference.accel_limit_deg_s2 == 30.0
+    assert c.error_controller.ideal_omega_rad_s is None  # W_ref from the design file
+    cfg = load_config(write_toml("[engagement]\nfade_s = 0.5\n[error_controller]\n"
+                                 "ideal_omega_rad_s = 8.0\n"))
+    assert cfg.engagement.fade_s == 0.5 and cfg.error_controller.ideal_omega_rad_s == 8.0
+    path = write_toml("[engagement]\n\ngla_fade_s = 0\n")
+    with pytest.raises(UserError, match=f"^{path}:3: engagement.gla_fade_s = 0: "):
+        load_config(path)
+    path = write_toml("[reference]\naccel_limit_deg_s2 = -1\n")
+    with pytest.raises(UserError, match=r"reference\.accel_limit_deg_s2 = -1"):
+        load_config(path)
+    params = {p.name: p.value for p in default_lib.defs.model.params}
+    assert params["ideal_omega_rad_s"] == 10.0 and params["ideal_zeta"] == 0.7
+    assert params["ref_accel_limit_rad_s2"] == 30.0 * DEG
+    assert params["engage_fade_s"] == 1.0 and params["stick_fade_s"] == 2.0
+
+
 def test_missing_file_and_bad_toml(tmp_path, write_toml) -> None:
     with pytest.raises(UserError, match="config file not found"):
         load_config(tmp_path / "nope.toml")

@@ -16,7 +16,8 @@ def test_demo_proves_runs_the_scenarios_and_writes_plots(tmp_path) -> None:
     assert res.returncode == 0, res.stdout + res.stderr[-3000:]
     assert re.search(r"^bit-exact: 10 blocks, \d+ steps, \d+ signals, 0 mismatches$",
                      res.stdout, re.M)
-    assert len(re.findall(r"^sil [123]: +PASS", res.stdout, re.M)) == 3
+    assert len(re.findall(r"^sil [1234]: +PASS", res.stdout, re.M)) == 4
     pngs = sorted(p.name for p in (tmp_path / "build" / "demo").glob("*.png"))
     assert pngs == ["sil_scenario1_fig11.png", "sil_scenario2_fig12.png",
-                    "sil_scenario3_fig13.png", "sil_scenario3_fig14.png"]
+                    "sil_scenario3_fig13.png", "sil_scenario3_fig14.png",
+                    "sil_scenario4_engage.png"]

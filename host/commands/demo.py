@@ -1,5 +1,6 @@
 """sewt demo: the default setup end to end — generate, build, verify, run the paper's three
-scenarios in SIL against the stand-in wing, write their plots, summarise."""
+scenarios and the engagement scenario in SIL against the stand-in wing, write their plots,
+summarise."""
 
 from __future__ import annotations
 
@@ -16,9 +17,10 @@ from sewt.paths import DEFAULT_BUILD
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="generate, build, verify and run the three scenarios (SIL)",
+    p = sub.add_parser("demo", help="generate, build, verify and run the four scenarios (SIL)",
                        description="Generate, build and verify the default setup, run the "
-                       "paper's three scenarios in SIL and write their plots; print a summary. "
+                       "paper's three scenarios and the engagement scenario 4 in SIL and write "
+                       "their plots; print a summary. "
                        "Exit 0 when the proof holds and every scenario meets its acceptance.")
     p.add_argument("--steps", type=int, default=100_000, metavar="N",
                    help="random chained-model steps for verification (default 100000)")
@@ -53,13 +55,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _scenarios(cfg: Config, lib: ModelLibrary, plots: Path) -> bool:
-    """The three SIL scenarios on the library just verified; one summary line each."""
+    """The SIL scenarios on the library just verified; one summary line each."""
     from sewt.host.sil import session
     from sewt.host.wing import load_wing
 
     wing = load_wing()
     ok = True
-    for number in (1, 2, 3):
+    for number in (1, 2, 3, 4):
         res = session.run(cfg, number, wing, (lib.instance("model"), lib.instance("pwm_map")))
         files = session.write_outputs(res, cfg, plots, None)
         shown = ", ".join(f"{k} {v:.3g}" for k, v in res.metrics.items()
@@ -72,5 +74,6 @@ def _scenarios(cfg: Config, lib: ModelLibrary, plots: Path) -> bool:
 
 
 SUMMARY = ["phi_max_deg", "phi_overshoot_deg", "phi_final_deg", "inner_outer_ratio",
-           "phi_max_abs_deg", "rate_rms_error_deg_s", "flap_max_deg", "gla_rms_reduction",
-           "gla_flap_max_deg", "inner_flap_gla_max_deg"]
+           "phi_max_abs_deg", "rate_rms_error_deg_s", "flap_max_deg", "p_max_deg_s",
+           "p_ref_max_deg_s", "gla_rms_reduction", "gla_flap_max_deg", "gla_flap_peak_deg",
+           "inner_flap_gla_max_deg", "engage_flap_jump_deg", "engage_flap_peak_deg"]

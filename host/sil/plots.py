@@ -10,8 +10,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from scipy import signal
 
+from sewt.codegen.blocks.error_controller import ideal_reference
 from sewt.codegen.config import Config
+from sewt.codegen.design_file import load_design
 from sewt.host.sil.metrics import gla_windows
 from sewt.host.sil.runner import Trace
 from sewt.host.sil.scenarios import Scenario
@@ -30,10 +33,19 @@ def _flaps(ax: plt.Axes, t: np.ndarray, tr: Trace, sel: slice | np.ndarray = sli
     ax.grid(True, alpha=0.3)
 
 
+def ideal_moment(tr: Trace, cfg: Config) -> tuple[np.ndarray, str]:
+    """The paper's ideal reference r_id = W_ref·r (§5.2, Fig. 10): the commanded moment
+    through the inner loop's second-order tracking filter, and its legend label."""
+    omega, zeta = ideal_reference(cfg, load_design(cfg.inner_loop.design_file,
+                                                   cfg.timing.ts_s))
+    w_ref = signal.lti([omega * omega], [1.0, 2.0 * zeta * omega, omega * omega])
+    _, y, _ = signal.lsim(w_ref, tr["mx_cmd_wt_nm"], tr.t_s)
+    return y, f"M_x,ideal = W_ref·M_x,cmd (ω {omega:g} rad/s, ζ {zeta:g})"
+
+
 def tracking_figure(tr: Trace, sc: Scenario, cfg: Config, path: Path) -> None:
     """Figs. 11 / 12: roll angle, roll rate, roll moment, flap commands."""
     t = tr.t_s
-    ci = cfg.control_interface
     fig, ax = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
     ax[0].plot(t, tr["phi_cmd_rad"] * D, "k", label="Φ_cmd,pilot")
     ax[0].plot(t, tr["phi_ref_rad"] * D, "C0", label="Φ_ref")
@@ -43,9 +55,9 @@ def tracking_figure(tr: Trace, sc: Scenario, cfg: Config, path: Path) -> None:
     ax[1].plot(t, tr["phi_dot_ref_rad_s"] * D, "C0", label="p_ref")
     ax[1].plot(t, tr["p_rad_s"] * D, "C1", label="p")
     ax[1].set_ylabel("roll rate [°/s]")
-    ideal = 0.5 * ci.jxx_wt_kgm2 * ci.k_wt_ac * tr["phi_ddot_ref_rad_s2"]
+    ideal, label = ideal_moment(tr, cfg)
     ax[2].plot(t, tr["mx_cmd_wt_nm"], "k", label="M_x,cmd (reference)")
-    ax[2].plot(t, ideal, "C0", label="M_x,ideal (½ J k Φ̈_ref)")
+    ax[2].plot(t, ideal, "C0", label=label)
     ax[2].plot(t, tr["mx_wt_nm"], "C1", label="M_x,WT (balance)")
     ax[2].set_ylabel("roll moment [N·m]")
     for a in ax[:3]:
@@ -96,8 +108,36 @@ def gla_figures(tr: Trace, sc: Scenario, path13: Path, path14: Path) -> None:
     plt.close(fig)
 
 
+def engagement_figure(tr: Trace, sc: Scenario, cfg: Config, path: Path) -> None:
+    """Scenario 4: flaps, commanded moment and roll rate around engagement."""
+    t = tr.t_s - sc.t_engage_s
+    sel = (t >= -1.0) & (t < 4.0)
+    fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    _flaps(ax[0], t, tr, sel)
+    ax[1].plot(t[sel], tr["mx_cmd_wt_nm"][sel], "k", label="M_x,cmd")
+    ax[1].plot(t[sel], tr["mx_wt_nm"][sel], "C1", lw=0.8, label="M_x,WT (balance, biased)")
+    ax[1].set_ylabel("roll moment [N·m]")
+    ax[2].plot(t[sel], tr.stick_rad_s[sel] * D, "k", label="p_stick")
+    ax[2].plot(t[sel], tr["phi_dot_ref_rad_s"][sel] * D, "C0", label="p_ref")
+    ax[2].plot(t[sel], tr["p_rad_s"][sel] * D, "C1", label="p")
+    ax[2].set_ylabel("roll rate [°/s]")
+    ax[2].set_xlabel("time after engagement [s]")
+    for a in ax:
+        a.axvline(0.0, color="k", ls="--", lw=0.8)
+        a.legend(loc="upper right", fontsize=8)
+        a.grid(True, alpha=0.3)
+    fig.suptitle(f"SIL scenario 4: {sc.title}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def write(tr: Trace, sc: Scenario, cfg: Config, out_dir: Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
+    if sc.number == 4:
+        p = out_dir / "sil_scenario4_engage.png"
+        engagement_figure(tr, sc, cfg, p)
+        return [p]
     if sc.number in (1, 2):
         p = out_dir / f"sil_scenario{sc.number}_fig{10 + sc.number}.png"
         tracking_figure(tr, sc, cfg, p)
