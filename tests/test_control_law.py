@@ -21,28 +21,30 @@ def instances(tmp_path_factory: pytest.TempPathFactory):
 
 
 def _segments(segs: list[tuple[float, float, float]]) -> Callable[[float], float]:
-    return lambda t: next((r for a, b, r in segs if a <= t < b), 0.0) * DEG
+    """Stick segments (start s, end s, °/s) after the engagement fade-in (T0 = 3 s)."""
+    return lambda t: next((r for a, b, r in segs if T0 + a <= t < T0 + b), 0.0) * DEG
 
 
+T0 = scenarios.MANEUVER_START_S
 PROFILES = {
     # −15 → +15 °/s in one step, inside the RCAH range (issue 11: p_ref 30.9, p 33.3 before)
-    "reversal": _segments([(1, 3, -15), (3, 5, 15)]),
+    "reversal": _segments([(0, 2, -15), (2, 4, 15)]),
     # the same at a hand's 60 °/s² slew
-    "reversal_slewed": scenarios._slewed([(1, 3, -15), (3, 5, 15)], 14.0, 60.0),
+    "reversal_slewed": scenarios._slewed([(T0, T0 + 2, -15), (T0 + 2, T0 + 4, 15)], 16.0, 60.0),
     # fast reversals inside the RCAH range: full stick flipped every 0.3 s and every 1 s
-    "fast_reversal_0.3s": _segments([(1 + 0.3 * i, 1.3 + 0.3 * i, 15 if i % 2 else -15)
+    "fast_reversal_0.3s": _segments([(0.3 * i, 0.3 * (i + 1), 15 if i % 2 else -15)
                                      for i in range(10)]),
-    "fast_reversal_1s": _segments([(1 + i, 2 + i, 15 if i % 2 else -15) for i in range(6)]),
-    "half_stick": _segments([(1, 4, 7.5)]),
-    "beyond_the_limit": _segments([(1, 4, 40)]),  # the stick limit clamps 40 °/s
+    "fast_reversal_1s": _segments([(i, i + 1, 15 if i % 2 else -15) for i in range(6)]),
+    "half_stick": _segments([(0, 3, 7.5)]),
+    "beyond_the_limit": _segments([(0, 3, 40)]),  # the stick limit clamps 40 °/s
     # into attitude mode (60°) and back through the blend band with full opposite stick
-    "through_attitude_mode": _segments([(1, 6, 15), (6, 12, -15)]),
+    "through_attitude_mode": _segments([(0, 5, 15), (5, 11, -15)]),
 }
 
 
 @pytest.mark.parametrize("name", sorted(PROFILES))
 def test_rate_limit_holds_for_every_stick_profile(instances, name: str) -> None:
-    sc = scenarios.Scenario(1, name, 14.0, PROFILES[name], scenarios._zero, scenarios._on,
+    sc = scenarios.Scenario(1, name, 16.0, PROFILES[name], scenarios._zero, scenarios._on,
                             scenarios._on)
     tr = runner.run(Config(), load_wing(), sc, instances)
     p_ref = np.abs(tr["phi_dot_ref_rad_s"])

@@ -13,6 +13,10 @@ from sewt.codegen.config import DEG, Config
 TS = 0.001
 
 
+def _columns(inst, n: int, **columns: float) -> np.ndarray:
+    return np.column_stack([np.full(n, columns.get(name, 0.0)) for name in inst.inputs])
+
+
 def _run(inst, columns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     n = len(next(iter(columns.values())))
     u = np.column_stack([np.broadcast_to(columns.get(name, 0.0), n) for name in inst.inputs])
@@ -220,11 +224,6 @@ def test_daq_and_pwm_maps(default_lib) -> None:
     assert (pulses[2], pulses[3]) == (400000, 1120000)  # clamped to the servo range
 
 
-def _ideal(default_lib) -> np.ndarray:
-    """The error controller's W_ref state after one step of a held reference: Φ_id = Φ_ref."""
-    return default_lib.instance("error_controller").get_state()
-
-
 def test_error_controller_paths_share_one_integrator(default_lib) -> None:
     inst = default_lib.instance("error_controller")
     g = Config().error_controller
@@ -245,21 +244,22 @@ def test_error_controller_paths_share_one_integrator(default_lib) -> None:
 
 
 def test_error_controller_compares_against_w_ref_of_the_reference(default_lib) -> None:
-    """A rate-reference step: p_id follows it through W_ref (10 rad/s, ζ 0.7): 63 % of the
-    rise of a second-order filter after ≈ 1.0/ω, no error once W_ref has settled."""
+    """A reference-angle step: Φ_id follows it through W_ref (10 rad/s, ζ 0.7), as
+    python-control's step response of ω²/(s² + 2ζωs + ω²); p_id is its rate."""
     inst = default_lib.instance("error_controller")
-    n = 2000
-    _run(inst, {"phi_dot_ref_rad_s": np.full(n, 0.2), "p_rad_s": np.full(n, 0.2),
-                "ctrl_enable": 1.0})
-    _, _, _, p_id, pdot_id = inst.get_state()
-    ref = control.step_response(control.tf([100.0], [1, 14.0, 100.0]), [0, n * TS])
-    assert p_id == pytest.approx(0.2 * ref.outputs[-1], rel=1e-4)
-    assert pdot_id == pytest.approx(0.0, abs=1e-4)
+    n = 400
+    _, x = inst.run_with_states(_columns(inst, n, phi_ref_rad=0.2, phi_rad=0.2, ctrl_enable=1.0))
+    t = np.arange(1, n + 1) * TS
+    ref = control.step_response(control.tf([100.0], [1, 14.0, 100.0]), t)
+    # semi-implicit Euler leads the continuous filter by about a step: 1 % of the step
+    np.testing.assert_allclose(x[:, 2], 0.2 * ref.outputs, atol=1e-2 * 0.2)
+    np.testing.assert_allclose(x[1:, 3], np.diff(x[:, 2]) / TS, rtol=1e-6, atol=1e-9)
+    # an aircraft that follows the ideal response exactly gets no correction at all
+    start = np.vstack([np.zeros((1, x.shape[1])), x[:-1]])  # the state at each step's start
     inst.reset()
-    w = _run(inst, {"phi_dot_ref_rad_s": np.full(200, 0.2), "p_rad_s": np.full(200, 0.2),
-                    "ctrl_enable": 1.0})
-    # right after the step p leads p_id: the correction pushes back (negative)
-    assert w["correction_rad_s2"][50] < 0.0
+    w = _run(inst, {"phi_ref_rad": np.full(n, 0.2), "phi_rad": start[:, 2],
+                    "p_rad_s": start[:, 3], "ctrl_enable": 1.0})
+    assert np.all(w["correction_rad_s2"] == 0.0)
 
 
 def test_error_controller_holds_zero_correction_while_not_engaged(default_lib) -> None:
@@ -270,8 +270,8 @@ def test_error_controller_holds_zero_correction_while_not_engaged(default_lib) -
                     "phi_rad": np.full(n, -0.3), "p_rad_s": np.full(n, 0.4),
                     "ctrl_enable": 0.0})
     assert np.all(y["correction_rad_s2"] == 0.0)
-    z, e_prev, phi_id, p_id, pdot_id = inst.get_state()
-    assert (z, phi_id, p_id, pdot_id) == (0.0, 0.5, 0.1, 0.0)  # ideal reference = reference
+    z, e_prev, phi_id, p_id = inst.get_state()
+    assert (z, phi_id, p_id) == (0.0, 0.5, 0.1)  # ideal reference = reference
     assert e_prev == pytest.approx(0.1 - 0.4)
 
 

@@ -77,7 +77,7 @@ def test_scenario1_full_stick_and_release(results: dict[int, session.SilResult])
 
 def test_scenario1_flaps_deflect_up_to_roll_right(results: dict[int, session.SilResult]) -> None:
     tr = results[1].trace
-    start = (tr.t_s >= 1.0) & (tr.t_s < 1.5)
+    start = (tr.t_s >= 3.0) & (tr.t_s < 3.5)
     assert np.all(tr["flap1_cmd_rad"][start] <= 0.0)  # paper §6: flaps up on the right wing
     assert tr["mx_wt_nm"][start].max() > 5.0  # and the balance sees a right-roll moment
 
@@ -151,13 +151,13 @@ def test_pwm_quantises_and_updates_at_560_hz(results: dict[int, session.SilResul
     gain = cfg.pwm.gain_ns_per_rad[0] * cfg.pwm.direction[0]
     pulses = applied * gain + cfg.pwm.neutral_ns[0]
     assert np.allclose(pulses, np.round(pulses), atol=1e-6)  # whole nanoseconds
-    one_second = (tr.t_s >= 1.0) & (tr.t_s < 2.0)
+    one_second = (tr.t_s >= 3.0) & (tr.t_s < 4.0)
     changes = np.count_nonzero(np.diff(applied[one_second]))
     assert 400 < changes <= cfg.pwm.frequency_hz + 1  # at most one new pulse per PWM period
     # the wing follows the command, behind by at most one PWM period (+ one step)
     cmd = tr["flap1_cmd_rad"]
     lag = math.ceil(1e3 / cfg.pwm.frequency_hz) + 1
-    err = [min(abs(applied[k] - cmd[k - j]) for j in range(lag + 1)) for k in range(1000, 2000)]
+    err = [min(abs(applied[k] - cmd[k - j]) for j in range(lag + 1)) for k in range(3000, 4000)]
     assert max(err) < 1e-5
 
 

@@ -31,6 +31,7 @@ def test_peak_step_amplitude_and_rms_change_by_hand() -> None:
     assert metrics.peak_abs(x) == 3.0
     assert metrics.peak_abs(np.array([])) == 0.0
     assert metrics.largest_step(x) == 5.0  # 2 − (−3)
+    assert metrics.largest_step(x[:1]) == 0.0 and metrics.oscillation_amplitude(x[:0]) == 0.0
     both = np.column_stack([x, [0.0, 0.0, 0.5, 0.0]])
     assert metrics.oscillation_amplitude(both) == 2.5  # (2 − (−3)) / 2, column 1
     off, on = np.array([1, 1, 0, 0], bool), np.array([0, 0, 1, 1], bool)

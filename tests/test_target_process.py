@@ -258,7 +258,7 @@ def test_pwm_write_error_faults_and_stays(target_exe: Path, tmp_path: Path, daq:
     reader = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)  # the "driver" at the other end
     try:
         with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
-            make_active(t, daq, steps=5)
+            make_active(t, daq)  # the flaps fade in from neutral: 30 steps to leave it
             os.close(reader)  # the channel goes away under the running target
             reader = -1
             r = step(t, daq, balance_mx=300)

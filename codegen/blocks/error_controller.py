@@ -6,8 +6,10 @@ Fig. 10: second order, ω_id, ζ_id), so the aircraft answers Φ̈_ref with W_re
 instantly. Compared with Φ_ref itself, that designed lag looks like an angle error of
 τ·Δp (τ = 2ζ_id/ω_id ≈ 0.14 s) after every rate change, which the integrator then recovers
 by rolling faster than p_ref (p 23 °/s against a 15 °/s stick, issue 11). The errors are
-therefore taken against the ideal reference of the outer loop, p_id = W_ref·Φ̇_ref and
-Φ_id = ∫p_id (= W_ref·Φ_ref):
+therefore taken against the ideal reference of the outer loop, Φ_id = W_ref·Φ_ref and its
+rate p_id = dΦ_id/dt (= W_ref·Φ̇_ref), one second-order filter on the angle:
+
+    ṗ_id = ω_id² (Φ_ref − Φ_id) − 2ζ_id ω_id p_id,   Φ̇_id = p_id
 
     e_Φ = Φ_id − Φ,   e_p = p_id − p
     z_k+1 = clamp(z_k + Ts (k_int e_Φ + k_angle e_p) + k_rate (e_p,k − e_p,k−1), ±z_max)
@@ -19,11 +21,13 @@ e_p to the D term. Because every path runs through z, clamping z is a complete a
 With an inner loop that achieves W_ref the error obeys s³ + k_rate s² + k_angle s + k_int = 0;
 the defaults put all three poles at −1 rad/s. ω_id, ζ_id default to the design file's
 weights (`ref_omega_rad_s`, `ref_zeta`), else 10 rad/s, 0.7; W_ref is integrated with
-semi-implicit Euler like the other blocks.
+semi-implicit Euler like the other blocks. Filtering the angle (not integrating p_id) keeps
+Φ_id anchored to Φ_ref: no second open-loop integrator whose rounding could drift apart
+from the reference's (it did by 1.5 % of the flap range in a single-precision build).
 
 Engagement: while ctrl_enable is 0 the integrator is held at the value that gives zero
-correction (z = 0), the ideal reference sits on the reference (p_id = Φ̇_ref, ṗ_id = 0,
-Φ_id = Φ_ref) and the stored rate error follows the present one, so the D increment of the
+correction (z = 0), the ideal reference sits on the reference (Φ_id = Φ_ref,
+p_id = Φ̇_ref) and the stored rate error follows the present one, so the D increment of the
 first engaged step is k_rate times one step's change, not a jump from a stale value. With
 the reference tracking the aircraft (reference_model.py) both errors are zero at
 engagement and ṗ_cmd starts at Φ̈_ref = 0: no integrator runs open loop while disengaged.
@@ -51,8 +55,7 @@ STATES = [
     Signal("integrator_rad_s2", "rad/s^2", "common integrator"),
     Signal("rate_error_prev_rad_s", "rad/s", "rate error of the previous step"),
     Signal("phi_id_rad", "rad", "ideal roll angle, W_ref applied to the reference"),
-    Signal("p_id_rad_s", "rad/s", "ideal roll rate, W_ref applied to the reference rate"),
-    Signal("pdot_id_rad_s2", "rad/s^2", "ideal roll acceleration (W_ref state)"),
+    Signal("p_id_rad_s", "rad/s", "ideal roll rate, the rate of phi_id"),
 ]
 
 
@@ -78,7 +81,7 @@ def build(cfg: Config, design: Design | None = None) -> Block:
     x, u, p = Symbols(STATES, "x"), Symbols(INPUTS, "u"), Symbols(params, "p")
     engaged = u["ctrl_enable"] > 0.5
     w_id, z_id = p["ideal_omega_rad_s"], p["ideal_zeta"]
-    phi_id, p_id, pdot_id = x["phi_id_rad"], x["p_id_rad_s"], x["pdot_id_rad_s2"]
+    phi_id, p_id = x["phi_id_rad"], x["p_id_rad_s"]
     e_angle = phi_id - u["phi_rad"]
     e_rate = p_id - u["p_rad_s"]
     z_lim = p["integrator_limit_rad_s2"]
@@ -87,13 +90,11 @@ def build(cfg: Config, design: Design | None = None) -> Block:
     )
     z_next = ca.if_else(engaged, clamp(x["integrator_rad_s2"] + increment, -z_lim, z_lim), 0.0)
     pdot_cmd = u["phi_ddot_ref_rad_s2"] + z_next
-    jerk = w_id * w_id * (u["phi_dot_ref_rad_s"] - p_id) - 2.0 * z_id * w_id * pdot_id
-    pdot_id_next = pdot_id + ts * jerk
-    p_id_next = p_id + ts * pdot_id_next
+    pdot_id = w_id * w_id * (u["phi_ref_rad"] - phi_id) - 2.0 * z_id * w_id * p_id
+    p_id_next = p_id + ts * pdot_id
     ideal_next = [
         ca.if_else(engaged, phi_id + ts * p_id_next, u["phi_ref_rad"]),
         ca.if_else(engaged, p_id_next, u["phi_dot_ref_rad_s"]),
-        ca.if_else(engaged, pdot_id_next, 0.0),
     ]
     x_next = [z_next, e_rate, *ideal_next]
     f = make_function("error_controller", x, u, p, x_next, [pdot_cmd, z_next])

@@ -22,7 +22,7 @@ Engagement (docs/control_law.md), independent of the design's matrices:
 import casadi as ca
 
 from sewt.codegen.block import Block, Param, Signal, Symbols, clamp, make_function
-from sewt.codegen.blocks.pilot_command import fade_next, smoothstep
+from sewt.codegen.blocks.fade import fade_next, smoothstep
 from sewt.codegen.config import DEG, Config
 from sewt.codegen.design_file import Design, load_design
 

@@ -26,6 +26,7 @@ transcendental function is used: the step is bit-exact with any libm.
 import casadi as ca
 
 from sewt.codegen.block import Block, Param, Signal, Symbols, clamp, make_function
+from sewt.codegen.blocks.fade import fade_next, smoothstep
 from sewt.codegen.config import DEG, Config
 
 INPUTS = [
@@ -48,16 +49,6 @@ def stick_rate_limit(cfg: Config) -> Param:
     """Shared with the reference model (one runtime parameter)."""
     return Param("stick_rate_limit_rad_s", "rad/s", cfg.pilot.stick_rate_limit_deg_s * DEG,
                  1e-3, 1.6)
-
-
-def smoothstep(f: ca.SX) -> ca.SX:
-    """3f² − 2f³: 0 → 1 with zero slope at both ends (f in [0, 1])."""
-    return f * f * (3.0 - 2.0 * f)
-
-
-def fade_next(fade: ca.SX, engaged: ca.SX, increment: ca.SX) -> ca.SX:
-    """A fade state: 0 while not engaged, then up by `increment` per step to 1."""
-    return ca.if_else(engaged, ca.fmin(fade + increment, 1.0), 0.0)
 
 
 def build(cfg: Config) -> Block:

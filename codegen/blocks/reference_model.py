@@ -9,8 +9,9 @@ first-order lag of the reference rate towards a demanded rate v:
 
 Unsaturated (|v| ≤ L, small accelerations) this is the paper's equation exactly. Its
 transfer function from a pure rate command, (2ζω0 s + ω0²)/(s² + 2ζω0 s + ω0²), has a zero
-that made p_ref overshoot a 15 °/s stick to 17.7 °/s (PITFALLS); the saturation of v removes
-that: with semi-implicit Euler,
+that made p_ref overshoot a 15 °/s stick to 17.7 °/s (PITFALLS); the saturation of v bounds
+p_ref at L (below it, a partial stick is still overshot as in the paper, 7.5 → 8.6 °/s):
+with semi-implicit Euler,
 
     Φ̇_ref,k+1 = Φ̇_ref,k + Ts Φ̈_ref = (1 − α) Φ̇_ref,k + α clamp(v, ±L),  0 ≤ α ≤ 2ζω0 Ts ≤ 0.2
 

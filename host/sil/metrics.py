@@ -43,14 +43,18 @@ def peak_abs(x: np.ndarray) -> float:
 def oscillation_amplitude(x: np.ndarray) -> float:
     """Half the peak-to-peak swing of each column, the largest over the columns: a settled
     signal gives ≈ 0, a limit cycle pinned at ±15° gives 15."""
+    if x.size == 0:
+        return 0.0
     x = x.reshape(len(x), -1)
-    return float(np.max(x.max(axis=0) - x.min(axis=0)) / 2.0) if x.size else 0.0
+    return float(np.max(x.max(axis=0) - x.min(axis=0)) / 2.0)
 
 
 def largest_step(x: np.ndarray) -> float:
     """Largest change from one sample to the next over all columns."""
+    if len(x) < 2:
+        return 0.0
     x = x.reshape(len(x), -1)
-    return float(np.abs(np.diff(x, axis=0)).max()) if len(x) > 1 else 0.0
+    return float(np.abs(np.diff(x, axis=0)).max())
 
 
 def rms_change(x: np.ndarray, off: np.ndarray, on: np.ndarray) -> float:

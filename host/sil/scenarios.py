@@ -41,9 +41,15 @@ def _zero(_: float) -> float:
     return 0.0
 
 
-def full_stick(rate_deg_s: float = 15.0, t_on: float = 1.0, t_release: float = 14.0,
-               duration: float = 26.0) -> Scenario:
-    """Fig. 11: full right stick (15°/s) until released at 14 s."""
+# The controller is engaged at t = 0; the maneuvers start once its fade-in (at most
+# engagement.stick_fade_s, 2 s) is over, as a test engineer engages and waits.
+MANEUVER_START_S = 3.0
+
+
+def full_stick(rate_deg_s: float = 15.0, t_on: float = MANEUVER_START_S,
+               t_release: float = 14.0, duration: float = 26.0) -> Scenario:
+    """Fig. 11: full right stick (15°/s) from 3 s until released at 14 s (the paper's Φ
+    passes 35° at about 6 s and the stick is released at about 14 s)."""
     def stick(t: float) -> float:
         return rate_deg_s * DEG if t_on <= t < t_release else 0.0
     return Scenario(1, "full right stick and release", duration, stick, _zero, _on, _on,
@@ -52,8 +58,9 @@ def full_stick(rate_deg_s: float = 15.0, t_on: float = 1.0, t_release: float = 1
 
 # (start s, end s, stick °/s): right, hold, left through zero, hold, right, back to zero
 _ALTERNATING = [
-    (1.0, 2.8, 15.0), (4.0, 7.6, -15.0), (10.0, 12.0, 10.0),
-    (13.0, 15.0, 15.0), (16.5, 19.0, -15.0), (20.0, 22.0, 7.25),
+    (a + MANEUVER_START_S - 1.0, b + MANEUVER_START_S - 1.0, r) for a, b, r in [
+        (1.0, 2.8, 15.0), (4.0, 7.6, -15.0), (10.0, 12.0, 10.0),
+        (13.0, 15.0, 15.0), (16.5, 19.0, -15.0), (20.0, 22.0, 7.25)]
 ]
 
 
@@ -71,7 +78,7 @@ def _slewed(segments: list[tuple[float, float, float]], duration: float,
     return lambda t: float(out[min(max(round(t / dt), 0), n - 1)])
 
 
-def alternating(duration: float = 28.0, slew_deg_s2: float = 60.0) -> Scenario:
+def alternating(duration: float = 30.0, slew_deg_s2: float = 60.0) -> Scenario:
     """Fig. 12: alternating left-right stick with returns to zero, staying within ±35°.
     The stick moves at 60 °/s² (full deflection in a quarter second); 6 s of released stick
     at the end show whether the loop comes to rest."""
