@@ -58,9 +58,8 @@ def full_stick(rate_deg_s: float = 15.0, t_on: float = MANEUVER_START_S,
 
 # (start s, end s, stick °/s): right, hold, left through zero, hold, right, back to zero
 _ALTERNATING = [
-    (a + MANEUVER_START_S - 1.0, b + MANEUVER_START_S - 1.0, r) for a, b, r in [
-        (1.0, 2.8, 15.0), (4.0, 7.6, -15.0), (10.0, 12.0, 10.0),
-        (13.0, 15.0, 15.0), (16.5, 19.0, -15.0), (20.0, 22.0, 7.25)]
+    (3.0, 4.8, 15.0), (6.0, 9.6, -15.0), (12.0, 14.0, 10.0),
+    (15.0, 17.0, 15.0), (18.5, 21.0, -15.0), (22.0, 24.0, 7.25),
 ]
 
 
