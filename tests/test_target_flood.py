@@ -15,6 +15,7 @@ import threading
 from pathlib import Path
 
 import pytest
+from supervising_host import SupervisingHost
 
 from sewt.codegen.build_target import build_target
 from sewt.codegen.config import Config
@@ -43,7 +44,8 @@ def exe(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Config]:
 def test_floods_do_not_stretch_the_step(exe: tuple[Path, Config], tmp_path: Path) -> None:
     path, cfg = exe
     key = tmp_path / "xcp.key"
-    key.write_text("ab" * 32 + "\n")
+    secret = bytes.fromhex("ab" * 32)
+    key.write_text(secret.hex() + "\n")
     xcp_port = free_udp_port()
     sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sink.bind(("127.0.0.1", 0))
@@ -63,6 +65,7 @@ def test_floods_do_not_stretch_the_step(exe: tuple[Path, Config], tmp_path: Path
 
     feeder = threading.Thread(target=feed, daemon=True)
     feeder.start()
+    host = SupervisingHost(xcp_port, secret).__enter__()  # the target arms only supervised
     try:
         assert wait_for(lambda: int(t.status()["can_frames"]) > 20)
         t.set_operator(0.26, 1.0, 1.0)
@@ -79,5 +82,6 @@ def test_floods_do_not_stretch_the_step(exe: tuple[Path, Config], tmp_path: Path
     finally:
         stop.set()
         feeder.join()
+        host.__exit__()
         t.stop()
         sink.close()

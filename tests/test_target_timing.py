@@ -26,6 +26,7 @@ from pathlib import Path
 
 import can
 import pytest
+from supervising_host import SupervisingHost
 
 from sewt.codegen.build_target import build_target
 from sewt.codegen.config import Config
@@ -219,40 +220,26 @@ def _xcp(sock: socket.socket, packet: bytes) -> None:
 
 def test_queued_host_packets_do_not_refresh_the_link_after_a_freeze(
         exe: Path, daq: CanDaq, tmp_path: Path) -> None:
-    """A host polling GET_STATUS every 10 ms, link timeout 200 ms, a 300 ms freeze: the
-    packets queued meanwhile arrive at once, but the link's age is a time: HOST_LINK."""
+    """A host sending its authenticated heartbeat every 10 ms, link timeout 200 ms, a 300 ms
+    freeze: the heartbeats queued meanwhile arrive at once, but the link's age is a time:
+    HOST_LINK."""
+    secret = bytes.fromhex("ab" * 32)
     key = tmp_path / "xcp.key"
-    key.write_text("ab" * 32 + "\n")
+    key.write_text(secret.hex() + "\n")
     port = free_udp_port()
     sink = PwmSink()
     t = start(exe, sink.spec, "--xcp", f"127.0.0.1:{port}", "--key", str(key),
               "--link-timeout-ms", "200", "--allow-cmd-port-control", "--overrun-limit", "0",
               "--max-step-gap-ms", "5000", "--watchdog-ms", "0")
     feeder = Feeder(t, daq)
-    stop = threading.Event()
-    host = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    host.connect(("127.0.0.1", port))
-    host.settimeout(2.0)
-
-    def heartbeat() -> None:
-        while not stop.wait(0.01):
-            _xcp(host, b"\xfd")  # GET_STATUS
-
-    _xcp(host, b"\xff\x00")  # CONNECT
-    assert host.recv(256)[4:5] == b"\xff"
-    host.setblocking(False)
-    beat = threading.Thread(target=heartbeat, daemon=True)
-    beat.start()
     try:
-        fly(t, sink.deflected)
-        assert t.status()["xcp_connected"] == "1"
-        freeze(t, 0.3)
-        assert wait_for(lambda: t.status()["state"] == "FAULT"), t.status()
-        assert t.status()["faults"] == "HOST_LINK"
+        with SupervisingHost(port, secret):
+            fly(t, sink.deflected)
+            assert t.status()["xcp_connected"] == "1"
+            freeze(t, 0.3)  # the heartbeats queue meanwhile
+            assert wait_for(lambda: t.status()["state"] == "FAULT"), t.status()
+            assert t.status()["faults"] == "HOST_LINK"
     finally:
-        stop.set()
-        beat.join()
-        host.close()
         feeder.close()
         t.stop()
         sink.close()

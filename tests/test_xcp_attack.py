@@ -11,7 +11,6 @@ came" into a failure.
 from __future__ import annotations
 
 import itertools
-import json
 import shutil
 import socket
 import struct
@@ -75,6 +74,19 @@ def _target_symbol(exe: Path) -> tuple[int, int]:
         return int(sym["st_value"]), int(sym["st_size"])
 
 
+def _readable_span(a2l: A2l, size: int) -> int:
+    """The start of the first run of back-to-back measurements `size` bytes long: memory the
+    target lets any master read (only pointer-free regions are registered)."""
+    spans: list[list[int]] = []
+    for sig in sorted((s for s in a2l.signals.values() if s.kind == "MEASUREMENT"),
+                      key=lambda s: s.address):
+        if spans and sig.address <= spans[-1][1]:
+            spans[-1][1] = max(spans[-1][1], sig.address + sig.size)
+        else:
+            spans.append([sig.address, sig.address + sig.size])
+    return next(lo for lo, hi in spans if hi - lo >= size)
+
+
 @dataclass
 class LiveTarget:
     """A free-running target with UDP PWM to `pwm` and XCP on `xcp_port`."""
@@ -84,7 +96,7 @@ class LiveTarget:
     master: socket.socket
     xcp_port: int
     small: int  # tm.step_counter (4 bytes)
-    big: int  # start of the target struct (more than 248 readable bytes)
+    big: int  # start of a readable span of at least 248 bytes (the model's states)
     dtos: list[bytes] = field(default_factory=list)
 
     def xcp(self, packet: bytes) -> bytes:
@@ -137,8 +149,10 @@ def live(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[LiveTarget]
     key.write_text(SECRET.hex())
     # tm.step_counter by its offset in the target struct (the A2L is the normal build's)
     exe = request.getfixturevalue("exe")
-    counter = A2l.load(exe.parent / "sewt-target.a2l")["tm.step_counter"].address
-    offset = counter - _target_symbol(exe)[0]
+    # addresses relative to `target` (the ASan build lays it out elsewhere, not differently)
+    a2l, base = A2l.load(exe.parent / "sewt-target.a2l"), _target_symbol(exe)[0]
+    offset = a2l["tm.step_counter"].address - base
+    big_offset = _readable_span(a2l, 248) - base
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as pwm, \
             socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as master:
         pwm.bind(("127.0.0.1", 0))
@@ -147,9 +161,8 @@ def live(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[LiveTarget]
         xcp_port = free_udp_port()
         args = ["--xcp", f"127.0.0.1:{xcp_port}", "--key", str(key), "--no-rt",
                 "--overrun-limit", "0"]
-        big, size = _target_symbol(binary)
-        assert size > 248
-        small = big + offset
+        small = _target_symbol(binary)[0] + offset
+        big = _target_symbol(binary)[0] + big_offset
         t = TargetProcess(binary, f"udp:127.0.0.1:{pwm.getsockname()[1]}", lockstep=False,
                           extra_args=args)
         with t:

@@ -623,7 +623,7 @@ def test_write_daq_refuses_what_would_not_fit_in_one_dto(h: Harness, odt: int) -
 @pytest.mark.parametrize("path", ["start", "select_synch"])
 def test_no_start_path_runs_an_odt_larger_than_a_dto(h: Harness, path: str) -> None:
     h.connect_daq()
-    active, size = h.regions["active"]  # 248 bytes; 5 of them exceed MAX_DTO = 1024
+    active, size = h.regions["active"][0], 248  # 248 bytes (the largest entry); 5 exceed MAX_DTO
     _alloc(h, 1, 5)
     _set_ptr(h, 0, 0)
     assert [_write_daq(h, active, size) for _ in range(5)] == [b"\xff"] * 4 + [
@@ -843,7 +843,8 @@ def test_sanitized_slave_is_clean_on_the_issue_9_sequence(asan_exe: Path) -> Non
     h.close()
     packets = issue9_sequence(counter, active)
     lines = ["D " + frame(p).hex() for p in packets] + ["E 1000", "S"]
-    lines += _unlock_lines(RES_DAQ, 0) + ["D " + frame(p).hex() for p in packets[1:]]
+    # seed counter 1: xcp_initialize drew the pre-emption challenge first
+    lines += _unlock_lines(RES_DAQ, 1) + ["D " + frame(p).hex() for p in packets[1:]]
     lines += ["E 2000", "E 3000", "P 0 20 248", "E 4000", "S"]
     out = _run_clean(asan_exe, lines)
     locked, unlocked = [ln for ln in out if ln.startswith("S ")]
