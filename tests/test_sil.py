@@ -125,7 +125,7 @@ def test_acceptance_holds_for_a_perturbed_wing(cfg: Config, instances, flap_gain
     """Time-domain robustness: ±20 % servo gain and twice the flap delay (4 ms). At 1.2 every
     scenario is accepted. At 0.8 the roll-rate figures are not: the inner loop then tracks
     its moment command more slowly than its W_ref and the outer loop recovers the angle lag
-    by rolling faster (measured p 17.4 °/s in scenario 1, 19.0 °/s and a 9 °/s tracking
+    by rolling faster (measured p 17.4 °/s in scenario 1, 18.9 °/s and an 8.7 °/s tracking
     error in scenario 2) — a known limit of the shipped inner loop, bounded here."""
     wing = load_wing().perturbed(flap_gain=flap_gain, delay_s=0.004)
     for n in (1, 2, 3, 4):
