@@ -71,9 +71,11 @@ def test_silent_master_while_active_is_host_link_neutral_in_that_step(
         t.send_frames(_frames())
         t.command("arm")
         r = t.tick()
-        for _ in range(30):
+        for _ in range(3000):  # the engaged controller fades in from neutral
             t.send_frames(_frames())
             r = t.tick()
+            if r.pulse_ns != NEUTRAL:
+                break
         assert r.state == "ACTIVE" and r.pulse_ns != NEUTRAL
         master.settimeout(2.0)
         master.sendto(CONNECT, ("127.0.0.1", port))

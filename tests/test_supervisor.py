@@ -52,8 +52,10 @@ def test_armed_waits_for_the_controller_and_fades_back(target_exe: Path, tmp_pat
         t.command("ctrl 1")
         r = step(t, daq)
         assert r.state == "ACTIVE"
-        for _ in range(50):
+        for _ in range(3000):  # the engaged controller fades in from neutral, up to > 1°
             r = step(t, daq)
+            if max(abs(p - n) for p, n in zip(r.pulse_ns, NEUTRAL, strict=True)) > 10_000:
+                break
         assert r.pulse_ns != NEUTRAL
         # controller off: the model fades its flaps out at the slew rate, the target follows
         # (no jump), and only at exactly zero does the state fall back to ARMED

@@ -530,8 +530,8 @@ def test_write_daq_checks_addresses_and_modes(h: Harness) -> None:
 
 def test_odt_larger_than_a_dto_is_refused_at_start(h: Harness) -> None:
     h.connect()
-    active, size = h.regions["active"]  # 248 bytes; 5 of them exceed MAX_DTO = 1024
-    _daq_setup(h, [(active, size)] * 5)
+    active, size = h.regions["active"]  # ≥ 248 bytes; 5 of them exceed MAX_DTO = 1024
+    _daq_setup(h, [(active, min(size, 248))] * 5)  # XCP_MAX_ODT_ENTRY_SIZE
     assert h.xcp(b"\xde\x01\x00\x00") == err(ERR_DAQ_CONFIG)
 
 

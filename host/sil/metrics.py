@@ -119,9 +119,11 @@ def gla_windows(sc: Scenario) -> tuple[tuple[float, float], tuple[float, float]]
 def gla(t: np.ndarray, mx_nm: np.ndarray, flaps_deg: np.ndarray,
         off_s: tuple[float, float], on_s: tuple[float, float]) -> dict[str, Any]:
     """The GLA figures from a roll moment and flap trace, SIL or recorded alike (one
-    definition, so live and SIL results compare like with like)."""
+    definition, so live and SIL results compare like with like). The steady figures use the
+    windows; the peaks take the whole on phase from the switch-on (the end of `off_s`)."""
     off = (t >= off_s[0]) & (t < off_s[1])
     on = (t >= on_s[0]) & (t < on_s[1])
+    switched_on = (t >= off_s[1]) & (t < on_s[1])
     # gust-induced part: the moment about its own mean in each window
     rms_off = float(np.std(mx_nm[off])) if off.any() else 0.0
     rms_on = float(np.std(mx_nm[on])) if on.any() else 0.0
@@ -136,6 +138,8 @@ def gla(t: np.ndarray, mx_nm: np.ndarray, flaps_deg: np.ndarray,
         "mx_gust_rms_on_nm": rms_on,
         "window_off_s": list(off_s),
         "window_on_s": list(on_s),
+        "gla_flap_peak_deg": peak_abs(flaps_deg[switched_on]),
+        "inner_flap_gla_peak_deg": peak_abs(flaps_deg[switched_on, :2]),
     }
 
 
@@ -148,11 +152,6 @@ def scenario3(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
     m["m_wr_x_rms_reduction"] = 1.0 - float(np.std(tr.m_wr_x_nm[on]) / np.std(tr.m_wr_x_nm[off]))
     m["gust_amplitude_m_s"] = float(np.abs(tr.gust_m_s[off]).max())
     m["gust_frequency_hz"] = sc.gust_frequency_hz
-    # the whole on phase, switch-on included: what the wing actually sees
-    f = _flaps(tr)
-    switched_on = t >= sc.t_switch_s
-    m["gla_flap_peak_deg"] = peak_abs(f[switched_on])
-    m["inner_flap_gla_peak_deg"] = peak_abs(f[switched_on, :2])
     m["torsion_rms_change"] = rms_change(tr.m_wr_y_nm, off, on)
     return m
 
