@@ -112,11 +112,13 @@ def test_arming_needs_a_supervising_session_and_its_loss_is_host_link_in_that_st
         _while_ticking(t, host.unlock)
         _while_ticking(t, host.heartbeat)
         t.command("arm")
-        for _ in range(30):
+        for _ in range(3000):  # the engaged controller fades in from neutral
             t.send_frames(_frames())
             r = t.tick()
             if r.state == "ACTIVE":
                 _while_ticking(t, host.heartbeat)
+            if r.pulse_ns != NEUTRAL:
+                break
         assert r.state == "ACTIVE" and r.pulse_ns != NEUTRAL
         squatter.sendto(CONNECT, ("127.0.0.1", port))  # ignored: a master is connected
         time.sleep(0.3)  # no heartbeat for longer than the 50 ms link timeout

@@ -86,12 +86,13 @@ def test_a_recording_stopped_early_keeps_what_it_took(rig: Rig, tmp_path: Path) 
                              "--out", str(out), *rig.args()], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
-        end = time.monotonic() + 60
-        while rig.target()["xcp_connected"] != "1" and time.monotonic() < end:
-            time.sleep(0.1)
+        assert proc.stdout is not None
+        first = proc.stdout.readline()  # printed once the DAQ runs
+        assert first.startswith("recording 600 s to "), first
         time.sleep(2.0)  # DAQ running for a while
         proc.send_signal(signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=60)
+        stdout = first + stdout
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -51,8 +51,17 @@ def run_record(args: argparse.Namespace) -> int:
         if rec.samples:
             _save(args, rec, target, stopped_early=True)
 
+    started: list[bool] = []
+
+    def say_started(_t: float) -> None:
+        if not started:  # the DAQ runs: from now on ^C keeps what was taken
+            started.append(True)
+            print(f"recording {args.seconds:g} s to {args.out} (Ctrl-C stops early and keeps "
+                  "the samples)", flush=True)
+
     with connect(session) as xcp:
-        rec = record(xcp, measurements(xcp), args.seconds, on_interrupt=save_partial)
+        rec = record(xcp, measurements(xcp), args.seconds, on_tick=say_started,
+                     on_interrupt=save_partial)
     _save(args, rec, target)
     return 0 if rec.gaps()[1] == 0 else 1
 
