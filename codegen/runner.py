@@ -49,7 +49,7 @@ class RunnerInstance:
     def defaults_after_use(
         self, x0: np.ndarray, p: np.ndarray, u: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Run `u` from (x0, p) in one instance, initialize it again, return its parameters
+        """Run `u` from (x0, p) in one instance, set x0 again, initialize it, return its parameters
         and state: what `initialize()` leaves in a used instance."""
         u = np.ascontiguousarray(u, dtype=np.float64).reshape(-1, len(self.inputs))
         data = np.frombuffer(self._call(2, u.shape[0], np.asarray(x0, dtype=float),

@@ -155,13 +155,17 @@ def check_defaults(inst: BlockInstance | RunnerInstance) -> Mismatch | None:
 def defaults_after_use(
     inst: BlockInstance | RunnerInstance, x0: np.ndarray, p: np.ndarray, u: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Parameters and state of an instance that ran `u` from (x0, p), then was initialized."""
+    """Parameters and state of an instance that ran `u` from (x0, p), was put back at x0 and
+    then initialized."""
     if isinstance(inst, RunnerInstance):
         return inst.defaults_after_use(x0, p, u)
     inst.reset()
     inst.set_state(x0)
     inst.set_params(p)
     inst.run(u)
+    # the state set anew after the run: a block that parks its state while not engaged
+    # (codegen/blocks: bumpless engagement) would hand initialize() its initial state already
+    inst.set_state(x0)
     inst.reset()
     return inst.get_params(), inst.get_state()
 

@@ -156,30 +156,28 @@ def test_a_second_interleaved_stream_is_a_daq_integrity_fault(target_exe: Path, 
         assert st["faults"] == "DAQ_INTEGRITY" and st["seq_anomalies"] == "1", st
 
 
-def test_arming_refused_on_a_roll_simulation_state_out_of_range_then_reset(
+def test_a_parked_roll_simulation_arms_after_any_input_and_reset_is_disarmed_only(
         target_exe: Path, tmp_path: Path, daq: CanDaq) -> None:
-    """A large balance moment while DISARMED spins the roll simulation past a turn per
-    second; arming is refused with the state named; `reset` (DISARMED only) restores it."""
+    """A large balance moment while DISARMED once spun the roll simulation to 2e25° (issue 10
+    item 3). Not engaged, the model now parks it at rest (docs/control_law.md), so no input
+    can leave a state out of range for arming: the state check at arm
+    (`model_state_not_finite_or_out_of_range`) stays as defence in depth. `reset` is counted
+    while DISARMED and refused while ARMED."""
     root = make_sysfs_tree(tmp_path / "pwm")
     with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
         t.command("reset")
         step(t, daq)
         assert t.status()["resets"] == "1"
         for _ in range(1500):
-            step(t, daq, balance_mx=23000)
+            r = step(t, daq, balance_mx=23000)
+        assert r.state == "DISARMED" and r.flap_rad == [0.0] * 4
         t.command("arm")
-        r = step(t, daq, balance_mx=0)
-        st = t.status()
-        assert r.state == "DISARMED" and st["reject"] == "model_state_not_finite_or_out_of_range"
-        assert st["bad_state"].split("=")[0] in ("roll_sim_phi_rad", "roll_sim_p_rad_s"), st
-        t.command("reset")
-        step(t, daq, balance_mx=0)
-        t.command("arm")
-        assert step(t, daq, balance_mx=0).state == "ARMED"
+        assert step(t, daq, balance_mx=0).state == "ARMED", t.status()
+        assert t.status()["bad_state"] == "-"
         t.command("reset")  # not while ARMED
         step(t, daq, balance_mx=0)
         st = t.status()
-        assert (st["resets"], st["reset_rejects"]) == ("2", "1"), st
+        assert (st["resets"], st["reset_rejects"]) == ("1", "1"), st
 
 
 def test_inject_without_allow_inject_is_refused(target_exe: Path, tmp_path: Path) -> None:
