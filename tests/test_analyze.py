@@ -47,7 +47,8 @@ def test_linear_loop_follows_the_sil_stick_response(loop, wing) -> None:
     """Small stick step through the real blocks (CasADi evaluation, PWM latch, DAQ
     quantisation, 3 kHz wing) against the lifted linear loop from the same input
     (measured: 0.09 %, 0.016 %, 0.2 %, 0.28 % of the peaks)."""
-    tr = _sil(wing, lambda t: 3 * DEG if 0.5 <= t < 2.5 else 0.0, lambda t: 0.0, 1.0, 4.0)
+    # the stick after the engagement fades (2 s): the linear loop is the faded-in one
+    tr = _sil(wing, lambda t: 3 * DEG if 2.5 <= t < 4.5 else 0.0, lambda t: 0.0, 1.0, 6.0)
     w = np.zeros((len(tr.t_s), 6))
     w[:, cl.Loop.W_STICK] = tr.stick_rad_s
     z = cl.simulate(loop, w)
@@ -109,9 +110,13 @@ def test_envelope_finds_the_unstable_corner_of_a_fast_outer_loop(wing) -> None:
 
 
 def test_trim_point_is_at_rest(lin) -> None:
-    """Linearised where the controller is engaged and at rest (nothing drifts there)."""
+    """Linearised where the controller is engaged and at rest (nothing drifts there): every
+    state zero but the engagement fades, which have reached 1 (docs/control_law.md)."""
     assert np.all(np.isfinite(lin.a)) and lin.a.shape[0] == len(lin.x_trim)
-    assert np.max(np.abs(lin.x_trim)) == 0.0
+    names = [s.name for s in build_definitions(default_config()).model.states]
+    fades = np.array(["fade" in n for n in names])
+    assert fades.any() and np.all(lin.x_trim[fades] == 1.0)
+    assert np.max(np.abs(lin.x_trim[~fades])) == 0.0
 
 
 def test_analyze_json_has_the_contract_keys(capsys: pytest.CaptureFixture[str]) -> None:

@@ -60,7 +60,7 @@ def trim_inputs() -> np.ndarray:
     return u
 
 
-def linearize_chain(defs: Definitions, settle_steps: int = 2000) -> ChainLin:
+def linearize_chain(defs: Definitions, settle_steps: int = 11000) -> ChainLin:
     model = defs.model
     p = np.array(model.param_values(), dtype=float)
     daq = defs.config.daq
@@ -69,7 +69,9 @@ def linearize_chain(defs: Definitions, settle_steps: int = 2000) -> ChainLin:
     u0 = trim_inputs()
     u0[RAW] = -offset / scale
     x = np.array(model.initial_state(), dtype=float)
-    for _ in range(settle_steps):  # engaged at rest: fade-ins and the like reach their trim
+    # engaged at rest: the fade-ins reach their trim (the longest allowed is 10 s; the loop
+    # ends as soon as nothing changes)
+    for _ in range(settle_steps):
         x_new = np.asarray(model.function(x, u0, p)[0], dtype=float).reshape(-1)
         if np.array_equal(x_new, x):
             break
