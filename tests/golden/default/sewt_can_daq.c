@@ -31,7 +31,7 @@ double sewt_can_daq_balance_balance_mx_decode(int64_t raw)
 
 bool sewt_can_daq_balance_balance_mx_is_in_range(int64_t raw)
 {
-    return raw >= -32768LL && raw <= 32767LL;
+    return raw >= -24000LL && raw <= 24000LL;
 }
 
 /* ---- DAQ_ACC ---- */
@@ -86,7 +86,7 @@ double sewt_can_daq_acc_acc1_decode(int64_t raw)
 
 bool sewt_can_daq_acc_acc1_is_in_range(int64_t raw)
 {
-    return raw >= -32768LL && raw <= 32767LL;
+    return raw >= -30000LL && raw <= 30000LL;
 }
 
 double sewt_can_daq_acc_acc2_decode(int64_t raw)
@@ -97,7 +97,7 @@ double sewt_can_daq_acc_acc2_decode(int64_t raw)
 
 bool sewt_can_daq_acc_acc2_is_in_range(int64_t raw)
 {
-    return raw >= -32768LL && raw <= 32767LL;
+    return raw >= -30000LL && raw <= 30000LL;
 }
 
 double sewt_can_daq_acc_acc3_decode(int64_t raw)
@@ -108,7 +108,7 @@ double sewt_can_daq_acc_acc3_decode(int64_t raw)
 
 bool sewt_can_daq_acc_acc3_is_in_range(int64_t raw)
 {
-    return raw >= -32768LL && raw <= 32767LL;
+    return raw >= -30000LL && raw <= 30000LL;
 }
 
 double sewt_can_daq_acc_acc4_decode(int64_t raw)
@@ -119,7 +119,7 @@ double sewt_can_daq_acc_acc4_decode(int64_t raw)
 
 bool sewt_can_daq_acc_acc4_is_in_range(int64_t raw)
 {
-    return raw >= -32768LL && raw <= 32767LL;
+    return raw >= -30000LL && raw <= 30000LL;
 }
 
 /* ---- reception and the per-step reduction ---- */
@@ -277,19 +277,19 @@ void sewt_can_daq_to_model_in(const sewt_can_daq_rx_t *rx, sewt_model_in_t *in)
 
 bool sewt_can_daq_model_in_in_range(const sewt_model_in_t *in)
 {
-    if (!(in->balance_mx_raw >= -32768.0 && in->balance_mx_raw <= 32767.0)) {
+    if (!(in->balance_mx_raw >= -24000.0 && in->balance_mx_raw <= 24000.0)) {
         return false;
     }
-    if (!(in->acc1_raw >= -32768.0 && in->acc1_raw <= 32767.0)) {
+    if (!(in->acc1_raw >= -30000.0 && in->acc1_raw <= 30000.0)) {
         return false;
     }
-    if (!(in->acc2_raw >= -32768.0 && in->acc2_raw <= 32767.0)) {
+    if (!(in->acc2_raw >= -30000.0 && in->acc2_raw <= 30000.0)) {
         return false;
     }
-    if (!(in->acc3_raw >= -32768.0 && in->acc3_raw <= 32767.0)) {
+    if (!(in->acc3_raw >= -30000.0 && in->acc3_raw <= 30000.0)) {
         return false;
     }
-    if (!(in->acc4_raw >= -32768.0 && in->acc4_raw <= 32767.0)) {
+    if (!(in->acc4_raw >= -30000.0 && in->acc4_raw <= 30000.0)) {
         return false;
     }
     return true;
@@ -298,4 +298,9 @@ bool sewt_can_daq_model_in_in_range(const sewt_model_in_t *in)
 const char *sewt_can_daq_message_name(uint32_t index)
 {
     return index < SEWT_CAN_DAQ_N_MESSAGES ? message_names[index] : "?";
+}
+
+uint32_t sewt_can_daq_timeout_steps(uint32_t index)
+{
+    return index < SEWT_CAN_DAQ_N_MESSAGES ? timeout_steps[index] : 0u;
 }

@@ -33,7 +33,7 @@ typedef struct {
 
 int sewt_can_daq_balance_unpack(sewt_can_daq_balance_t *dst, const uint8_t *src, size_t size);
 double sewt_can_daq_balance_balance_mx_decode(int64_t raw); /* N*m: raw * 0.0050000000000000001 + 0.0 */
-bool sewt_can_daq_balance_balance_mx_is_in_range(int64_t raw); /* -32768..32767 */
+bool sewt_can_daq_balance_balance_mx_is_in_range(int64_t raw); /* -24000..24000 */
 
 /* DAQ_ACC: id 0x101, 8 bytes, 3000 Hz, timeout 5 ms */
 #define SEWT_CAN_DAQ_ACC_FRAME_ID (0x101u)
@@ -51,13 +51,13 @@ typedef struct {
 
 int sewt_can_daq_acc_unpack(sewt_can_daq_acc_t *dst, const uint8_t *src, size_t size);
 double sewt_can_daq_acc_acc1_decode(int64_t raw); /* m/s^2: raw * 0.0050000000000000001 + 0.0 */
-bool sewt_can_daq_acc_acc1_is_in_range(int64_t raw); /* -32768..32767 */
+bool sewt_can_daq_acc_acc1_is_in_range(int64_t raw); /* -30000..30000 */
 double sewt_can_daq_acc_acc2_decode(int64_t raw); /* m/s^2: raw * 0.0050000000000000001 + 0.0 */
-bool sewt_can_daq_acc_acc2_is_in_range(int64_t raw); /* -32768..32767 */
+bool sewt_can_daq_acc_acc2_is_in_range(int64_t raw); /* -30000..30000 */
 double sewt_can_daq_acc_acc3_decode(int64_t raw); /* m/s^2: raw * 0.0050000000000000001 + 0.0 */
-bool sewt_can_daq_acc_acc3_is_in_range(int64_t raw); /* -32768..32767 */
+bool sewt_can_daq_acc_acc3_is_in_range(int64_t raw); /* -30000..30000 */
 double sewt_can_daq_acc_acc4_decode(int64_t raw); /* m/s^2: raw * 0.0050000000000000001 + 0.0 */
-bool sewt_can_daq_acc_acc4_is_in_range(int64_t raw); /* -32768..32767 */
+bool sewt_can_daq_acc_acc4_is_in_range(int64_t raw); /* -30000..30000 */
 
 /* Reception status of one message over the current step. */
 typedef struct {
@@ -96,6 +96,8 @@ bool sewt_can_daq_all_fresh(const sewt_can_daq_rx_t *rx);
 bool sewt_can_daq_any_out_of_range(const sewt_can_daq_rx_t *rx);
 void sewt_can_daq_to_model_in(const sewt_can_daq_rx_t *rx, sewt_model_in_t *in);
 const char *sewt_can_daq_message_name(uint32_t index);
+/* steps without a frame after which message `index` is stale (0 for no such message) */
+uint32_t sewt_can_daq_timeout_steps(uint32_t index);
 /* true if every model DAQ input is inside its raw range (used on the held means) */
 bool sewt_can_daq_model_in_in_range(const sewt_model_in_t *in);
 

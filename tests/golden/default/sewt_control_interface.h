@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_control_interface: Control interface (paper Eq. 8): commanded roll acceleration → commanded tunnel roll moment. (paper Eq. 8).
- * Definition: e62148f2dc2cabb556fe6b75cc68a1849c615d2a0611bc062422bee7b29580cd. CasADi step function sewt_control_interface_f: 8 operations.
+ * Definition: c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb. CasADi step function sewt_control_interface_f: 8 operations.
  *
  *
  *     M_x,cmd,WT = ½ · J_xx,WT · k_WT-AC · ṗ_cmd,AC

@@ -5,6 +5,8 @@
 const sewt_error_controller_state_t sewt_error_controller_initial_state = {
     0.0, /* integrator_rad_s2 */
     0.0, /* rate_error_prev_rad_s */
+    0.0, /* phi_id_rad */
+    0.0, /* p_id_rad_s */
 };
 
 const sewt_error_controller_params_t sewt_error_controller_default_params = {
@@ -12,6 +14,8 @@ const sewt_error_controller_params_t sewt_error_controller_default_params = {
     3.0, /* k_angle_1_s2 */
     1.0, /* k_int_1_s3 */
     2.0, /* integrator_limit_rad_s2 */
+    10.0, /* ideal_omega_rad_s */
+    0.69999999999999996, /* ideal_zeta */
 };
 
 int sewt_error_controller_initialize(sewt_error_controller_t *m)
@@ -31,18 +35,25 @@ static void sewt_error_controller_pack(const sewt_error_controller_t *m, const s
     u[2] = in->phi_ddot_ref_rad_s2;
     u[3] = in->phi_rad;
     u[4] = in->p_rad_s;
+    u[5] = in->ctrl_enable;
     x[0] = m->x.integrator_rad_s2;
     x[1] = m->x.rate_error_prev_rad_s;
+    x[2] = m->x.phi_id_rad;
+    x[3] = m->x.p_id_rad_s;
     p[0] = m->p.k_rate_1_s;
     p[1] = m->p.k_angle_1_s2;
     p[2] = m->p.k_int_1_s3;
     p[3] = m->p.integrator_limit_rad_s2;
+    p[4] = m->p.ideal_omega_rad_s;
+    p[5] = m->p.ideal_zeta;
 }
 
 static void sewt_error_controller_unpack(sewt_error_controller_t *m, const casadi_real *x_next, const casadi_real *y, sewt_error_controller_out_t *out)
 {
     m->x.integrator_rad_s2 = x_next[0];
     m->x.rate_error_prev_rad_s = x_next[1];
+    m->x.phi_id_rad = x_next[2];
+    m->x.p_id_rad_s = x_next[3];
     out->pdot_cmd_ac_rad_s2 = y[0];
     out->correction_rad_s2 = y[1];
 }

@@ -1,19 +1,40 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
- * sewt_error_controller: Error controller (paper §5.1, Fig. 9): PID on the roll angle through one common integrator. (paper §5.1 Fig. 9).
- * Definition: e62148f2dc2cabb556fe6b75cc68a1849c615d2a0611bc062422bee7b29580cd. CasADi step function sewt_error_controller_f: 30 operations.
+ * sewt_error_controller: Error controller (paper §5.1, Fig. 9): PID on the roll angle through one common integrator, (paper §5.1 Fig. 9).
+ * Definition: c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb. CasADi step function sewt_error_controller_f: 59 operations.
  *
+ * against the response the inner loop is designed to give (implicit model following).
  *
- * With e_Φ = Φ_ref − Φ and e_p = Φ̇_ref − p, the integrator z takes all three paths:
+ * The inner loop tracks its command r = M_x,cmd through the ideal reference W_ref (§5.2,
+ * Fig. 10: second order, ω_id, ζ_id), so the aircraft answers Φ̈_ref with W_ref·Φ̈_ref, not
+ * instantly. Compared with Φ_ref itself, that designed lag looks like an angle error of
+ * τ·Δp (τ = 2ζ_id/ω_id ≈ 0.14 s) after every rate change, which the integrator then recovers
+ * by rolling faster than p_ref (p 23 °/s against a 15 °/s stick, issue 11). The errors are
+ * therefore taken against the ideal reference of the outer loop, Φ_id = W_ref·Φ_ref and its
+ * rate p_id = dΦ_id/dt (= W_ref·Φ̇_ref), one second-order filter on the angle:
  *
+ *     ṗ_id = ω_id² (Φ_ref − Φ_id) − 2ζ_id ω_id p_id,   Φ̇_id = p_id
+ *
+ *     e_Φ = Φ_id − Φ,   e_p = p_id − p
  *     z_k+1 = clamp(z_k + Ts (k_int e_Φ + k_angle e_p) + k_rate (e_p,k − e_p,k−1), ±z_max)
  *     ṗ_cmd = Φ̈_ref + z_k+1
  *
- * k_int e_Φ integrates to the I term, k_angle e_p (= k_angle ė_Φ) to the P term on angle, and the
- * increment of k_rate e_p to the D term. Because every path runs through z, clamping z is a
- * complete anti-windup. With a perfect inner loop the error obeys s³ + k_rate s² + k_angle s +
- * k_int = 0; the defaults put all three poles at −1 rad/s, slow enough beside the robust
- * inner loop (W_ref at 10 rad/s) to keep ≈ 46° of outer-loop phase margin.
+ * The feed-forward Φ̈_ref goes to the inner loop unfiltered (it is r). k_int e_Φ integrates to
+ * the I term, k_angle e_p (= k_angle ė_Φ) to the P term on angle, and the increment of k_rate
+ * e_p to the D term. Because every path runs through z, clamping z is a complete anti-windup.
+ * With an inner loop that achieves W_ref the error obeys s³ + k_rate s² + k_angle s + k_int = 0;
+ * the defaults put all three poles at −1 rad/s. ω_id, ζ_id default to the design file's
+ * weights (`ref_omega_rad_s`, `ref_zeta`), else 10 rad/s, 0.7; W_ref is integrated with
+ * semi-implicit Euler like the other blocks. Filtering the angle (not integrating p_id) keeps
+ * Φ_id anchored to Φ_ref: no second open-loop integrator whose rounding could drift apart
+ * from the reference's (it did by 1.5 % of the flap range in a single-precision build).
+ *
+ * Engagement: while ctrl_enable is 0 the integrator is held at the value that gives zero
+ * correction (z = 0), the ideal reference sits on the reference (Φ_id = Φ_ref,
+ * p_id = Φ̇_ref) and the stored rate error follows the present one, so the D increment of the
+ * first engaged step is k_rate times one step's change, not a jump from a stale value. With
+ * the reference tracking the aircraft (reference_model.py) both errors are zero at
+ * engagement and ṗ_cmd starts at Φ̈_ref = 0: no integrator runs open loop while disengaged.
  */
 #ifndef SEWT_ERROR_CONTROLLER_H
 #define SEWT_ERROR_CONTROLLER_H
@@ -21,10 +42,10 @@
 #include "sewt_types.h"
 #include "sewt_error_controller_casadi.h"
 
-#define SEWT_ERROR_CONTROLLER_N_IN 5
+#define SEWT_ERROR_CONTROLLER_N_IN 6
 #define SEWT_ERROR_CONTROLLER_N_OUT 2
-#define SEWT_ERROR_CONTROLLER_N_STATE 2
-#define SEWT_ERROR_CONTROLLER_N_PARAM 4
+#define SEWT_ERROR_CONTROLLER_N_STATE 4
+#define SEWT_ERROR_CONTROLLER_N_PARAM 6
 
 /* Inputs. */
 typedef struct {
@@ -33,6 +54,7 @@ typedef struct {
     sewt_real_t phi_ddot_ref_rad_s2; /* [rad/s^2] reference roll acceleration (feed-forward) */
     sewt_real_t phi_rad; /* [rad] roll angle (aircraft simulation) */
     sewt_real_t p_rad_s; /* [rad/s] roll rate (aircraft simulation) */
+    sewt_real_t ctrl_enable; /* [1] controller engaged (0/1) */
 } sewt_error_controller_in_t;
 
 /* Outputs. */
@@ -45,6 +67,8 @@ typedef struct {
 typedef struct {
     sewt_real_t integrator_rad_s2; /* [rad/s^2] common integrator */
     sewt_real_t rate_error_prev_rad_s; /* [rad/s] rate error of the previous step */
+    sewt_real_t phi_id_rad; /* [rad] ideal roll angle, W_ref applied to the reference */
+    sewt_real_t p_id_rad_s; /* [rad/s] ideal roll rate, the rate of phi_id */
 } sewt_error_controller_state_t;
 
 /* Tunable parameters: default value and allowed range in each comment. */
@@ -53,6 +77,8 @@ typedef struct {
     sewt_real_t k_angle_1_s2; /* [1/s^2] default 3.0, range [0.0, 10000.0] */
     sewt_real_t k_int_1_s3; /* [1/s^3] default 1.0, range [0.0, 100000.0] */
     sewt_real_t integrator_limit_rad_s2; /* [rad/s^2] default 2.0, range [0.0, 100.0] */
+    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 10.0, range [0.10000000000000001, 200.0] */
+    sewt_real_t ideal_zeta; /* [1] default 0.69999999999999996, range [0.10000000000000001, 2.0] */
 } sewt_error_controller_params_t;
 
 /* One instance: state, parameters and the static work arrays of the CasADi function.
@@ -64,10 +90,10 @@ typedef struct {
     casadi_real *res[sewt_error_controller_f_SZ_RES];
     casadi_int iw[sewt_error_controller_f_SZ_IW > 0 ? sewt_error_controller_f_SZ_IW : 1];
     casadi_real w[sewt_error_controller_f_SZ_W > 0 ? sewt_error_controller_f_SZ_W : 1];
-    casadi_real u_vec[5];
-    casadi_real x_vec[2];
-    casadi_real p_vec[4];
-    casadi_real x_next_vec[2];
+    casadi_real u_vec[6];
+    casadi_real x_vec[4];
+    casadi_real p_vec[6];
+    casadi_real x_next_vec[4];
     casadi_real y_vec[2];
 } sewt_error_controller_t;
 

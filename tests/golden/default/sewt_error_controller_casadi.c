@@ -35,6 +35,7 @@ extern "C" {
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
+#define casadi_sq CASADI_PREFIX(sq)
 
 casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
@@ -54,6 +55,8 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #endif
 }
 
+casadi_real casadi_sq(casadi_real x) { return x*x;}
+
 /* Configuration this file was compiled with */
 void sewt_error_controller_casadi_casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
@@ -63,42 +66,71 @@ void sewt_error_controller_casadi_casadi_version(int* major, int* minor, int* pa
 int sewt_error_controller_casadi_casadi_int_size(void) { return (int) sizeof(casadi_int); }
 int sewt_error_controller_casadi_casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
-static const casadi_int casadi_s0[3] = {2, 1, 1};
-static const casadi_int casadi_s1[3] = {5, 1, 1};
-static const casadi_int casadi_s2[3] = {4, 1, 1};
+static const casadi_int casadi_s0[3] = {4, 1, 1};
+static const casadi_int casadi_s1[3] = {6, 1, 1};
+static const casadi_int casadi_s2[3] = {2, 1, 1};
 
-/* sewt_error_controller_f:(x[2],u[5],p[4])->(x_next[2],y[2]) */
+/* sewt_error_controller_f:(x[4],u[6],p[6])->(x_next[4],y[2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[0]? arg[0][0] : 0;
-  w[1]=1.0000000000000000e-03;
-  w[2]=arg[2]? arg[2][2] : 0;
-  w[3]=arg[1]? arg[1][0] : 0;
-  w[4]=arg[1]? arg[1][3] : 0;
-  w[3]=(w[3]-w[4]);
-  w[2]=(w[2]*w[3]);
-  w[3]=arg[2]? arg[2][1] : 0;
+  w[0]=5.0000000000000000e-01;
+  w[1]=arg[1]? arg[1][5] : 0;
+  w[0]=(w[0]<w[1]);
+  w[1]=arg[0]? arg[0][0] : 0;
+  w[2]=1.0000000000000000e-03;
+  w[3]=arg[2]? arg[2][2] : 0;
+  w[4]=arg[0]? arg[0][2] : 0;
+  w[5]=arg[1]? arg[1][3] : 0;
+  w[5]=(w[4]-w[5]);
+  w[3]=(w[3]*w[5]);
+  w[5]=arg[2]? arg[2][1] : 0;
+  w[6]=arg[0]? arg[0][3] : 0;
+  w[7]=arg[1]? arg[1][4] : 0;
+  w[7]=(w[6]-w[7]);
+  w[5]=(w[5]*w[7]);
+  w[3]=(w[3]+w[5]);
+  w[3]=(w[2]*w[3]);
+  w[5]=arg[2]? arg[2][0] : 0;
+  w[8]=arg[0]? arg[0][1] : 0;
+  w[8]=(w[7]-w[8]);
+  w[5]=(w[5]*w[8]);
+  w[3]=(w[3]+w[5]);
+  w[1]=(w[1]+w[3]);
+  w[3]=arg[2]? arg[2][3] : 0;
+  w[5]=(-w[3]);
+  w[1]=casadi_fmax(w[1],w[5]);
+  w[1]=casadi_fmin(w[1],w[3]);
+  w[1]=(w[0]?w[1]:0);
+  if (res[0]!=0) res[0][0]=w[1];
+  if (res[0]!=0) res[0][1]=w[7];
+  w[7]=arg[2]? arg[2][4] : 0;
+  w[3]=casadi_sq(w[7]);
+  w[5]=arg[1]? arg[1][0] : 0;
+  w[8]=(w[5]-w[4]);
+  w[3]=(w[3]*w[8]);
+  w[8]=arg[2]? arg[2][5] : 0;
+  w[8]=(2.*w[8]);
+  w[8]=(w[8]*w[7]);
+  w[8]=(w[8]*w[6]);
+  w[3]=(w[3]-w[8]);
+  w[3]=(w[2]*w[3]);
+  w[6]=(w[6]+w[3]);
+  w[2]=(w[2]*w[6]);
+  w[4]=(w[4]+w[2]);
+  w[4]=(w[0]?w[4]:0);
+  w[2]=(!w[0]);
+  w[2]=(w[2]?w[5]:0);
+  w[4]=(w[4]+w[2]);
+  if (res[0]!=0) res[0][2]=w[4];
+  w[6]=(w[0]?w[6]:0);
+  w[0]=(!w[0]);
   w[4]=arg[1]? arg[1][1] : 0;
-  w[5]=arg[1]? arg[1][4] : 0;
-  w[4]=(w[4]-w[5]);
-  w[3]=(w[3]*w[4]);
-  w[2]=(w[2]+w[3]);
-  w[1]=(w[1]*w[2]);
-  w[2]=arg[2]? arg[2][0] : 0;
-  w[3]=arg[0]? arg[0][1] : 0;
-  w[3]=(w[4]-w[3]);
-  w[2]=(w[2]*w[3]);
-  w[1]=(w[1]+w[2]);
-  w[0]=(w[0]+w[1]);
-  w[1]=arg[2]? arg[2][3] : 0;
-  w[2]=(-w[1]);
-  w[0]=casadi_fmax(w[0],w[2]);
-  w[0]=casadi_fmin(w[0],w[1]);
-  if (res[0]!=0) res[0][0]=w[0];
-  if (res[0]!=0) res[0][1]=w[4];
-  w[4]=arg[1]? arg[1][2] : 0;
-  w[4]=(w[4]+w[0]);
-  if (res[1]!=0) res[1][0]=w[4];
-  if (res[1]!=0) res[1][1]=w[0];
+  w[0]=(w[0]?w[4]:0);
+  w[6]=(w[6]+w[0]);
+  if (res[0]!=0) res[0][3]=w[6];
+  w[6]=arg[1]? arg[1][2] : 0;
+  w[6]=(w[6]+w[1]);
+  if (res[1]!=0) res[1][0]=w[6];
+  if (res[1]!=0) res[1][1]=w[1];
   return 0;
 }
 
@@ -150,7 +182,7 @@ const casadi_int* sewt_error_controller_f_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s1;
-    case 2: return casadi_s2;
+    case 2: return casadi_s1;
     default: return 0;
   }
 }
@@ -158,7 +190,7 @@ const casadi_int* sewt_error_controller_f_sparsity_in(casadi_int i) {
 const casadi_int* sewt_error_controller_f_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s0;
+    case 1: return casadi_s2;
     default: return 0;
   }
 }
@@ -167,7 +199,7 @@ int sewt_error_controller_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 6;
+  if (sz_w) *sz_w = 9;
   return 0;
 }
 
@@ -175,7 +207,7 @@ int sewt_error_controller_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 6*sizeof(casadi_real);
+  if (sz_w) *sz_w = 9*sizeof(casadi_real);
   return 0;
 }
 

@@ -29,11 +29,15 @@ const sewt_inner_loop_state_t sewt_inner_loop_initial_state = {
     0.0, /* flap2_prev_rad */
     0.0, /* flap3_prev_rad */
     0.0, /* flap4_prev_rad */
+    0.0, /* ctrl_fade */
+    0.0, /* gla_fade */
 };
 
 const sewt_inner_loop_params_t sewt_inner_loop_default_params = {
     0.26179938779914941, /* flap_limit_rad */
     8.7266462599716483, /* flap_rate_limit_rad_s */
+    1.0, /* engage_fade_s */
+    1.0, /* gla_fade_s */
 };
 
 int sewt_inner_loop_initialize(sewt_inner_loop_t *m)
@@ -82,8 +86,12 @@ static void sewt_inner_loop_pack(const sewt_inner_loop_t *m, const sewt_inner_lo
     x[23] = m->x.flap2_prev_rad;
     x[24] = m->x.flap3_prev_rad;
     x[25] = m->x.flap4_prev_rad;
+    x[26] = m->x.ctrl_fade;
+    x[27] = m->x.gla_fade;
     p[0] = m->p.flap_limit_rad;
     p[1] = m->p.flap_rate_limit_rad_s;
+    p[2] = m->p.engage_fade_s;
+    p[3] = m->p.gla_fade_s;
 }
 
 static void sewt_inner_loop_unpack(sewt_inner_loop_t *m, const casadi_real *x_next, const casadi_real *y, sewt_inner_loop_out_t *out)
@@ -114,6 +122,8 @@ static void sewt_inner_loop_unpack(sewt_inner_loop_t *m, const casadi_real *x_ne
     m->x.flap2_prev_rad = x_next[23];
     m->x.flap3_prev_rad = x_next[24];
     m->x.flap4_prev_rad = x_next[25];
+    m->x.ctrl_fade = x_next[26];
+    m->x.gla_fade = x_next[27];
     out->flap1_cmd_rad = y[0];
     out->flap2_cmd_rad = y[1];
     out->flap3_cmd_rad = y[2];

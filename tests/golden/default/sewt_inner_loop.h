@@ -1,16 +1,26 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_inner_loop: Inner-loop integrated controller (paper §5.2): K = [K_r K_y] from a design file. (paper §5.2 Fig. 10).
- * Definition: e62148f2dc2cabb556fe6b75cc68a1849c615d2a0611bc062422bee7b29580cd. CasADi step function sewt_inner_loop_f: 2363 operations.
+ * Definition: c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb. CasADi step function sewt_inner_loop_f: 2301 operations.
  *
  *
- *     x_k+1 = A x_k + B u_k,   δ_raw = C x_k + D u_k,   u = [M_x,cmd, M_x, g · acc1..4]
+ *     x_k+1 = A x_k + B u_k,   δ_raw = C x_k + D u_k,   u = c · [M_x,cmd, M_x, g · acc1..4]
  *
- * g is the GLA switch (0/1) on the acceleration feedback. With the controller disabled its
- * state is held at zero (a clean start when it is switched on) and the target is neutral.
  * The command is then rate-limited against the previous output and saturated at ±flap_limit,
  * in that order, so the output never leaves the limit and never moves faster than the slew.
  * The target runtime applies the same limits once more, last, in hand-written C.
+ *
+ * Engagement (docs/control_law.md), independent of the design's matrices:
+ * - while ctrl_enable is 0 the controller state is held at zero and the target is neutral,
+ *   so the flaps slew back to zero and a later engagement starts from x = 0, δ = 0;
+ * - after engagement every controller input is scaled by c = smoothstep(f_c), f_c rising from
+ *   0 to 1 over `engage_fade_s`: the first engaged output is C·0 + D·(0·u) = 0, continuous
+ *   with neutral, and the controller's state evolves with the inputs it is actually given
+ *   (the inputs are faded, not the output, so nothing inside the controller winds up);
+ * - the GLA accelerations (the design's `gla_inputs`) are scaled by g = smoothstep(f_g), f_g
+ *   moving towards gla_enable (0/1) by Ts/`gla_fade_s` per step and reset to 0 while not
+ *   engaged: switching GLA on (or engaging with it on) fades it in, switching it off fades
+ *   it out. smoothstep(f) = 3f² − 2f³, polynomial, bit-exact with any libm.
  *
  * Design: robust (order 22, sha256 fcc0966ebd7f).
  */
@@ -22,8 +32,8 @@
 
 #define SEWT_INNER_LOOP_N_IN 8
 #define SEWT_INNER_LOOP_N_OUT 4
-#define SEWT_INNER_LOOP_N_STATE 26
-#define SEWT_INNER_LOOP_N_PARAM 2
+#define SEWT_INNER_LOOP_N_STATE 28
+#define SEWT_INNER_LOOP_N_PARAM 4
 
 /* Inputs. */
 typedef struct {
@@ -73,12 +83,16 @@ typedef struct {
     sewt_real_t flap2_prev_rad; /* [rad] previous flap command */
     sewt_real_t flap3_prev_rad; /* [rad] previous flap command */
     sewt_real_t flap4_prev_rad; /* [rad] previous flap command */
+    sewt_real_t ctrl_fade; /* [1] controller input fade-in since engagement, 0..1 */
+    sewt_real_t gla_fade; /* [1] GLA feedback fade, 0..1 */
 } sewt_inner_loop_state_t;
 
 /* Tunable parameters: default value and allowed range in each comment. */
 typedef struct {
     sewt_real_t flap_limit_rad; /* [rad] default 0.26179938779914941, range [0.0, 0.52359877559829882] */
     sewt_real_t flap_rate_limit_rad_s; /* [rad/s] default 8.7266462599716483, range [0.0, 87.266462599716476] */
+    sewt_real_t engage_fade_s; /* [s] default 1.0, range [0.001, 10.0] */
+    sewt_real_t gla_fade_s; /* [s] default 1.0, range [0.001, 10.0] */
 } sewt_inner_loop_params_t;
 
 /* One instance: state, parameters and the static work arrays of the CasADi function.
@@ -91,9 +105,9 @@ typedef struct {
     casadi_int iw[sewt_inner_loop_f_SZ_IW > 0 ? sewt_inner_loop_f_SZ_IW : 1];
     casadi_real w[sewt_inner_loop_f_SZ_W > 0 ? sewt_inner_loop_f_SZ_W : 1];
     casadi_real u_vec[8];
-    casadi_real x_vec[26];
-    casadi_real p_vec[2];
-    casadi_real x_next_vec[26];
+    casadi_real x_vec[28];
+    casadi_real p_vec[4];
+    casadi_real x_next_vec[28];
     casadi_real y_vec[4];
 } sewt_inner_loop_t;
 

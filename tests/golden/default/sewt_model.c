@@ -6,10 +6,13 @@ const sewt_model_state_t sewt_model_initial_state = {
     0.0, /* roll_sim_phi_rad */
     0.0, /* roll_sim_p_rad_s */
     0.0, /* pilot_command_phi_cmd_int_rad */
+    0.0, /* pilot_command_stick_fade */
     0.0, /* reference_model_phi_ref_rad */
     0.0, /* reference_model_phi_dot_ref_rad_s */
     0.0, /* error_controller_integrator_rad_s2 */
     0.0, /* error_controller_rate_error_prev_rad_s */
+    0.0, /* error_controller_phi_id_rad */
+    0.0, /* error_controller_p_id_rad_s */
     0.0, /* inner_loop_k0 */
     0.0, /* inner_loop_k1 */
     0.0, /* inner_loop_k2 */
@@ -36,6 +39,8 @@ const sewt_model_state_t sewt_model_initial_state = {
     0.0, /* inner_loop_flap2_prev_rad */
     0.0, /* inner_loop_flap3_prev_rad */
     0.0, /* inner_loop_flap4_prev_rad */
+    0.0, /* inner_loop_ctrl_fade */
+    0.0, /* inner_loop_gla_fade */
 };
 
 const sewt_model_params_t sewt_model_default_params = {
@@ -60,16 +65,22 @@ const sewt_model_params_t sewt_model_default_params = {
     1.0471975511965976, /* bank_limit_rad */
     0.26179938779914941, /* stick_rate_limit_rad_s */
     0.034906585039886591, /* blend_band_rad */
+    2.0, /* stick_fade_s */
     2.0, /* omega0_rad_s */
     0.80000000000000004, /* zeta */
+    0.52359877559829882, /* ref_accel_limit_rad_s2 */
     3.0, /* k_rate_1_s */
     3.0, /* k_angle_1_s2 */
     1.0, /* k_int_1_s3 */
     2.0, /* integrator_limit_rad_s2 */
+    10.0, /* ideal_omega_rad_s */
+    0.69999999999999996, /* ideal_zeta */
     1.2287999999999999, /* jxx_wt_kgm2 */
     25.0, /* k_wt_ac */
     0.26179938779914941, /* flap_limit_rad */
     8.7266462599716483, /* flap_rate_limit_rad_s */
+    1.0, /* engage_fade_s */
+    1.0, /* gla_fade_s */
 };
 
 int sewt_model_initialize(sewt_model_t *m)
@@ -95,36 +106,41 @@ static void sewt_model_pack(const sewt_model_t *m, const sewt_model_in_t *in, ca
     x[0] = m->x.roll_sim_phi_rad;
     x[1] = m->x.roll_sim_p_rad_s;
     x[2] = m->x.pilot_command_phi_cmd_int_rad;
-    x[3] = m->x.reference_model_phi_ref_rad;
-    x[4] = m->x.reference_model_phi_dot_ref_rad_s;
-    x[5] = m->x.error_controller_integrator_rad_s2;
-    x[6] = m->x.error_controller_rate_error_prev_rad_s;
-    x[7] = m->x.inner_loop_k0;
-    x[8] = m->x.inner_loop_k1;
-    x[9] = m->x.inner_loop_k2;
-    x[10] = m->x.inner_loop_k3;
-    x[11] = m->x.inner_loop_k4;
-    x[12] = m->x.inner_loop_k5;
-    x[13] = m->x.inner_loop_k6;
-    x[14] = m->x.inner_loop_k7;
-    x[15] = m->x.inner_loop_k8;
-    x[16] = m->x.inner_loop_k9;
-    x[17] = m->x.inner_loop_k10;
-    x[18] = m->x.inner_loop_k11;
-    x[19] = m->x.inner_loop_k12;
-    x[20] = m->x.inner_loop_k13;
-    x[21] = m->x.inner_loop_k14;
-    x[22] = m->x.inner_loop_k15;
-    x[23] = m->x.inner_loop_k16;
-    x[24] = m->x.inner_loop_k17;
-    x[25] = m->x.inner_loop_k18;
-    x[26] = m->x.inner_loop_k19;
-    x[27] = m->x.inner_loop_k20;
-    x[28] = m->x.inner_loop_k21;
-    x[29] = m->x.inner_loop_flap1_prev_rad;
-    x[30] = m->x.inner_loop_flap2_prev_rad;
-    x[31] = m->x.inner_loop_flap3_prev_rad;
-    x[32] = m->x.inner_loop_flap4_prev_rad;
+    x[3] = m->x.pilot_command_stick_fade;
+    x[4] = m->x.reference_model_phi_ref_rad;
+    x[5] = m->x.reference_model_phi_dot_ref_rad_s;
+    x[6] = m->x.error_controller_integrator_rad_s2;
+    x[7] = m->x.error_controller_rate_error_prev_rad_s;
+    x[8] = m->x.error_controller_phi_id_rad;
+    x[9] = m->x.error_controller_p_id_rad_s;
+    x[10] = m->x.inner_loop_k0;
+    x[11] = m->x.inner_loop_k1;
+    x[12] = m->x.inner_loop_k2;
+    x[13] = m->x.inner_loop_k3;
+    x[14] = m->x.inner_loop_k4;
+    x[15] = m->x.inner_loop_k5;
+    x[16] = m->x.inner_loop_k6;
+    x[17] = m->x.inner_loop_k7;
+    x[18] = m->x.inner_loop_k8;
+    x[19] = m->x.inner_loop_k9;
+    x[20] = m->x.inner_loop_k10;
+    x[21] = m->x.inner_loop_k11;
+    x[22] = m->x.inner_loop_k12;
+    x[23] = m->x.inner_loop_k13;
+    x[24] = m->x.inner_loop_k14;
+    x[25] = m->x.inner_loop_k15;
+    x[26] = m->x.inner_loop_k16;
+    x[27] = m->x.inner_loop_k17;
+    x[28] = m->x.inner_loop_k18;
+    x[29] = m->x.inner_loop_k19;
+    x[30] = m->x.inner_loop_k20;
+    x[31] = m->x.inner_loop_k21;
+    x[32] = m->x.inner_loop_flap1_prev_rad;
+    x[33] = m->x.inner_loop_flap2_prev_rad;
+    x[34] = m->x.inner_loop_flap3_prev_rad;
+    x[35] = m->x.inner_loop_flap4_prev_rad;
+    x[36] = m->x.inner_loop_ctrl_fade;
+    x[37] = m->x.inner_loop_gla_fade;
     p[0] = m->p.balance_mx_scale;
     p[1] = m->p.balance_mx_offset;
     p[2] = m->p.acc1_scale;
@@ -146,16 +162,22 @@ static void sewt_model_pack(const sewt_model_t *m, const sewt_model_in_t *in, ca
     p[18] = m->p.bank_limit_rad;
     p[19] = m->p.stick_rate_limit_rad_s;
     p[20] = m->p.blend_band_rad;
-    p[21] = m->p.omega0_rad_s;
-    p[22] = m->p.zeta;
-    p[23] = m->p.k_rate_1_s;
-    p[24] = m->p.k_angle_1_s2;
-    p[25] = m->p.k_int_1_s3;
-    p[26] = m->p.integrator_limit_rad_s2;
-    p[27] = m->p.jxx_wt_kgm2;
-    p[28] = m->p.k_wt_ac;
-    p[29] = m->p.flap_limit_rad;
-    p[30] = m->p.flap_rate_limit_rad_s;
+    p[21] = m->p.stick_fade_s;
+    p[22] = m->p.omega0_rad_s;
+    p[23] = m->p.zeta;
+    p[24] = m->p.ref_accel_limit_rad_s2;
+    p[25] = m->p.k_rate_1_s;
+    p[26] = m->p.k_angle_1_s2;
+    p[27] = m->p.k_int_1_s3;
+    p[28] = m->p.integrator_limit_rad_s2;
+    p[29] = m->p.ideal_omega_rad_s;
+    p[30] = m->p.ideal_zeta;
+    p[31] = m->p.jxx_wt_kgm2;
+    p[32] = m->p.k_wt_ac;
+    p[33] = m->p.flap_limit_rad;
+    p[34] = m->p.flap_rate_limit_rad_s;
+    p[35] = m->p.engage_fade_s;
+    p[36] = m->p.gla_fade_s;
 }
 
 static void sewt_model_unpack(sewt_model_t *m, const casadi_real *x_next, const casadi_real *y, sewt_model_out_t *out)
@@ -163,36 +185,41 @@ static void sewt_model_unpack(sewt_model_t *m, const casadi_real *x_next, const 
     m->x.roll_sim_phi_rad = x_next[0];
     m->x.roll_sim_p_rad_s = x_next[1];
     m->x.pilot_command_phi_cmd_int_rad = x_next[2];
-    m->x.reference_model_phi_ref_rad = x_next[3];
-    m->x.reference_model_phi_dot_ref_rad_s = x_next[4];
-    m->x.error_controller_integrator_rad_s2 = x_next[5];
-    m->x.error_controller_rate_error_prev_rad_s = x_next[6];
-    m->x.inner_loop_k0 = x_next[7];
-    m->x.inner_loop_k1 = x_next[8];
-    m->x.inner_loop_k2 = x_next[9];
-    m->x.inner_loop_k3 = x_next[10];
-    m->x.inner_loop_k4 = x_next[11];
-    m->x.inner_loop_k5 = x_next[12];
-    m->x.inner_loop_k6 = x_next[13];
-    m->x.inner_loop_k7 = x_next[14];
-    m->x.inner_loop_k8 = x_next[15];
-    m->x.inner_loop_k9 = x_next[16];
-    m->x.inner_loop_k10 = x_next[17];
-    m->x.inner_loop_k11 = x_next[18];
-    m->x.inner_loop_k12 = x_next[19];
-    m->x.inner_loop_k13 = x_next[20];
-    m->x.inner_loop_k14 = x_next[21];
-    m->x.inner_loop_k15 = x_next[22];
-    m->x.inner_loop_k16 = x_next[23];
-    m->x.inner_loop_k17 = x_next[24];
-    m->x.inner_loop_k18 = x_next[25];
-    m->x.inner_loop_k19 = x_next[26];
-    m->x.inner_loop_k20 = x_next[27];
-    m->x.inner_loop_k21 = x_next[28];
-    m->x.inner_loop_flap1_prev_rad = x_next[29];
-    m->x.inner_loop_flap2_prev_rad = x_next[30];
-    m->x.inner_loop_flap3_prev_rad = x_next[31];
-    m->x.inner_loop_flap4_prev_rad = x_next[32];
+    m->x.pilot_command_stick_fade = x_next[3];
+    m->x.reference_model_phi_ref_rad = x_next[4];
+    m->x.reference_model_phi_dot_ref_rad_s = x_next[5];
+    m->x.error_controller_integrator_rad_s2 = x_next[6];
+    m->x.error_controller_rate_error_prev_rad_s = x_next[7];
+    m->x.error_controller_phi_id_rad = x_next[8];
+    m->x.error_controller_p_id_rad_s = x_next[9];
+    m->x.inner_loop_k0 = x_next[10];
+    m->x.inner_loop_k1 = x_next[11];
+    m->x.inner_loop_k2 = x_next[12];
+    m->x.inner_loop_k3 = x_next[13];
+    m->x.inner_loop_k4 = x_next[14];
+    m->x.inner_loop_k5 = x_next[15];
+    m->x.inner_loop_k6 = x_next[16];
+    m->x.inner_loop_k7 = x_next[17];
+    m->x.inner_loop_k8 = x_next[18];
+    m->x.inner_loop_k9 = x_next[19];
+    m->x.inner_loop_k10 = x_next[20];
+    m->x.inner_loop_k11 = x_next[21];
+    m->x.inner_loop_k12 = x_next[22];
+    m->x.inner_loop_k13 = x_next[23];
+    m->x.inner_loop_k14 = x_next[24];
+    m->x.inner_loop_k15 = x_next[25];
+    m->x.inner_loop_k16 = x_next[26];
+    m->x.inner_loop_k17 = x_next[27];
+    m->x.inner_loop_k18 = x_next[28];
+    m->x.inner_loop_k19 = x_next[29];
+    m->x.inner_loop_k20 = x_next[30];
+    m->x.inner_loop_k21 = x_next[31];
+    m->x.inner_loop_flap1_prev_rad = x_next[32];
+    m->x.inner_loop_flap2_prev_rad = x_next[33];
+    m->x.inner_loop_flap3_prev_rad = x_next[34];
+    m->x.inner_loop_flap4_prev_rad = x_next[35];
+    m->x.inner_loop_ctrl_fade = x_next[36];
+    m->x.inner_loop_gla_fade = x_next[37];
     out->flap1_cmd_rad = y[0];
     out->flap2_cmd_rad = y[1];
     out->flap3_cmd_rad = y[2];
@@ -214,6 +241,7 @@ static void sewt_model_unpack(sewt_model_t *m, const casadi_real *x_next, const 
     out->phi_rad = y[18];
     out->p_rad_s = y[19];
     out->pdot_rad_s2 = y[20];
+    out->correction_rad_s2 = y[21];
 }
 
 void sewt_model_step(sewt_model_t *m, const sewt_model_in_t *in, sewt_model_out_t *out)

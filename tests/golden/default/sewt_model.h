@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_model: The chained 1 kHz step: every block wired as on the target (paper Fig. 6 / Fig. 7). (paper Figs. 6-7).
- * Definition: e62148f2dc2cabb556fe6b75cc68a1849c615d2a0611bc062422bee7b29580cd. CasADi step function sewt_model_f: 2515 operations.
+ * Definition: c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb. CasADi step function sewt_model_f: 2523 operations.
  *
  *
  *     raw DAQ ─► daq_map ─► M_x,WT, acc ─┬────────────────────────────► inner_loop ─► flaps
@@ -20,9 +20,9 @@
 #include "sewt_model_casadi.h"
 
 #define SEWT_MODEL_N_IN 8
-#define SEWT_MODEL_N_OUT 21
-#define SEWT_MODEL_N_STATE 33
-#define SEWT_MODEL_N_PARAM 31
+#define SEWT_MODEL_N_OUT 22
+#define SEWT_MODEL_N_STATE 38
+#define SEWT_MODEL_N_PARAM 37
 
 /* Inputs. */
 typedef struct {
@@ -59,6 +59,7 @@ typedef struct {
     sewt_real_t phi_rad; /* [rad] roll angle */
     sewt_real_t p_rad_s; /* [rad/s] roll rate */
     sewt_real_t pdot_rad_s2; /* [rad/s^2] roll acceleration */
+    sewt_real_t correction_rad_s2; /* [rad/s^2] error-controller correction (integrator output) */
 } sewt_model_out_t;
 
 /* States, carried explicitly from one step to the next. */
@@ -66,10 +67,13 @@ typedef struct {
     sewt_real_t roll_sim_phi_rad; /* [rad] roll angle */
     sewt_real_t roll_sim_p_rad_s; /* [rad/s] roll rate */
     sewt_real_t pilot_command_phi_cmd_int_rad; /* [rad] integrated commanded roll angle */
+    sewt_real_t pilot_command_stick_fade; /* [1] stick authority fade-in since engagement, 0..1 */
     sewt_real_t reference_model_phi_ref_rad; /* [rad] reference roll angle */
     sewt_real_t reference_model_phi_dot_ref_rad_s; /* [rad/s] reference roll rate */
     sewt_real_t error_controller_integrator_rad_s2; /* [rad/s^2] common integrator */
     sewt_real_t error_controller_rate_error_prev_rad_s; /* [rad/s] rate error of the previous step */
+    sewt_real_t error_controller_phi_id_rad; /* [rad] ideal roll angle, W_ref applied to the reference */
+    sewt_real_t error_controller_p_id_rad_s; /* [rad/s] ideal roll rate, the rate of phi_id */
     sewt_real_t inner_loop_k0; /* [1] controller state */
     sewt_real_t inner_loop_k1; /* [1] controller state */
     sewt_real_t inner_loop_k2; /* [1] controller state */
@@ -96,6 +100,8 @@ typedef struct {
     sewt_real_t inner_loop_flap2_prev_rad; /* [rad] previous flap command */
     sewt_real_t inner_loop_flap3_prev_rad; /* [rad] previous flap command */
     sewt_real_t inner_loop_flap4_prev_rad; /* [rad] previous flap command */
+    sewt_real_t inner_loop_ctrl_fade; /* [1] controller input fade-in since engagement, 0..1 */
+    sewt_real_t inner_loop_gla_fade; /* [1] GLA feedback fade, 0..1 */
 } sewt_model_state_t;
 
 /* Tunable parameters: default value and allowed range in each comment. */
@@ -119,18 +125,24 @@ typedef struct {
     sewt_real_t m_other_nm; /* [N*m] default 0.0, range [-1000000000000.0, 1000000000000.0] */
     sewt_real_t rcah_limit_rad; /* [rad] default 0.6108652381980153, range [0.0, 1.5] */
     sewt_real_t bank_limit_rad; /* [rad] default 1.0471975511965976, range [0.0, 1.5] */
-    sewt_real_t stick_rate_limit_rad_s; /* [rad/s] default 0.26179938779914941, range [0.0, 1.6000000000000001] */
+    sewt_real_t stick_rate_limit_rad_s; /* [rad/s] default 0.26179938779914941, range [0.001, 1.6000000000000001] */
     sewt_real_t blend_band_rad; /* [rad] default 0.034906585039886591, range [0.0001, 0.20000000000000001] */
+    sewt_real_t stick_fade_s; /* [s] default 2.0, range [0.001, 10.0] */
     sewt_real_t omega0_rad_s; /* [rad/s] default 2.0, range [0.001, 50.0] */
     sewt_real_t zeta; /* [1] default 0.80000000000000004, range [0.001, 2.0] */
+    sewt_real_t ref_accel_limit_rad_s2; /* [rad/s^2] default 0.52359877559829882, range [0.001, 20.0] */
     sewt_real_t k_rate_1_s; /* [1/s] default 3.0, range [0.0, 1000.0] */
     sewt_real_t k_angle_1_s2; /* [1/s^2] default 3.0, range [0.0, 10000.0] */
     sewt_real_t k_int_1_s3; /* [1/s^3] default 1.0, range [0.0, 100000.0] */
     sewt_real_t integrator_limit_rad_s2; /* [rad/s^2] default 2.0, range [0.0, 100.0] */
+    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 10.0, range [0.10000000000000001, 200.0] */
+    sewt_real_t ideal_zeta; /* [1] default 0.69999999999999996, range [0.10000000000000001, 2.0] */
     sewt_real_t jxx_wt_kgm2; /* [kg*m^2] default 1.2287999999999999, range [1.0000000000000001e-09, 1000000000000.0] */
     sewt_real_t k_wt_ac; /* [1] default 25.0, range [1.0000000000000001e-09, 1000000000.0] */
     sewt_real_t flap_limit_rad; /* [rad] default 0.26179938779914941, range [0.0, 0.52359877559829882] */
     sewt_real_t flap_rate_limit_rad_s; /* [rad/s] default 8.7266462599716483, range [0.0, 87.266462599716476] */
+    sewt_real_t engage_fade_s; /* [s] default 1.0, range [0.001, 10.0] */
+    sewt_real_t gla_fade_s; /* [s] default 1.0, range [0.001, 10.0] */
 } sewt_model_params_t;
 
 /* One instance: state, parameters and the static work arrays of the CasADi function.
@@ -143,10 +155,10 @@ typedef struct {
     casadi_int iw[sewt_model_f_SZ_IW > 0 ? sewt_model_f_SZ_IW : 1];
     casadi_real w[sewt_model_f_SZ_W > 0 ? sewt_model_f_SZ_W : 1];
     casadi_real u_vec[8];
-    casadi_real x_vec[33];
-    casadi_real p_vec[31];
-    casadi_real x_next_vec[33];
-    casadi_real y_vec[21];
+    casadi_real x_vec[38];
+    casadi_real p_vec[37];
+    casadi_real x_next_vec[38];
+    casadi_real y_vec[22];
 } sewt_model_t;
 
 extern const sewt_model_state_t sewt_model_initial_state;

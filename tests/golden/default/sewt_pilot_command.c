@@ -4,6 +4,7 @@
 
 const sewt_pilot_command_state_t sewt_pilot_command_initial_state = {
     0.0, /* phi_cmd_int_rad */
+    0.0, /* stick_fade */
 };
 
 const sewt_pilot_command_params_t sewt_pilot_command_default_params = {
@@ -11,8 +12,7 @@ const sewt_pilot_command_params_t sewt_pilot_command_default_params = {
     1.0471975511965976, /* bank_limit_rad */
     0.26179938779914941, /* stick_rate_limit_rad_s */
     0.034906585039886591, /* blend_band_rad */
-    2.0, /* omega0_rad_s */
-    0.80000000000000004, /* zeta */
+    2.0, /* stick_fade_s */
 };
 
 int sewt_pilot_command_initialize(sewt_pilot_command_t *m)
@@ -29,18 +29,20 @@ static void sewt_pilot_command_pack(const sewt_pilot_command_t *m, const sewt_pi
 {
     u[0] = in->stick_roll_rate_rad_s;
     u[1] = in->phi_rad;
+    u[2] = in->ctrl_enable;
     x[0] = m->x.phi_cmd_int_rad;
+    x[1] = m->x.stick_fade;
     p[0] = m->p.rcah_limit_rad;
     p[1] = m->p.bank_limit_rad;
     p[2] = m->p.stick_rate_limit_rad_s;
     p[3] = m->p.blend_band_rad;
-    p[4] = m->p.omega0_rad_s;
-    p[5] = m->p.zeta;
+    p[4] = m->p.stick_fade_s;
 }
 
 static void sewt_pilot_command_unpack(sewt_pilot_command_t *m, const casadi_real *x_next, const casadi_real *y, sewt_pilot_command_out_t *out)
 {
     m->x.phi_cmd_int_rad = x_next[0];
+    m->x.stick_fade = x_next[1];
     out->phi_cmd_rad = y[0];
     out->phi_dot_cmd_rad_s = y[1];
     out->attitude_weight = y[2];

@@ -36,7 +36,7 @@ extern "C" {
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
-#define casadi_s3 CASADI_PREFIX(s3)
+#define casadi_sq CASADI_PREFIX(sq)
 
 casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
@@ -65,6 +65,8 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #endif
 }
 
+casadi_real casadi_sq(casadi_real x) { return x*x;}
+
 /* Configuration this file was compiled with */
 void sewt_pilot_command_casadi_casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
@@ -74,66 +76,83 @@ void sewt_pilot_command_casadi_casadi_version(int* major, int* minor, int* patch
 int sewt_pilot_command_casadi_casadi_int_size(void) { return (int) sizeof(casadi_int); }
 int sewt_pilot_command_casadi_casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
-static const casadi_int casadi_s0[3] = {1, 1, 1};
-static const casadi_int casadi_s1[3] = {2, 1, 1};
-static const casadi_int casadi_s2[3] = {6, 1, 1};
-static const casadi_int casadi_s3[3] = {3, 1, 1};
+static const casadi_int casadi_s0[3] = {2, 1, 1};
+static const casadi_int casadi_s1[3] = {3, 1, 1};
+static const casadi_int casadi_s2[3] = {5, 1, 1};
 
-/* sewt_pilot_command_f:(x,u[2],p[6])->(x_next,y[3]) */
+/* sewt_pilot_command_f:(x[2],u[3],p[5])->(x_next[2],y[3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[0]? arg[0][0] : 0;
-  w[1]=1.0000000000000000e-03;
-  w[2]=1.;
-  w[3]=arg[1]? arg[1][1] : 0;
-  w[4]=casadi_fabs(w[3]);
-  w[5]=arg[2]? arg[2][0] : 0;
-  w[4]=(w[4]-w[5]);
-  w[6]=arg[2]? arg[2][3] : 0;
-  w[4]=(w[4]/w[6]);
-  w[6]=0.;
-  w[4]=casadi_fmax(w[4],w[6]);
-  w[4]=casadi_fmin(w[4],w[2]);
-  w[7]=(w[2]-w[4]);
-  w[8]=arg[1]? arg[1][0] : 0;
-  w[9]=arg[2]? arg[2][2] : 0;
-  w[10]=(-w[9]);
-  w[8]=casadi_fmax(w[8],w[10]);
-  w[8]=casadi_fmin(w[8],w[9]);
-  w[7]=(w[7]*w[8]);
-  w[10]=arg[2]? arg[2][4] : 0;
-  w[11]=arg[2]? arg[2][5] : 0;
-  w[11]=(2.*w[11]);
-  w[10]=(w[10]/w[11]);
-  w[10]=(w[4]*w[10]);
-  w[6]=(w[6]<=w[3]);
-  w[3]=(w[6]?w[2]:0);
-  w[6]=(!w[6]);
-  w[11]=-1.;
-  w[6]=(w[6]?w[11]:0);
-  w[3]=(w[3]+w[6]);
-  w[3]=(w[3]*w[5]);
-  w[6]=arg[2]? arg[2][1] : 0;
-  w[5]=(w[6]-w[5]);
-  w[5]=(w[5]*w[8]);
-  w[5]=(w[5]/w[9]);
-  w[3]=(w[3]+w[5]);
-  w[5]=(-w[6]);
+  w[0]=5.0000000000000000e-01;
+  w[1]=arg[1]? arg[1][2] : 0;
+  w[0]=(w[0]<w[1]);
+  w[1]=1.;
+  w[2]=arg[1]? arg[1][1] : 0;
+  w[3]=casadi_fabs(w[2]);
+  w[4]=arg[2]? arg[2][0] : 0;
+  w[3]=(w[3]-w[4]);
+  w[5]=arg[2]? arg[2][3] : 0;
+  w[3]=(w[3]/w[5]);
+  w[5]=0.;
   w[3]=casadi_fmax(w[3],w[5]);
-  w[3]=casadi_fmin(w[3],w[6]);
-  w[3]=(w[3]-w[0]);
-  w[10]=(w[10]*w[3]);
-  w[7]=(w[7]+w[10]);
-  w[1]=(w[1]*w[7]);
-  w[1]=(w[0]+w[1]);
-  w[7]=(-w[6]);
-  w[1]=casadi_fmax(w[1],w[7]);
-  w[1]=casadi_fmin(w[1],w[6]);
-  if (res[0]!=0) res[0][0]=w[1];
+  w[3]=casadi_fmin(w[3],w[1]);
+  w[6]=(w[1]-w[3]);
+  w[7]=arg[0]? arg[0][0] : 0;
+  w[8]=1.0000000000000000e-03;
+  w[9]=arg[0]? arg[0][1] : 0;
+  w[10]=casadi_sq(w[9]);
+  w[11]=3.;
+  w[12]=(2.*w[9]);
+  w[11]=(w[11]-w[12]);
+  w[10]=(w[10]*w[11]);
+  w[11]=arg[1]? arg[1][0] : 0;
+  w[12]=arg[2]? arg[2][2] : 0;
+  w[13]=(-w[12]);
+  w[11]=casadi_fmax(w[11],w[13]);
+  w[11]=casadi_fmin(w[11],w[12]);
+  w[10]=(w[10]*w[11]);
+  w[11]=(w[8]*w[10]);
+  w[11]=(w[7]+w[11]);
+  w[6]=(w[6]*w[11]);
+  w[11]=(w[3]*w[2]);
+  w[6]=(w[6]+w[11]);
+  w[6]=(w[0]?w[6]:0);
+  w[11]=(!w[0]);
+  w[11]=(w[11]?w[2]:0);
+  w[6]=(w[6]+w[11]);
+  w[11]=arg[2]? arg[2][1] : 0;
+  w[13]=(-w[11]);
+  w[6]=casadi_fmax(w[6],w[13]);
+  w[6]=casadi_fmin(w[6],w[11]);
+  if (res[0]!=0) res[0][0]=w[6];
+  w[6]=arg[2]? arg[2][4] : 0;
+  w[8]=(w[8]/w[6]);
+  w[9]=(w[9]+w[8]);
+  w[9]=casadi_fmin(w[9],w[1]);
+  w[0]=(w[0]?w[9]:0);
+  if (res[0]!=0) res[0][1]=w[0];
+  w[0]=(w[1]-w[3]);
+  w[0]=(w[0]*w[7]);
+  w[5]=(w[5]<=w[2]);
+  w[2]=(w[5]?w[1]:0);
+  w[5]=(!w[5]);
+  w[7]=-1.;
+  w[5]=(w[5]?w[7]:0);
+  w[2]=(w[2]+w[5]);
+  w[2]=(w[2]*w[4]);
+  w[4]=(w[11]-w[4]);
+  w[4]=(w[4]*w[10]);
+  w[4]=(w[4]/w[12]);
+  w[2]=(w[2]+w[4]);
+  w[4]=(-w[11]);
+  w[2]=casadi_fmax(w[2],w[4]);
+  w[2]=casadi_fmin(w[2],w[11]);
+  w[2]=(w[3]*w[2]);
+  w[0]=(w[0]+w[2]);
   if (res[1]!=0) res[1][0]=w[0];
-  w[2]=(w[2]-w[4]);
-  w[2]=(w[2]*w[8]);
-  if (res[1]!=0) res[1][1]=w[2];
-  if (res[1]!=0) res[1][2]=w[4];
+  w[1]=(w[1]-w[3]);
+  w[1]=(w[1]*w[10]);
+  if (res[1]!=0) res[1][1]=w[1];
+  if (res[1]!=0) res[1][2]=w[3];
   return 0;
 }
 
@@ -193,7 +212,7 @@ const casadi_int* sewt_pilot_command_f_sparsity_in(casadi_int i) {
 const casadi_int* sewt_pilot_command_f_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s3;
+    case 1: return casadi_s1;
     default: return 0;
   }
 }
@@ -202,7 +221,7 @@ int sewt_pilot_command_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 12;
+  if (sz_w) *sz_w = 14;
   return 0;
 }
 
@@ -210,7 +229,7 @@ int sewt_pilot_command_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 12*sizeof(casadi_real);
+  if (sz_w) *sz_w = 14*sizeof(casadi_real);
   return 0;
 }
 

@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_pwm_map: PWM map (paper §6): flap angle → servo pulse width in whole nanoseconds. (paper §6).
- * Definition: e62148f2dc2cabb556fe6b75cc68a1849c615d2a0611bc062422bee7b29580cd. CasADi step function sewt_pwm_map_f: 49 operations.
+ * Definition: c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb. CasADi step function sewt_pwm_map_f: 49 operations.
  *
  *
  *     pulse = clamp(round(neutral + direction · gain · δ), min, max)

@@ -10,6 +10,8 @@ const sewt_reference_model_state_t sewt_reference_model_initial_state = {
 const sewt_reference_model_params_t sewt_reference_model_default_params = {
     2.0, /* omega0_rad_s */
     0.80000000000000004, /* zeta */
+    0.26179938779914941, /* stick_rate_limit_rad_s */
+    0.52359877559829882, /* ref_accel_limit_rad_s2 */
 };
 
 int sewt_reference_model_initialize(sewt_reference_model_t *m)
@@ -26,10 +28,15 @@ static void sewt_reference_model_pack(const sewt_reference_model_t *m, const sew
 {
     u[0] = in->phi_cmd_rad;
     u[1] = in->phi_dot_cmd_rad_s;
+    u[2] = in->phi_rad;
+    u[3] = in->p_rad_s;
+    u[4] = in->ctrl_enable;
     x[0] = m->x.phi_ref_rad;
     x[1] = m->x.phi_dot_ref_rad_s;
     p[0] = m->p.omega0_rad_s;
     p[1] = m->p.zeta;
+    p[2] = m->p.stick_rate_limit_rad_s;
+    p[3] = m->p.ref_accel_limit_rad_s2;
 }
 
 static void sewt_reference_model_unpack(sewt_reference_model_t *m, const casadi_real *x_next, const casadi_real *y, sewt_reference_model_out_t *out)

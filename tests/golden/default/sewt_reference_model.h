@@ -1,15 +1,34 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
- * sewt_reference_model: Reference model (paper §5.1): second order with rate feed-forward. (paper §5.1 Fig. 8).
- * Definition: e62148f2dc2cabb556fe6b75cc68a1849c615d2a0611bc062422bee7b29580cd. CasADi step function sewt_reference_model_f: 24 operations.
+ * sewt_reference_model: Reference model (paper §5.1): second order with rate feed-forward, as a saturated (paper §5.1 Fig. 8).
+ * Definition: c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb. CasADi step function sewt_reference_model_f: 53 operations.
  *
+ * command filter that never demands more than the stick rate limit L.
  *
- *     Φ̈_ref = ω0² (Φ_cmd − Φ_ref) + 2ζω0 (Φ̇_cmd − Φ̇_ref)
+ * The paper's model, Φ̈_ref = ω0² (Φ_cmd − Φ_ref) + 2ζω0 (Φ̇_cmd − Φ̇_ref), is rewritten as a
+ * first-order lag of the reference rate towards a demanded rate v:
  *
- * Feeding the commanded rate into the damping term is the rate feed-forward: a pure rate
- * command is tracked without the lag of a plain second-order filter on the angle.
- * Integrated with semi-implicit Euler (rate first, then angle with the new rate), which keeps
- * the discrete poles inside the unit circle for any ω0·Ts < 1.
+ *     v     = (ω0 / 2ζ) (Φ_cmd − Φ_ref) + Φ̇_cmd
+ *     Φ̈_ref = clamp(2ζω0 (clamp(v, ±L) − Φ̇_ref), ±a_max)
+ *
+ * Unsaturated (|v| ≤ L, small accelerations) this is the paper's equation exactly. Its
+ * transfer function from a pure rate command, (2ζω0 s + ω0²)/(s² + 2ζω0 s + ω0²), has a zero
+ * that made p_ref overshoot a 15 °/s stick to 17.7 °/s (PITFALLS); the saturation of v bounds
+ * p_ref at L (below it, a partial stick is still overshot as in the paper, 7.5 → 8.6 °/s):
+ * with semi-implicit Euler,
+ *
+ *     Φ̇_ref,k+1 = Φ̇_ref,k + Ts Φ̈_ref = (1 − α) Φ̇_ref,k + α clamp(v, ±L),  0 ≤ α ≤ 2ζω0 Ts ≤ 0.2
+ *
+ * is a convex combination of two numbers inside ±L, so |Φ̇_ref| ≤ L at every step whatever the
+ * inputs (the final clamp to ±L only removes rounding). p_ref is the commanded rate smoothed by
+ * a lag of time constant 1/(2ζω0) (0.31 s by default), and the angle reference is its integral,
+ * Φ_ref,k+1 = Φ_ref,k + Ts Φ̇_ref,k+1: consistent with it by construction. a_max bounds the
+ * reference acceleration, hence the feed-forward moment, of a stick reversal. In attitude mode
+ * (pilot_command.py) v is the attitude demand (ω0/2ζ)(Φ_target − Φ_ref), saturated the same way,
+ * so the RCAH → attitude switch cannot make p_ref dip and rebound.
+ *
+ * Engagement: while ctrl_enable is 0 the reference tracks the aircraft, Φ_ref = Φ,
+ * Φ̇_ref = clamp(p, ±L), and Φ̈_ref = 0. Saturations only: no transcendental function.
  */
 #ifndef SEWT_REFERENCE_MODEL_H
 #define SEWT_REFERENCE_MODEL_H
@@ -17,15 +36,18 @@
 #include "sewt_types.h"
 #include "sewt_reference_model_casadi.h"
 
-#define SEWT_REFERENCE_MODEL_N_IN 2
+#define SEWT_REFERENCE_MODEL_N_IN 5
 #define SEWT_REFERENCE_MODEL_N_OUT 3
 #define SEWT_REFERENCE_MODEL_N_STATE 2
-#define SEWT_REFERENCE_MODEL_N_PARAM 2
+#define SEWT_REFERENCE_MODEL_N_PARAM 4
 
 /* Inputs. */
 typedef struct {
     sewt_real_t phi_cmd_rad; /* [rad] commanded roll angle */
     sewt_real_t phi_dot_cmd_rad_s; /* [rad/s] commanded roll rate (feed-forward) */
+    sewt_real_t phi_rad; /* [rad] roll angle (aircraft simulation), tracked while not engaged */
+    sewt_real_t p_rad_s; /* [rad/s] roll rate (aircraft simulation), tracked while not engaged */
+    sewt_real_t ctrl_enable; /* [1] controller engaged (0/1) */
 } sewt_reference_model_in_t;
 
 /* Outputs. */
@@ -45,6 +67,8 @@ typedef struct {
 typedef struct {
     sewt_real_t omega0_rad_s; /* [rad/s] default 2.0, range [0.001, 50.0] */
     sewt_real_t zeta; /* [1] default 0.80000000000000004, range [0.001, 2.0] */
+    sewt_real_t stick_rate_limit_rad_s; /* [rad/s] default 0.26179938779914941, range [0.001, 1.6000000000000001] */
+    sewt_real_t ref_accel_limit_rad_s2; /* [rad/s^2] default 0.52359877559829882, range [0.001, 20.0] */
 } sewt_reference_model_params_t;
 
 /* One instance: state, parameters and the static work arrays of the CasADi function.
@@ -56,9 +80,9 @@ typedef struct {
     casadi_real *res[sewt_reference_model_f_SZ_RES];
     casadi_int iw[sewt_reference_model_f_SZ_IW > 0 ? sewt_reference_model_f_SZ_IW : 1];
     casadi_real w[sewt_reference_model_f_SZ_W > 0 ? sewt_reference_model_f_SZ_W : 1];
-    casadi_real u_vec[2];
+    casadi_real u_vec[5];
     casadi_real x_vec[2];
-    casadi_real p_vec[2];
+    casadi_real p_vec[4];
     casadi_real x_next_vec[2];
     casadi_real y_vec[3];
 } sewt_reference_model_t;

@@ -30,11 +30,30 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_fmax CASADI_PREFIX(fmax)
+#define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_sq CASADI_PREFIX(sq)
+#define casadi_s2 CASADI_PREFIX(s2)
+#define casadi_s3 CASADI_PREFIX(s3)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>y ? x : y;
+#else
+  return fmax(x, y);
+#endif
+}
+
+casadi_real casadi_fmin(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return fmin(x, y);
+#endif
+}
 
 /* Configuration this file was compiled with */
 void sewt_reference_model_casadi_casadi_version(int* major, int* minor, int* patch) {
@@ -46,34 +65,65 @@ int sewt_reference_model_casadi_casadi_int_size(void) { return (int) sizeof(casa
 int sewt_reference_model_casadi_casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
 static const casadi_int casadi_s0[3] = {2, 1, 1};
-static const casadi_int casadi_s1[3] = {3, 1, 1};
+static const casadi_int casadi_s1[3] = {5, 1, 1};
+static const casadi_int casadi_s2[3] = {4, 1, 1};
+static const casadi_int casadi_s3[3] = {3, 1, 1};
 
-/* sewt_reference_model_f:(x[2],u[2],p[2])->(x_next[2],y[3]) */
+/* sewt_reference_model_f:(x[2],u[5],p[4])->(x_next[2],y[3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[0]? arg[0][0] : 0;
-  w[1]=1.0000000000000000e-03;
-  w[2]=arg[0]? arg[0][1] : 0;
-  w[3]=arg[2]? arg[2][0] : 0;
-  w[4]=casadi_sq(w[3]);
-  w[5]=arg[1]? arg[1][0] : 0;
-  w[5]=(w[5]-w[0]);
-  w[4]=(w[4]*w[5]);
-  w[5]=arg[2]? arg[2][1] : 0;
-  w[5]=(2.*w[5]);
-  w[5]=(w[5]*w[3]);
-  w[3]=arg[1]? arg[1][1] : 0;
-  w[3]=(w[3]-w[2]);
-  w[5]=(w[5]*w[3]);
-  w[4]=(w[4]+w[5]);
-  w[5]=(w[1]*w[4]);
-  w[5]=(w[2]+w[5]);
-  w[1]=(w[1]*w[5]);
-  w[1]=(w[0]+w[1]);
-  if (res[0]!=0) res[0][0]=w[1];
-  if (res[0]!=0) res[0][1]=w[5];
-  if (res[1]!=0) res[1][0]=w[0];
-  if (res[1]!=0) res[1][1]=w[2];
-  if (res[1]!=0) res[1][2]=w[4];
+  w[0]=5.0000000000000000e-01;
+  w[1]=arg[1]? arg[1][4] : 0;
+  w[0]=(w[0]<w[1]);
+  w[1]=arg[0]? arg[0][0] : 0;
+  w[2]=1.0000000000000000e-03;
+  w[3]=arg[0]? arg[0][1] : 0;
+  w[4]=arg[2]? arg[2][1] : 0;
+  w[5]=(2.*w[4]);
+  w[6]=arg[2]? arg[2][0] : 0;
+  w[5]=(w[5]*w[6]);
+  w[4]=(2.*w[4]);
+  w[6]=(w[6]/w[4]);
+  w[4]=arg[1]? arg[1][0] : 0;
+  w[4]=(w[4]-w[1]);
+  w[6]=(w[6]*w[4]);
+  w[4]=arg[1]? arg[1][1] : 0;
+  w[6]=(w[6]+w[4]);
+  w[4]=arg[2]? arg[2][2] : 0;
+  w[7]=(-w[4]);
+  w[6]=casadi_fmax(w[6],w[7]);
+  w[6]=casadi_fmin(w[6],w[4]);
+  w[6]=(w[6]-w[3]);
+  w[5]=(w[5]*w[6]);
+  w[6]=arg[2]? arg[2][3] : 0;
+  w[7]=(-w[6]);
+  w[5]=casadi_fmax(w[5],w[7]);
+  w[5]=casadi_fmin(w[5],w[6]);
+  w[6]=(w[2]*w[5]);
+  w[6]=(w[3]+w[6]);
+  w[7]=(-w[4]);
+  w[6]=casadi_fmax(w[6],w[7]);
+  w[6]=casadi_fmin(w[6],w[4]);
+  w[2]=(w[2]*w[6]);
+  w[2]=(w[1]+w[2]);
+  w[2]=(w[0]?w[2]:0);
+  w[7]=(!w[0]);
+  w[8]=arg[1]? arg[1][2] : 0;
+  w[7]=(w[7]?w[8]:0);
+  w[2]=(w[2]+w[7]);
+  if (res[0]!=0) res[0][0]=w[2];
+  w[6]=(w[0]?w[6]:0);
+  w[2]=(!w[0]);
+  w[7]=arg[1]? arg[1][3] : 0;
+  w[8]=(-w[4]);
+  w[7]=casadi_fmax(w[7],w[8]);
+  w[7]=casadi_fmin(w[7],w[4]);
+  w[2]=(w[2]?w[7]:0);
+  w[6]=(w[6]+w[2]);
+  if (res[0]!=0) res[0][1]=w[6];
+  if (res[1]!=0) res[1][0]=w[1];
+  if (res[1]!=0) res[1][1]=w[3];
+  w[0]=(w[0]?w[5]:0);
+  if (res[1]!=0) res[1][2]=w[0];
   return 0;
 }
 
@@ -124,8 +174,8 @@ const char* sewt_reference_model_f_name_out(casadi_int i) {
 const casadi_int* sewt_reference_model_f_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s0;
-    case 2: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
     default: return 0;
   }
 }
@@ -133,7 +183,7 @@ const casadi_int* sewt_reference_model_f_sparsity_in(casadi_int i) {
 const casadi_int* sewt_reference_model_f_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s1;
+    case 1: return casadi_s3;
     default: return 0;
   }
 }
@@ -142,7 +192,7 @@ int sewt_reference_model_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 6;
+  if (sz_w) *sz_w = 9;
   return 0;
 }
 
@@ -150,7 +200,7 @@ int sewt_reference_model_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, ca
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 6*sizeof(casadi_real);
+  if (sz_w) *sz_w = 9*sizeof(casadi_real);
   return 0;
 }
 

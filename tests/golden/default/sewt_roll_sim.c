@@ -29,6 +29,7 @@ static void sewt_roll_sim_pack(const sewt_roll_sim_t *m, const sewt_roll_sim_in_
 {
     u[0] = in->mx_ac_nm;
     u[1] = in->mz_ac_nm;
+    u[2] = in->ctrl_enable;
     x[0] = m->x.phi_rad;
     x[1] = m->x.p_rad_s;
     p[0] = m->p.jxx_kgm2;

@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_roll_sim: Roll simulation (paper Eqs. 5–6): linearised roll dynamics of the whole aircraft. (paper Eqs. 5-6).
- * Definition: e62148f2dc2cabb556fe6b75cc68a1849c615d2a0611bc062422bee7b29580cd. CasADi step function sewt_roll_sim_f: 29 operations.
+ * Definition: c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb. CasADi step function sewt_roll_sim_f: 35 operations.
  *
  *
  *     ṗ = (J_zz · M_x + J_zx · M_z) / (J_xx J_zz − J_zx²),   M_x = M_x,AC + L_p · p + M_other
@@ -11,6 +11,11 @@
  * and the other components' moment are estimates of what the clamped wing cannot show. Integrated with
  * semi-implicit Euler at Ts: p_k+1 = p_k + Ts ṗ_k, then Φ_k+1 = Φ_k + Ts p_k+1. The outputs are
  * the state at the start of the step (what the controller sees) and ṗ_k.
+ *
+ * The simulated flight starts at engagement: while ctrl_enable is 0 (disarmed, controller off,
+ * fault) the aircraft is parked wings level at rest (Φ = p = ṗ = 0). A balance that reads a
+ * bias or a gust with the flaps neutral would otherwise roll the simulated aircraft away
+ * (a 1 N·m bias gives p → 30 °/s), and the controller would engage on a runaway.
  */
 #ifndef SEWT_ROLL_SIM_H
 #define SEWT_ROLL_SIM_H
@@ -18,7 +23,7 @@
 #include "sewt_types.h"
 #include "sewt_roll_sim_casadi.h"
 
-#define SEWT_ROLL_SIM_N_IN 2
+#define SEWT_ROLL_SIM_N_IN 3
 #define SEWT_ROLL_SIM_N_OUT 3
 #define SEWT_ROLL_SIM_N_STATE 2
 #define SEWT_ROLL_SIM_N_PARAM 5
@@ -27,6 +32,7 @@
 typedef struct {
     sewt_real_t mx_ac_nm; /* [N*m] wing roll moment, aircraft scale */
     sewt_real_t mz_ac_nm; /* [N*m] yaw moment, aircraft scale (negligible in the paper's test) */
+    sewt_real_t ctrl_enable; /* [1] controller engaged (0/1): the simulated flight runs */
 } sewt_roll_sim_in_t;
 
 /* Outputs. */
@@ -60,7 +66,7 @@ typedef struct {
     casadi_real *res[sewt_roll_sim_f_SZ_RES];
     casadi_int iw[sewt_roll_sim_f_SZ_IW > 0 ? sewt_roll_sim_f_SZ_IW : 1];
     casadi_real w[sewt_roll_sim_f_SZ_W > 0 ? sewt_roll_sim_f_SZ_W : 1];
-    casadi_real u_vec[2];
+    casadi_real u_vec[3];
     casadi_real x_vec[2];
     casadi_real p_vec[5];
     casadi_real x_next_vec[2];

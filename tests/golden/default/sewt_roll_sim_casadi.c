@@ -47,40 +47,46 @@ int sewt_roll_sim_casadi_casadi_int_size(void) { return (int) sizeof(casadi_int)
 int sewt_roll_sim_casadi_casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
 static const casadi_int casadi_s0[3] = {2, 1, 1};
-static const casadi_int casadi_s1[3] = {5, 1, 1};
-static const casadi_int casadi_s2[3] = {3, 1, 1};
+static const casadi_int casadi_s1[3] = {3, 1, 1};
+static const casadi_int casadi_s2[3] = {5, 1, 1};
 
-/* sewt_roll_sim_f:(x[2],u[2],p[5])->(x_next[2],y[3]) */
+/* sewt_roll_sim_f:(x[2],u[3],p[5])->(x_next[2],y[3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[0]? arg[0][0] : 0;
-  w[1]=1.0000000000000000e-03;
-  w[2]=arg[0]? arg[0][1] : 0;
-  w[3]=arg[2]? arg[2][1] : 0;
-  w[4]=arg[1]? arg[1][0] : 0;
-  w[5]=arg[2]? arg[2][3] : 0;
-  w[5]=(w[5]*w[2]);
-  w[4]=(w[4]+w[5]);
-  w[5]=arg[2]? arg[2][4] : 0;
-  w[4]=(w[4]+w[5]);
-  w[4]=(w[3]*w[4]);
-  w[5]=arg[2]? arg[2][2] : 0;
-  w[6]=arg[1]? arg[1][1] : 0;
-  w[6]=(w[5]*w[6]);
-  w[4]=(w[4]+w[6]);
-  w[6]=arg[2]? arg[2][0] : 0;
+  w[0]=5.0000000000000000e-01;
+  w[1]=arg[1]? arg[1][2] : 0;
+  w[0]=(w[0]<w[1]);
+  w[1]=arg[0]? arg[0][0] : 0;
+  w[2]=1.0000000000000000e-03;
+  w[3]=arg[0]? arg[0][1] : 0;
+  w[4]=arg[2]? arg[2][1] : 0;
+  w[5]=arg[1]? arg[1][0] : 0;
+  w[6]=arg[2]? arg[2][3] : 0;
   w[6]=(w[6]*w[3]);
-  w[5]=casadi_sq(w[5]);
-  w[6]=(w[6]-w[5]);
-  w[4]=(w[4]/w[6]);
-  w[6]=(w[1]*w[4]);
-  w[6]=(w[2]+w[6]);
-  w[1]=(w[1]*w[6]);
-  w[1]=(w[0]+w[1]);
-  if (res[0]!=0) res[0][0]=w[1];
-  if (res[0]!=0) res[0][1]=w[6];
-  if (res[1]!=0) res[1][0]=w[0];
-  if (res[1]!=0) res[1][1]=w[2];
-  if (res[1]!=0) res[1][2]=w[4];
+  w[5]=(w[5]+w[6]);
+  w[6]=arg[2]? arg[2][4] : 0;
+  w[5]=(w[5]+w[6]);
+  w[5]=(w[4]*w[5]);
+  w[6]=arg[2]? arg[2][2] : 0;
+  w[7]=arg[1]? arg[1][1] : 0;
+  w[7]=(w[6]*w[7]);
+  w[5]=(w[5]+w[7]);
+  w[7]=arg[2]? arg[2][0] : 0;
+  w[7]=(w[7]*w[4]);
+  w[6]=casadi_sq(w[6]);
+  w[7]=(w[7]-w[6]);
+  w[5]=(w[5]/w[7]);
+  w[7]=(w[2]*w[5]);
+  w[7]=(w[3]+w[7]);
+  w[2]=(w[2]*w[7]);
+  w[2]=(w[1]+w[2]);
+  w[2]=(w[0]?w[2]:0);
+  if (res[0]!=0) res[0][0]=w[2];
+  w[7]=(w[0]?w[7]:0);
+  if (res[0]!=0) res[0][1]=w[7];
+  if (res[1]!=0) res[1][0]=w[1];
+  if (res[1]!=0) res[1][1]=w[3];
+  w[0]=(w[0]?w[5]:0);
+  if (res[1]!=0) res[1][2]=w[0];
   return 0;
 }
 
@@ -131,8 +137,8 @@ const char* sewt_roll_sim_f_name_out(casadi_int i) {
 const casadi_int* sewt_roll_sim_f_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s0;
-    case 2: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
     default: return 0;
   }
 }
@@ -140,7 +146,7 @@ const casadi_int* sewt_roll_sim_f_sparsity_in(casadi_int i) {
 const casadi_int* sewt_roll_sim_f_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s2;
+    case 1: return casadi_s1;
     default: return 0;
   }
 }
@@ -149,7 +155,7 @@ int sewt_roll_sim_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 7;
+  if (sz_w) *sz_w = 8;
   return 0;
 }
 
@@ -157,7 +163,7 @@ int sewt_roll_sim_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 7*sizeof(casadi_real);
+  if (sz_w) *sz_w = 8*sizeof(casadi_real);
   return 0;
 }
 

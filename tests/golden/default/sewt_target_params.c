@@ -28,16 +28,22 @@ const char *const sewt_target_param_names[SEWT_TARGET_N_PARAMS] = {
     "bank_limit_rad",
     "stick_rate_limit_rad_s",
     "blend_band_rad",
+    "stick_fade_s",
     "omega0_rad_s",
     "zeta",
+    "ref_accel_limit_rad_s2",
     "k_rate_1_s",
     "k_angle_1_s2",
     "k_int_1_s3",
     "integrator_limit_rad_s2",
+    "ideal_omega_rad_s",
+    "ideal_zeta",
     "jxx_wt_kgm2",
     "k_wt_ac",
     "flap_limit_rad",
     "flap_rate_limit_rad_s",
+    "engage_fade_s",
+    "gla_fade_s",
 };
 
 void sewt_target_params_values(const sewt_model_params_t *p, double values[SEWT_TARGET_N_PARAMS])
@@ -63,14 +69,20 @@ void sewt_target_params_values(const sewt_model_params_t *p, double values[SEWT_
     values[18] = p->bank_limit_rad;
     values[19] = p->stick_rate_limit_rad_s;
     values[20] = p->blend_band_rad;
-    values[21] = p->omega0_rad_s;
-    values[22] = p->zeta;
-    values[23] = p->k_rate_1_s;
-    values[24] = p->k_angle_1_s2;
-    values[25] = p->k_int_1_s3;
-    values[26] = p->integrator_limit_rad_s2;
-    values[27] = p->jxx_wt_kgm2;
-    values[28] = p->k_wt_ac;
-    values[29] = p->flap_limit_rad;
-    values[30] = p->flap_rate_limit_rad_s;
+    values[21] = p->stick_fade_s;
+    values[22] = p->omega0_rad_s;
+    values[23] = p->zeta;
+    values[24] = p->ref_accel_limit_rad_s2;
+    values[25] = p->k_rate_1_s;
+    values[26] = p->k_angle_1_s2;
+    values[27] = p->k_int_1_s3;
+    values[28] = p->integrator_limit_rad_s2;
+    values[29] = p->ideal_omega_rad_s;
+    values[30] = p->ideal_zeta;
+    values[31] = p->jxx_wt_kgm2;
+    values[32] = p->k_wt_ac;
+    values[33] = p->flap_limit_rad;
+    values[34] = p->flap_rate_limit_rad_s;
+    values[35] = p->engage_fade_s;
+    values[36] = p->gla_fade_s;
 }

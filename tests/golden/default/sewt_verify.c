@@ -13,36 +13,41 @@ void sewt_model_get_state(const sewt_model_t *m, double *x)
     x[0] = m->x.roll_sim_phi_rad;
     x[1] = m->x.roll_sim_p_rad_s;
     x[2] = m->x.pilot_command_phi_cmd_int_rad;
-    x[3] = m->x.reference_model_phi_ref_rad;
-    x[4] = m->x.reference_model_phi_dot_ref_rad_s;
-    x[5] = m->x.error_controller_integrator_rad_s2;
-    x[6] = m->x.error_controller_rate_error_prev_rad_s;
-    x[7] = m->x.inner_loop_k0;
-    x[8] = m->x.inner_loop_k1;
-    x[9] = m->x.inner_loop_k2;
-    x[10] = m->x.inner_loop_k3;
-    x[11] = m->x.inner_loop_k4;
-    x[12] = m->x.inner_loop_k5;
-    x[13] = m->x.inner_loop_k6;
-    x[14] = m->x.inner_loop_k7;
-    x[15] = m->x.inner_loop_k8;
-    x[16] = m->x.inner_loop_k9;
-    x[17] = m->x.inner_loop_k10;
-    x[18] = m->x.inner_loop_k11;
-    x[19] = m->x.inner_loop_k12;
-    x[20] = m->x.inner_loop_k13;
-    x[21] = m->x.inner_loop_k14;
-    x[22] = m->x.inner_loop_k15;
-    x[23] = m->x.inner_loop_k16;
-    x[24] = m->x.inner_loop_k17;
-    x[25] = m->x.inner_loop_k18;
-    x[26] = m->x.inner_loop_k19;
-    x[27] = m->x.inner_loop_k20;
-    x[28] = m->x.inner_loop_k21;
-    x[29] = m->x.inner_loop_flap1_prev_rad;
-    x[30] = m->x.inner_loop_flap2_prev_rad;
-    x[31] = m->x.inner_loop_flap3_prev_rad;
-    x[32] = m->x.inner_loop_flap4_prev_rad;
+    x[3] = m->x.pilot_command_stick_fade;
+    x[4] = m->x.reference_model_phi_ref_rad;
+    x[5] = m->x.reference_model_phi_dot_ref_rad_s;
+    x[6] = m->x.error_controller_integrator_rad_s2;
+    x[7] = m->x.error_controller_rate_error_prev_rad_s;
+    x[8] = m->x.error_controller_phi_id_rad;
+    x[9] = m->x.error_controller_p_id_rad_s;
+    x[10] = m->x.inner_loop_k0;
+    x[11] = m->x.inner_loop_k1;
+    x[12] = m->x.inner_loop_k2;
+    x[13] = m->x.inner_loop_k3;
+    x[14] = m->x.inner_loop_k4;
+    x[15] = m->x.inner_loop_k5;
+    x[16] = m->x.inner_loop_k6;
+    x[17] = m->x.inner_loop_k7;
+    x[18] = m->x.inner_loop_k8;
+    x[19] = m->x.inner_loop_k9;
+    x[20] = m->x.inner_loop_k10;
+    x[21] = m->x.inner_loop_k11;
+    x[22] = m->x.inner_loop_k12;
+    x[23] = m->x.inner_loop_k13;
+    x[24] = m->x.inner_loop_k14;
+    x[25] = m->x.inner_loop_k15;
+    x[26] = m->x.inner_loop_k16;
+    x[27] = m->x.inner_loop_k17;
+    x[28] = m->x.inner_loop_k18;
+    x[29] = m->x.inner_loop_k19;
+    x[30] = m->x.inner_loop_k20;
+    x[31] = m->x.inner_loop_k21;
+    x[32] = m->x.inner_loop_flap1_prev_rad;
+    x[33] = m->x.inner_loop_flap2_prev_rad;
+    x[34] = m->x.inner_loop_flap3_prev_rad;
+    x[35] = m->x.inner_loop_flap4_prev_rad;
+    x[36] = m->x.inner_loop_ctrl_fade;
+    x[37] = m->x.inner_loop_gla_fade;
 }
 
 void sewt_model_set_state(sewt_model_t *m, const double *x)
@@ -50,36 +55,41 @@ void sewt_model_set_state(sewt_model_t *m, const double *x)
     m->x.roll_sim_phi_rad = x[0];
     m->x.roll_sim_p_rad_s = x[1];
     m->x.pilot_command_phi_cmd_int_rad = x[2];
-    m->x.reference_model_phi_ref_rad = x[3];
-    m->x.reference_model_phi_dot_ref_rad_s = x[4];
-    m->x.error_controller_integrator_rad_s2 = x[5];
-    m->x.error_controller_rate_error_prev_rad_s = x[6];
-    m->x.inner_loop_k0 = x[7];
-    m->x.inner_loop_k1 = x[8];
-    m->x.inner_loop_k2 = x[9];
-    m->x.inner_loop_k3 = x[10];
-    m->x.inner_loop_k4 = x[11];
-    m->x.inner_loop_k5 = x[12];
-    m->x.inner_loop_k6 = x[13];
-    m->x.inner_loop_k7 = x[14];
-    m->x.inner_loop_k8 = x[15];
-    m->x.inner_loop_k9 = x[16];
-    m->x.inner_loop_k10 = x[17];
-    m->x.inner_loop_k11 = x[18];
-    m->x.inner_loop_k12 = x[19];
-    m->x.inner_loop_k13 = x[20];
-    m->x.inner_loop_k14 = x[21];
-    m->x.inner_loop_k15 = x[22];
-    m->x.inner_loop_k16 = x[23];
-    m->x.inner_loop_k17 = x[24];
-    m->x.inner_loop_k18 = x[25];
-    m->x.inner_loop_k19 = x[26];
-    m->x.inner_loop_k20 = x[27];
-    m->x.inner_loop_k21 = x[28];
-    m->x.inner_loop_flap1_prev_rad = x[29];
-    m->x.inner_loop_flap2_prev_rad = x[30];
-    m->x.inner_loop_flap3_prev_rad = x[31];
-    m->x.inner_loop_flap4_prev_rad = x[32];
+    m->x.pilot_command_stick_fade = x[3];
+    m->x.reference_model_phi_ref_rad = x[4];
+    m->x.reference_model_phi_dot_ref_rad_s = x[5];
+    m->x.error_controller_integrator_rad_s2 = x[6];
+    m->x.error_controller_rate_error_prev_rad_s = x[7];
+    m->x.error_controller_phi_id_rad = x[8];
+    m->x.error_controller_p_id_rad_s = x[9];
+    m->x.inner_loop_k0 = x[10];
+    m->x.inner_loop_k1 = x[11];
+    m->x.inner_loop_k2 = x[12];
+    m->x.inner_loop_k3 = x[13];
+    m->x.inner_loop_k4 = x[14];
+    m->x.inner_loop_k5 = x[15];
+    m->x.inner_loop_k6 = x[16];
+    m->x.inner_loop_k7 = x[17];
+    m->x.inner_loop_k8 = x[18];
+    m->x.inner_loop_k9 = x[19];
+    m->x.inner_loop_k10 = x[20];
+    m->x.inner_loop_k11 = x[21];
+    m->x.inner_loop_k12 = x[22];
+    m->x.inner_loop_k13 = x[23];
+    m->x.inner_loop_k14 = x[24];
+    m->x.inner_loop_k15 = x[25];
+    m->x.inner_loop_k16 = x[26];
+    m->x.inner_loop_k17 = x[27];
+    m->x.inner_loop_k18 = x[28];
+    m->x.inner_loop_k19 = x[29];
+    m->x.inner_loop_k20 = x[30];
+    m->x.inner_loop_k21 = x[31];
+    m->x.inner_loop_flap1_prev_rad = x[32];
+    m->x.inner_loop_flap2_prev_rad = x[33];
+    m->x.inner_loop_flap3_prev_rad = x[34];
+    m->x.inner_loop_flap4_prev_rad = x[35];
+    m->x.inner_loop_ctrl_fade = x[36];
+    m->x.inner_loop_gla_fade = x[37];
 }
 
 void sewt_model_get_params(const sewt_model_t *m, double *p)
@@ -105,16 +115,22 @@ void sewt_model_get_params(const sewt_model_t *m, double *p)
     p[18] = m->p.bank_limit_rad;
     p[19] = m->p.stick_rate_limit_rad_s;
     p[20] = m->p.blend_band_rad;
-    p[21] = m->p.omega0_rad_s;
-    p[22] = m->p.zeta;
-    p[23] = m->p.k_rate_1_s;
-    p[24] = m->p.k_angle_1_s2;
-    p[25] = m->p.k_int_1_s3;
-    p[26] = m->p.integrator_limit_rad_s2;
-    p[27] = m->p.jxx_wt_kgm2;
-    p[28] = m->p.k_wt_ac;
-    p[29] = m->p.flap_limit_rad;
-    p[30] = m->p.flap_rate_limit_rad_s;
+    p[21] = m->p.stick_fade_s;
+    p[22] = m->p.omega0_rad_s;
+    p[23] = m->p.zeta;
+    p[24] = m->p.ref_accel_limit_rad_s2;
+    p[25] = m->p.k_rate_1_s;
+    p[26] = m->p.k_angle_1_s2;
+    p[27] = m->p.k_int_1_s3;
+    p[28] = m->p.integrator_limit_rad_s2;
+    p[29] = m->p.ideal_omega_rad_s;
+    p[30] = m->p.ideal_zeta;
+    p[31] = m->p.jxx_wt_kgm2;
+    p[32] = m->p.k_wt_ac;
+    p[33] = m->p.flap_limit_rad;
+    p[34] = m->p.flap_rate_limit_rad_s;
+    p[35] = m->p.engage_fade_s;
+    p[36] = m->p.gla_fade_s;
 }
 
 void sewt_model_set_params(sewt_model_t *m, const double *p)
@@ -140,16 +156,22 @@ void sewt_model_set_params(sewt_model_t *m, const double *p)
     m->p.bank_limit_rad = p[18];
     m->p.stick_rate_limit_rad_s = p[19];
     m->p.blend_band_rad = p[20];
-    m->p.omega0_rad_s = p[21];
-    m->p.zeta = p[22];
-    m->p.k_rate_1_s = p[23];
-    m->p.k_angle_1_s2 = p[24];
-    m->p.k_int_1_s3 = p[25];
-    m->p.integrator_limit_rad_s2 = p[26];
-    m->p.jxx_wt_kgm2 = p[27];
-    m->p.k_wt_ac = p[28];
-    m->p.flap_limit_rad = p[29];
-    m->p.flap_rate_limit_rad_s = p[30];
+    m->p.stick_fade_s = p[21];
+    m->p.omega0_rad_s = p[22];
+    m->p.zeta = p[23];
+    m->p.ref_accel_limit_rad_s2 = p[24];
+    m->p.k_rate_1_s = p[25];
+    m->p.k_angle_1_s2 = p[26];
+    m->p.k_int_1_s3 = p[27];
+    m->p.integrator_limit_rad_s2 = p[28];
+    m->p.ideal_omega_rad_s = p[29];
+    m->p.ideal_zeta = p[30];
+    m->p.jxx_wt_kgm2 = p[31];
+    m->p.k_wt_ac = p[32];
+    m->p.flap_limit_rad = p[33];
+    m->p.flap_rate_limit_rad_s = p[34];
+    m->p.engage_fade_s = p[35];
+    m->p.gla_fade_s = p[36];
 }
 
 /* n_steps steps; u is n_steps x N_IN, y is n_steps x N_OUT and x is n_steps x N_STATE
@@ -170,28 +192,29 @@ void sewt_model_run(sewt_model_t *m, long n_steps, const double *u, double *y, d
         in.acc3_raw = uk[6];
         in.acc4_raw = uk[7];
         sewt_model_step(m, &in, &out);
-        y[k * 21 + 0] = out.flap1_cmd_rad;
-        y[k * 21 + 1] = out.flap2_cmd_rad;
-        y[k * 21 + 2] = out.flap3_cmd_rad;
-        y[k * 21 + 3] = out.flap4_cmd_rad;
-        y[k * 21 + 4] = out.phi_cmd_rad;
-        y[k * 21 + 5] = out.phi_dot_cmd_rad_s;
-        y[k * 21 + 6] = out.attitude_weight;
-        y[k * 21 + 7] = out.phi_ref_rad;
-        y[k * 21 + 8] = out.phi_dot_ref_rad_s;
-        y[k * 21 + 9] = out.phi_ddot_ref_rad_s2;
-        y[k * 21 + 10] = out.pdot_cmd_ac_rad_s2;
-        y[k * 21 + 11] = out.mx_cmd_wt_nm;
-        y[k * 21 + 12] = out.mx_wt_nm;
-        y[k * 21 + 13] = out.mx_ac_nm;
-        y[k * 21 + 14] = out.acc1_m_s2;
-        y[k * 21 + 15] = out.acc2_m_s2;
-        y[k * 21 + 16] = out.acc3_m_s2;
-        y[k * 21 + 17] = out.acc4_m_s2;
-        y[k * 21 + 18] = out.phi_rad;
-        y[k * 21 + 19] = out.p_rad_s;
-        y[k * 21 + 20] = out.pdot_rad_s2;
-        sewt_model_get_state(m, x + k * 33);
+        y[k * 22 + 0] = out.flap1_cmd_rad;
+        y[k * 22 + 1] = out.flap2_cmd_rad;
+        y[k * 22 + 2] = out.flap3_cmd_rad;
+        y[k * 22 + 3] = out.flap4_cmd_rad;
+        y[k * 22 + 4] = out.phi_cmd_rad;
+        y[k * 22 + 5] = out.phi_dot_cmd_rad_s;
+        y[k * 22 + 6] = out.attitude_weight;
+        y[k * 22 + 7] = out.phi_ref_rad;
+        y[k * 22 + 8] = out.phi_dot_ref_rad_s;
+        y[k * 22 + 9] = out.phi_ddot_ref_rad_s2;
+        y[k * 22 + 10] = out.pdot_cmd_ac_rad_s2;
+        y[k * 22 + 11] = out.mx_cmd_wt_nm;
+        y[k * 22 + 12] = out.mx_wt_nm;
+        y[k * 22 + 13] = out.mx_ac_nm;
+        y[k * 22 + 14] = out.acc1_m_s2;
+        y[k * 22 + 15] = out.acc2_m_s2;
+        y[k * 22 + 16] = out.acc3_m_s2;
+        y[k * 22 + 17] = out.acc4_m_s2;
+        y[k * 22 + 18] = out.phi_rad;
+        y[k * 22 + 19] = out.p_rad_s;
+        y[k * 22 + 20] = out.pdot_rad_s2;
+        y[k * 22 + 21] = out.correction_rad_s2;
+        sewt_model_get_state(m, x + k * 38);
     }
 }
 
@@ -346,9 +369,10 @@ void sewt_roll_sim_run(sewt_roll_sim_t *m, long n_steps, const double *u, double
     sewt_roll_sim_out_t out;
     long k;
     for (k = 0; k < n_steps; ++k) {
-        const double *uk = u + k * 2;
+        const double *uk = u + k * 3;
         in.mx_ac_nm = uk[0];
         in.mz_ac_nm = uk[1];
+        in.ctrl_enable = uk[2];
         sewt_roll_sim_step(m, &in, &out);
         y[k * 3 + 0] = out.phi_rad;
         y[k * 3 + 1] = out.p_rad_s;
@@ -363,11 +387,13 @@ size_t sewt_pilot_command_sizeof(void) { return sizeof(sewt_pilot_command_t); }
 void sewt_pilot_command_get_state(const sewt_pilot_command_t *m, double *x)
 {
     x[0] = m->x.phi_cmd_int_rad;
+    x[1] = m->x.stick_fade;
 }
 
 void sewt_pilot_command_set_state(sewt_pilot_command_t *m, const double *x)
 {
     m->x.phi_cmd_int_rad = x[0];
+    m->x.stick_fade = x[1];
 }
 
 void sewt_pilot_command_get_params(const sewt_pilot_command_t *m, double *p)
@@ -376,8 +402,7 @@ void sewt_pilot_command_get_params(const sewt_pilot_command_t *m, double *p)
     p[1] = m->p.bank_limit_rad;
     p[2] = m->p.stick_rate_limit_rad_s;
     p[3] = m->p.blend_band_rad;
-    p[4] = m->p.omega0_rad_s;
-    p[5] = m->p.zeta;
+    p[4] = m->p.stick_fade_s;
 }
 
 void sewt_pilot_command_set_params(sewt_pilot_command_t *m, const double *p)
@@ -386,8 +411,7 @@ void sewt_pilot_command_set_params(sewt_pilot_command_t *m, const double *p)
     m->p.bank_limit_rad = p[1];
     m->p.stick_rate_limit_rad_s = p[2];
     m->p.blend_band_rad = p[3];
-    m->p.omega0_rad_s = p[4];
-    m->p.zeta = p[5];
+    m->p.stick_fade_s = p[4];
 }
 
 /* n_steps steps; u is n_steps x N_IN, y is n_steps x N_OUT and x is n_steps x N_STATE
@@ -398,14 +422,15 @@ void sewt_pilot_command_run(sewt_pilot_command_t *m, long n_steps, const double 
     sewt_pilot_command_out_t out;
     long k;
     for (k = 0; k < n_steps; ++k) {
-        const double *uk = u + k * 2;
+        const double *uk = u + k * 3;
         in.stick_roll_rate_rad_s = uk[0];
         in.phi_rad = uk[1];
+        in.ctrl_enable = uk[2];
         sewt_pilot_command_step(m, &in, &out);
         y[k * 3 + 0] = out.phi_cmd_rad;
         y[k * 3 + 1] = out.phi_dot_cmd_rad_s;
         y[k * 3 + 2] = out.attitude_weight;
-        sewt_pilot_command_get_state(m, x + k * 1);
+        sewt_pilot_command_get_state(m, x + k * 2);
     }
 }
 
@@ -428,12 +453,16 @@ void sewt_reference_model_get_params(const sewt_reference_model_t *m, double *p)
 {
     p[0] = m->p.omega0_rad_s;
     p[1] = m->p.zeta;
+    p[2] = m->p.stick_rate_limit_rad_s;
+    p[3] = m->p.ref_accel_limit_rad_s2;
 }
 
 void sewt_reference_model_set_params(sewt_reference_model_t *m, const double *p)
 {
     m->p.omega0_rad_s = p[0];
     m->p.zeta = p[1];
+    m->p.stick_rate_limit_rad_s = p[2];
+    m->p.ref_accel_limit_rad_s2 = p[3];
 }
 
 /* n_steps steps; u is n_steps x N_IN, y is n_steps x N_OUT and x is n_steps x N_STATE
@@ -444,9 +473,12 @@ void sewt_reference_model_run(sewt_reference_model_t *m, long n_steps, const dou
     sewt_reference_model_out_t out;
     long k;
     for (k = 0; k < n_steps; ++k) {
-        const double *uk = u + k * 2;
+        const double *uk = u + k * 5;
         in.phi_cmd_rad = uk[0];
         in.phi_dot_cmd_rad_s = uk[1];
+        in.phi_rad = uk[2];
+        in.p_rad_s = uk[3];
+        in.ctrl_enable = uk[4];
         sewt_reference_model_step(m, &in, &out);
         y[k * 3 + 0] = out.phi_ref_rad;
         y[k * 3 + 1] = out.phi_dot_ref_rad_s;
@@ -462,12 +494,16 @@ void sewt_error_controller_get_state(const sewt_error_controller_t *m, double *x
 {
     x[0] = m->x.integrator_rad_s2;
     x[1] = m->x.rate_error_prev_rad_s;
+    x[2] = m->x.phi_id_rad;
+    x[3] = m->x.p_id_rad_s;
 }
 
 void sewt_error_controller_set_state(sewt_error_controller_t *m, const double *x)
 {
     m->x.integrator_rad_s2 = x[0];
     m->x.rate_error_prev_rad_s = x[1];
+    m->x.phi_id_rad = x[2];
+    m->x.p_id_rad_s = x[3];
 }
 
 void sewt_error_controller_get_params(const sewt_error_controller_t *m, double *p)
@@ -476,6 +512,8 @@ void sewt_error_controller_get_params(const sewt_error_controller_t *m, double *
     p[1] = m->p.k_angle_1_s2;
     p[2] = m->p.k_int_1_s3;
     p[3] = m->p.integrator_limit_rad_s2;
+    p[4] = m->p.ideal_omega_rad_s;
+    p[5] = m->p.ideal_zeta;
 }
 
 void sewt_error_controller_set_params(sewt_error_controller_t *m, const double *p)
@@ -484,6 +522,8 @@ void sewt_error_controller_set_params(sewt_error_controller_t *m, const double *
     m->p.k_angle_1_s2 = p[1];
     m->p.k_int_1_s3 = p[2];
     m->p.integrator_limit_rad_s2 = p[3];
+    m->p.ideal_omega_rad_s = p[4];
+    m->p.ideal_zeta = p[5];
 }
 
 /* n_steps steps; u is n_steps x N_IN, y is n_steps x N_OUT and x is n_steps x N_STATE
@@ -494,16 +534,17 @@ void sewt_error_controller_run(sewt_error_controller_t *m, long n_steps, const d
     sewt_error_controller_out_t out;
     long k;
     for (k = 0; k < n_steps; ++k) {
-        const double *uk = u + k * 5;
+        const double *uk = u + k * 6;
         in.phi_ref_rad = uk[0];
         in.phi_dot_ref_rad_s = uk[1];
         in.phi_ddot_ref_rad_s2 = uk[2];
         in.phi_rad = uk[3];
         in.p_rad_s = uk[4];
+        in.ctrl_enable = uk[5];
         sewt_error_controller_step(m, &in, &out);
         y[k * 2 + 0] = out.pdot_cmd_ac_rad_s2;
         y[k * 2 + 1] = out.correction_rad_s2;
-        sewt_error_controller_get_state(m, x + k * 2);
+        sewt_error_controller_get_state(m, x + k * 4);
     }
 }
 
@@ -581,6 +622,8 @@ void sewt_inner_loop_get_state(const sewt_inner_loop_t *m, double *x)
     x[23] = m->x.flap2_prev_rad;
     x[24] = m->x.flap3_prev_rad;
     x[25] = m->x.flap4_prev_rad;
+    x[26] = m->x.ctrl_fade;
+    x[27] = m->x.gla_fade;
 }
 
 void sewt_inner_loop_set_state(sewt_inner_loop_t *m, const double *x)
@@ -611,18 +654,24 @@ void sewt_inner_loop_set_state(sewt_inner_loop_t *m, const double *x)
     m->x.flap2_prev_rad = x[23];
     m->x.flap3_prev_rad = x[24];
     m->x.flap4_prev_rad = x[25];
+    m->x.ctrl_fade = x[26];
+    m->x.gla_fade = x[27];
 }
 
 void sewt_inner_loop_get_params(const sewt_inner_loop_t *m, double *p)
 {
     p[0] = m->p.flap_limit_rad;
     p[1] = m->p.flap_rate_limit_rad_s;
+    p[2] = m->p.engage_fade_s;
+    p[3] = m->p.gla_fade_s;
 }
 
 void sewt_inner_loop_set_params(sewt_inner_loop_t *m, const double *p)
 {
     m->p.flap_limit_rad = p[0];
     m->p.flap_rate_limit_rad_s = p[1];
+    m->p.engage_fade_s = p[2];
+    m->p.gla_fade_s = p[3];
 }
 
 /* n_steps steps; u is n_steps x N_IN, y is n_steps x N_OUT and x is n_steps x N_STATE
@@ -647,7 +696,7 @@ void sewt_inner_loop_run(sewt_inner_loop_t *m, long n_steps, const double *u, do
         y[k * 4 + 1] = out.flap2_cmd_rad;
         y[k * 4 + 2] = out.flap3_cmd_rad;
         y[k * 4 + 3] = out.flap4_cmd_rad;
-        sewt_inner_loop_get_state(m, x + k * 26);
+        sewt_inner_loop_get_state(m, x + k * 28);
     }
 }
 

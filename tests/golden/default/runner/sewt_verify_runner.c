@@ -4,10 +4,11 @@
  * (cross builds run under an emulator such as qemu-aarch64). Reads one run request,
  * writes the results; all numbers are raw little-endian IEEE-754 doubles.
  *
- *   request:  int32 block, int32 mode (0 = run, 1 = defaults), int64 n_steps,
+ *   request:  int32 block, int32 mode (0 = run, 1 = defaults, 2 = run, initialize again,
+ *             then the defaults), int64 n_steps,
  *             x0[N_STATE], p[N_PARAM], u[n_steps][N_IN]
  *   response: run:      y[n_steps][N_OUT], x[n_steps][N_STATE]
- *             defaults: p[N_PARAM], x0[N_STATE]
+ *             defaults (modes 1, 2): p[N_PARAM], x0[N_STATE]
  *
  * usage: sewt-verify-runner REQUEST RESPONSE
  * This is host-side test code: it allocates its buffers, the target code never does.
@@ -24,15 +25,15 @@ typedef struct {
 } dims_t;
 
 static const dims_t block_dims[] = {
-    { 8, 21, 33, 31 }, /* sewt_model */
+    { 8, 22, 38, 37 }, /* sewt_model */
     { 5, 5, 0, 10 }, /* sewt_daq_map */
     { 1, 1, 0, 2 }, /* sewt_sim_interface */
-    { 2, 3, 2, 5 }, /* sewt_roll_sim */
-    { 2, 3, 1, 6 }, /* sewt_pilot_command */
-    { 2, 3, 2, 2 }, /* sewt_reference_model */
-    { 5, 2, 2, 4 }, /* sewt_error_controller */
+    { 3, 3, 2, 5 }, /* sewt_roll_sim */
+    { 3, 3, 2, 5 }, /* sewt_pilot_command */
+    { 5, 3, 2, 4 }, /* sewt_reference_model */
+    { 6, 2, 4, 6 }, /* sewt_error_controller */
     { 1, 1, 0, 2 }, /* sewt_control_interface */
-    { 8, 4, 26, 2 }, /* sewt_inner_loop */
+    { 8, 4, 28, 4 }, /* sewt_inner_loop */
     { 4, 4, 0, 16 }, /* sewt_pwm_map */
 };
 
@@ -62,7 +63,7 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
     const dims_t d = block_dims[block];
     double *y = calloc((size_t)(n * d.n_out + 1), sizeof(double));
     double *x = calloc((size_t)(n * (d.n_state > 0 ? d.n_state : 1) + 1), sizeof(double));
-    double defaults[64];
+    double defaults[75];
     int rc = -1;
     if (y == NULL || x == NULL) {
         goto done;
@@ -82,6 +83,18 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
         sewt_model_set_state(&m, x0);
         sewt_model_set_params(&m, p);
         sewt_model_run(&m, n, u, y, x);
+        if (mode == 2) { /* a used instance initialized again: the defaults once more */
+            /* the state set anew after the run: a block that parks its state while not
+             * engaged would otherwise hand initialize() its initial state already */
+            sewt_model_set_state(&m, x0);
+            if (sewt_model_initialize(&m) != 0) {
+                goto done;
+            }
+            sewt_model_get_params(&m, defaults);
+            sewt_model_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
         break;
     }
     case 1: {
@@ -98,6 +111,18 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
         sewt_daq_map_set_state(&m, x0);
         sewt_daq_map_set_params(&m, p);
         sewt_daq_map_run(&m, n, u, y, x);
+        if (mode == 2) { /* a used instance initialized again: the defaults once more */
+            /* the state set anew after the run: a block that parks its state while not
+             * engaged would otherwise hand initialize() its initial state already */
+            sewt_daq_map_set_state(&m, x0);
+            if (sewt_daq_map_initialize(&m) != 0) {
+                goto done;
+            }
+            sewt_daq_map_get_params(&m, defaults);
+            sewt_daq_map_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
         break;
     }
     case 2: {
@@ -114,6 +139,18 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
         sewt_sim_interface_set_state(&m, x0);
         sewt_sim_interface_set_params(&m, p);
         sewt_sim_interface_run(&m, n, u, y, x);
+        if (mode == 2) { /* a used instance initialized again: the defaults once more */
+            /* the state set anew after the run: a block that parks its state while not
+             * engaged would otherwise hand initialize() its initial state already */
+            sewt_sim_interface_set_state(&m, x0);
+            if (sewt_sim_interface_initialize(&m) != 0) {
+                goto done;
+            }
+            sewt_sim_interface_get_params(&m, defaults);
+            sewt_sim_interface_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
         break;
     }
     case 3: {
@@ -130,6 +167,18 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
         sewt_roll_sim_set_state(&m, x0);
         sewt_roll_sim_set_params(&m, p);
         sewt_roll_sim_run(&m, n, u, y, x);
+        if (mode == 2) { /* a used instance initialized again: the defaults once more */
+            /* the state set anew after the run: a block that parks its state while not
+             * engaged would otherwise hand initialize() its initial state already */
+            sewt_roll_sim_set_state(&m, x0);
+            if (sewt_roll_sim_initialize(&m) != 0) {
+                goto done;
+            }
+            sewt_roll_sim_get_params(&m, defaults);
+            sewt_roll_sim_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
         break;
     }
     case 4: {
@@ -146,6 +195,18 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
         sewt_pilot_command_set_state(&m, x0);
         sewt_pilot_command_set_params(&m, p);
         sewt_pilot_command_run(&m, n, u, y, x);
+        if (mode == 2) { /* a used instance initialized again: the defaults once more */
+            /* the state set anew after the run: a block that parks its state while not
+             * engaged would otherwise hand initialize() its initial state already */
+            sewt_pilot_command_set_state(&m, x0);
+            if (sewt_pilot_command_initialize(&m) != 0) {
+                goto done;
+            }
+            sewt_pilot_command_get_params(&m, defaults);
+            sewt_pilot_command_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
         break;
     }
     case 5: {
@@ -162,6 +223,18 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
         sewt_reference_model_set_state(&m, x0);
         sewt_reference_model_set_params(&m, p);
         sewt_reference_model_run(&m, n, u, y, x);
+        if (mode == 2) { /* a used instance initialized again: the defaults once more */
+            /* the state set anew after the run: a block that parks its state while not
+             * engaged would otherwise hand initialize() its initial state already */
+            sewt_reference_model_set_state(&m, x0);
+            if (sewt_reference_model_initialize(&m) != 0) {
+                goto done;
+            }
+            sewt_reference_model_get_params(&m, defaults);
+            sewt_reference_model_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
         break;
     }
     case 6: {
@@ -178,6 +251,18 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
         sewt_error_controller_set_state(&m, x0);
         sewt_error_controller_set_params(&m, p);
         sewt_error_controller_run(&m, n, u, y, x);
+        if (mode == 2) { /* a used instance initialized again: the defaults once more */
+            /* the state set anew after the run: a block that parks its state while not
+             * engaged would otherwise hand initialize() its initial state already */
+            sewt_error_controller_set_state(&m, x0);
+            if (sewt_error_controller_initialize(&m) != 0) {
+                goto done;
+            }
+            sewt_error_controller_get_params(&m, defaults);
+            sewt_error_controller_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
         break;
     }
     case 7: {
@@ -194,6 +279,18 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
         sewt_control_interface_set_state(&m, x0);
         sewt_control_interface_set_params(&m, p);
         sewt_control_interface_run(&m, n, u, y, x);
+        if (mode == 2) { /* a used instance initialized again: the defaults once more */
+            /* the state set anew after the run: a block that parks its state while not
+             * engaged would otherwise hand initialize() its initial state already */
+            sewt_control_interface_set_state(&m, x0);
+            if (sewt_control_interface_initialize(&m) != 0) {
+                goto done;
+            }
+            sewt_control_interface_get_params(&m, defaults);
+            sewt_control_interface_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
         break;
     }
     case 8: {
@@ -210,6 +307,18 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
         sewt_inner_loop_set_state(&m, x0);
         sewt_inner_loop_set_params(&m, p);
         sewt_inner_loop_run(&m, n, u, y, x);
+        if (mode == 2) { /* a used instance initialized again: the defaults once more */
+            /* the state set anew after the run: a block that parks its state while not
+             * engaged would otherwise hand initialize() its initial state already */
+            sewt_inner_loop_set_state(&m, x0);
+            if (sewt_inner_loop_initialize(&m) != 0) {
+                goto done;
+            }
+            sewt_inner_loop_get_params(&m, defaults);
+            sewt_inner_loop_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
         break;
     }
     case 9: {
@@ -226,6 +335,18 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
         sewt_pwm_map_set_state(&m, x0);
         sewt_pwm_map_set_params(&m, p);
         sewt_pwm_map_run(&m, n, u, y, x);
+        if (mode == 2) { /* a used instance initialized again: the defaults once more */
+            /* the state set anew after the run: a block that parks its state while not
+             * engaged would otherwise hand initialize() its initial state already */
+            sewt_pwm_map_set_state(&m, x0);
+            if (sewt_pwm_map_initialize(&m) != 0) {
+                goto done;
+            }
+            sewt_pwm_map_get_params(&m, defaults);
+            sewt_pwm_map_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
         break;
     }
     default:

@@ -1,7 +1,7 @@
 /* generated from template host_cmd_bounds.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * XCP bounds of the operator commands (host_cmd_t, target_c/host_link.h), from
- * codegen/host_commands.py (manifest e62148f2dc2cabb556fe6b75cc68a1849c615d2a0611bc062422bee7b29580cd): the same numbers as the
+ * codegen/host_commands.py (manifest c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb): the same numbers as the
  * A2L's cmd_* limits. The slave refuses any DOWNLOAD outside [lo, hi] or NaN.
  */
 #ifndef SEWT_HOST_CMD_BOUNDS_H
@@ -9,7 +9,7 @@
 
 #include "xcp_slave.h"
 
-#define SEWT_N_HOST_CMD_BOUNDS 6
+#define SEWT_N_HOST_CMD_BOUNDS 7
 
 extern const xcp_bound_t sewt_host_cmd_bounds[SEWT_N_HOST_CMD_BOUNDS];
 

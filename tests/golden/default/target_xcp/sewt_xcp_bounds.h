@@ -1,7 +1,7 @@
 /* generated from template xcp_bounds.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * XCP calibration bounds of the model parameters (sewt_model_params_t), from the
- * definitions (manifest e62148f2dc2cabb556fe6b75cc68a1849c615d2a0611bc062422bee7b29580cd).
+ * definitions (manifest c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb).
  * The XCP slave refuses any DOWNLOAD whose value is outside [lo, hi] or NaN.
  */
 #ifndef SEWT_XCP_BOUNDS_H
@@ -10,7 +10,7 @@
 #include "sewt_model.h"
 #include "xcp_slave.h"
 
-#define SEWT_XCP_N_PARAM_BOUNDS 31
+#define SEWT_XCP_N_PARAM_BOUNDS 37
 
 extern const xcp_bound_t sewt_xcp_param_bounds[SEWT_XCP_N_PARAM_BOUNDS];
 
