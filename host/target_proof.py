@@ -101,12 +101,17 @@ class Report:
 
 def calibrated_limits(defs: Definitions) -> dict[str, float]:
     """The model's own flap limits set above the C limiter's: its angle limit at the top of
-    its XCP range (30°), its slew several times faster, so only the C limiter holds them."""
+    its XCP range (30°), its slew several times faster, so only the C limiter holds them;
+    and its engagement fades at their shortest."""
     params = {p.name: p for p in defs.model.params}
     c = physical_limits(defs)
     rate = min(CALIBRATED_RATE_FACTOR * c["sewt_target_flap_rate_limit_rad_s"],
                params["flap_rate_limit_rad_s"].hi)
-    return {"flap_limit_rad": params["flap_limit_rad"].hi, "flap_rate_limit_rad_s": rate}
+    # the engagement fades at their shortest: a short run reaches full authority (and so the
+    # C limits) soon after each switch-on
+    fades = {n: p.lo for n, p in params.items() if n.endswith("fade_s")}
+    return {"flap_limit_rad": params["flap_limit_rad"].hi, "flap_rate_limit_rad_s": rate,
+            **fades}
 
 
 def scenario_window(inputs: np.ndarray, names: list[str], steps: int | None) -> np.ndarray:
