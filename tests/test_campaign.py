@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import struct
 import subprocess
@@ -28,7 +29,9 @@ from sewt.host.campaign import case, spec
 from sewt.host.campaign.report import reproduce
 from sewt.host.campaign.store import Store
 
-DASK = str(Path(sys.executable).parent / "dask")
+# the `dask` CLI beside this Python (a venv), else on PATH (a venv over system packages)
+DASK = (shutil.which("dask", path=str(Path(sys.executable).parent)) or shutil.which("dask")
+        or "dask")
 
 # short scenario 1 cases (stick on 0.5-2 s, 3 s in all): a fraction of a second each
 SHORT = """\
