@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
+from sewt import atomic
 from sewt.errors import UserError
 from sewt.host.supervisor_codes import FAULTS, STATES
 from sewt.host.xcp_client import A2l, XcpClient, XcpClientError, XcpTargetError, read_secret
@@ -57,7 +58,7 @@ class Session:
 
     def save(self, build_dir: Path) -> Path:
         path = build_dir / SESSION
-        write_atomically(path, json.dumps(asdict(self), indent=2) + "\n")
+        atomic.write_text(path, json.dumps(asdict(self), indent=2) + "\n")
         return path
 
     @classmethod
@@ -84,23 +85,6 @@ class Session:
             return False
         # a zombie of ours or a recycled pid: the command port must answer too
         return command_port(self, "status", 1.0) is not None
-
-
-def write_atomically(path: Path, text: str, mode: int = 0o644) -> None:
-    """A reader sees the old file or the new one, never a part: a temporary file in the
-    same folder, created with its final permissions, then renamed over `path`."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, mode)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-        raise
 
 
 def agent_path(session: Session) -> Path | None:

@@ -19,10 +19,16 @@ def temporary_beside(path: Path, suffix: str = "") -> Path:
     return path.with_name(f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp{suffix}")
 
 
-def write_bytes(path: Path, data: bytes) -> Path:
+def write_bytes(path: Path, data: bytes, mode: int = 0o644) -> Path:
+    """The temporary is created with its final permissions (a key file is never readable by
+    others, not even for a moment) and synced before the rename."""
     tmp = temporary_beside(path)
     try:
-        tmp.write_bytes(data)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, mode)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
@@ -30,8 +36,8 @@ def write_bytes(path: Path, data: bytes) -> Path:
     return path
 
 
-def write_text(path: Path, text: str, encoding: str = "utf-8") -> Path:
-    return write_bytes(path, text.encode(encoding))
+def write_text(path: Path, text: str, encoding: str = "utf-8", mode: int = 0o644) -> Path:
+    return write_bytes(path, text.encode(encoding), mode)
 
 
 def write_json(path: Path, doc: Any) -> Path:

@@ -23,6 +23,7 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
+from sewt import atomic
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir
 from sewt.host.link import (
@@ -33,7 +34,6 @@ from sewt.host.link import (
     manifest_hash,
     read,
     stop_local,
-    write_atomically,
 )
 from sewt.host.supervising import AGENT_SOCKET, AgentError, agent_alive, ask
 from sewt.host.xcp_client import hello
@@ -90,7 +90,7 @@ def _target_args(args: argparse.Namespace, exe: str, key: str) -> list[str]:
 
 def _fresh_key(path: Path) -> None:
     """32 random bytes, hex; the file is 0600 from its creation (then renamed into place)."""
-    write_atomically(path, secrets.token_hex(32) + "\n", mode=0o600)
+    atomic.write_text(path, secrets.token_hex(32) + "\n", mode=0o600)
 
 
 def _wait_ready(read_log: object, timeout_s: float = 10.0) -> tuple[int, str]:
