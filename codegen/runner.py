@@ -7,7 +7,6 @@ Same interface as `library.BlockInstance`, so `verify()` proves a cross-compiled
 from __future__ import annotations
 
 import shlex
-import subprocess
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -16,7 +15,10 @@ import numpy as np
 
 from sewt.codegen.block import Block
 from sewt.codegen.chain import Definitions
-from sewt.errors import UserError
+from sewt.codegen.toolchain import run_tool
+
+# One request (a block's whole profile) under an emulator takes seconds; a hung one must end.
+RUNNER_TIMEOUT_S = 600.0
 
 
 class RunnerInstance:
@@ -35,9 +37,8 @@ class RunnerInstance:
             body = [np.array([n], dtype="<i8"), *(a.astype("<f8") for a in (x0, p, u))]
             req.write_bytes(head + b"".join(a.tobytes() for a in body))
             cmd = [*self._lib.runner, str(self._lib.exe), str(req), str(resp)]
-            res = subprocess.run(cmd, capture_output=True, text=True, check=False)
-            if res.returncode != 0:
-                raise UserError(f"{shlex.join(cmd)} failed ({res.returncode}): {res.stderr}")
+            # a hung emulator ends in one error line, its process group killed
+            run_tool(cmd, shlex.join(cmd), RUNNER_TIMEOUT_S)
             return resp.read_bytes()
 
     def reset(self) -> None:

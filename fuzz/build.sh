@@ -15,13 +15,26 @@ common=(-std=c99 -g -ffp-contract=off -D_POSIX_C_SOURCE=200809L -fno-pie -I"$gen
         -I"$root/target_c" -I"$root/target_c/xcp")
 san=(-O2 -fsanitize=address,undefined -fno-sanitize-recover=undefined)
 cov=(-O0 -fsanitize=fuzzer -fprofile-instr-generate -fcoverage-mapping -no-pie)
+# SHA-256 has no branch on its data that a fuzzer could steer (a wrong key is one compare
+# at the end): sanitised but not coverage-instrumented, it stops costing a third of every
+# execution that reaches UNLOCK.
+plain() { # SOURCE OBJECT
+    clang "${common[@]}" "${san[@]}" -c "$1" -o "$2"
+}
 build_target() { # NAME HARNESS SOURCES...
-    local name=$1 harness=$2
+    local name=$1 harness=$2 srcs=() objs=()
     shift 2
+    for src in "$@"; do
+        if [[ $src == *_sha256.c ]]; then
+            plain "$src" "$out/obj/$(basename "$src" .c).o" && objs+=("$out/obj/$(basename "$src" .c).o")
+        else
+            srcs+=("$src")
+        fi
+    done
     clang "${common[@]}" "${san[@]}" -fsanitize=fuzzer-no-link -fno-sanitize-coverage=trace-cmp \
         -c "$harness" -o "$out/obj/$name.o"
-    clang "${common[@]}" "${san[@]}" -fsanitize=fuzzer -no-pie "$out/obj/$name.o" "$@" \
-        -o "$out/$name"
+    clang "${common[@]}" "${san[@]}" -fsanitize=fuzzer -no-pie "$out/obj/$name.o" "${srcs[@]}" \
+        "${objs[@]}" -o "$out/$name"
     clang "${common[@]}" "${cov[@]}" "$harness" "$@" -o "$out/cov/$name"
 }
 build_target fuzz_cannelloni "$root/fuzz/fuzz_cannelloni.c" "$root/target_c/cannelloni.c" \

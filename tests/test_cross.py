@@ -63,3 +63,23 @@ def test_float_build_is_within_the_stated_tolerance(default_lib, tmp_path) -> No
     assert report.worst_fraction <= FLOAT_TOLERANCE, report.line()
     header = (tmp_path / "gen" / "sewt_types.h").read_text()
     assert "typedef float sewt_real_t;" in header and "#define SEWT_REAL_SIZE 4" in header
+
+
+def test_a_hung_runner_is_stopped_with_one_line(tmp_path, monkeypatch) -> None:
+    """The emulator that runs the cross build (issue 9 §3): a runner that never answers ends
+    in one UserError line within the runner timeout, its process group killed."""
+    import pytest
+
+    from sewt.codegen import runner
+    from sewt.codegen.chain import build_definitions
+    from sewt.codegen.config import Config
+    from sewt.errors import UserError
+
+    hang = tmp_path / "hang"
+    hang.write_text("#!/bin/sh\nsleep 600\n")
+    hang.chmod(0o755)
+    monkeypatch.setattr(runner, "RUNNER_TIMEOUT_S", 1.0)
+    lib = runner.RunnerLibrary(tmp_path / "sewt-verify-runner", build_definitions(Config()),
+                               [str(hang)])
+    with pytest.raises(UserError, match=r"did not finish within 1 s \(stopped\)"):
+        lib.instance("roll_sim")

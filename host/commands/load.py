@@ -128,9 +128,17 @@ def _start_local(args: argparse.Namespace, root: Path) -> Session:
                    log=str(log.resolve()))
 
 
+def _remote(argv: list[str], what: str, timeout_s: float) -> subprocess.CompletedProcess[str]:
+    """ssh/scp with a timeout that ends in one line, not a traceback."""
+    try:
+        return subprocess.run(argv, capture_output=True, text=True, check=False,
+                              timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        raise UserError(f"{what}: no answer within {timeout_s:g} s (stopped)") from None
+
+
 def _ssh(dest: str, command: str) -> str:
-    res = subprocess.run(["ssh", "-o", "BatchMode=yes", dest, command], capture_output=True,
-                         text=True, check=False, timeout=30)
+    res = _remote(["ssh", "-o", "BatchMode=yes", dest, command], f"ssh {dest}", 30)
     if res.returncode != 0:
         raise UserError(f"ssh {dest}: {(res.stderr.strip().splitlines() or ['failed'])[-1]}")
     return res.stdout
@@ -143,8 +151,8 @@ def _start_remote(args: argparse.Namespace, root: Path) -> Session:
     _fresh_key(key)
     _ssh(dest, f"mkdir -p {shlex.quote(rdir)} && chmod 700 {shlex.quote(rdir)}")
     files = [str(root / "sewt-target"), str(root / "gen" / "manifest.json"), str(key)]
-    res = subprocess.run(["scp", "-q", "-o", "BatchMode=yes", *files, f"{dest}:{rdir}/"],
-                         capture_output=True, text=True, check=False, timeout=120)
+    res = _remote(["scp", "-q", "-o", "BatchMode=yes", *files, f"{dest}:{rdir}/"],
+                  f"scp to {dest}", 120)
     if res.returncode != 0:
         raise UserError(f"scp to {dest}: {(res.stderr.strip().splitlines() or ['failed'])[-1]}")
     cmd = " ".join(shlex.quote(a) for a in _target_args(args, "./sewt-target", f"./{KEY}"))
