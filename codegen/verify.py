@@ -138,18 +138,24 @@ def chain_signals(defs: Definitions, profile: Profile) -> dict[str, np.ndarray]:
     return columns
 
 
-def check_defaults(inst: BlockInstance | RunnerInstance) -> Mismatch | None:
-    """The C defaults (parameter values, initial state) are the definitions' own bits."""
-    inst.reset()
+def _defaults_differ(inst: BlockInstance | RunnerInstance, got_p: np.ndarray,
+                     got_x: np.ndarray, profile: str, step: int) -> Mismatch | None:
+    """The first parameter or state that is not the definitions' default, bit for bit."""
     block = inst.block
-    got = np.concatenate([inst.get_params(), inst.get_state()]).reshape(1, -1)
+    got = np.concatenate([got_p, got_x]).reshape(1, -1)
     want = np.array([*block.param_values(), *block.initial_state()]).reshape(1, -1)
     names = [*(f"p.{n}" for n in inst.params), *(f"x0.{n}" for n in inst.states)]
     hit = first_mismatch(got, want)
     if hit is None:
         return None
     _, col, count = hit
-    return Mismatch(block.name, "defaults", 0, names[col], got[0, col], want[0, col], count)
+    return Mismatch(block.name, profile, step, names[col], got[0, col], want[0, col], count)
+
+
+def check_defaults(inst: BlockInstance | RunnerInstance) -> Mismatch | None:
+    """The C defaults (parameter values, initial state) are the definitions' own bits."""
+    inst.reset()
+    return _defaults_differ(inst, inst.get_params(), inst.get_state(), "defaults", 0)
 
 
 def defaults_after_use(
@@ -175,17 +181,9 @@ def check_reinitialized(
 ) -> Mismatch | None:
     """`initialize()` on a USED instance (state moved, parameters changed) gives the
     definitions' defaults bit for bit, not only on fresh zeroed memory."""
-    block = inst.block
     got_p, got_x = defaults_after_use(inst, x0, p, profile.inputs)
-    got = np.concatenate([got_p, got_x]).reshape(1, -1)
-    want = np.array([*block.param_values(), *block.initial_state()]).reshape(1, -1)
-    names = [*(f"p.{n}" for n in inst.params), *(f"x0.{n}" for n in inst.states)]
-    hit = first_mismatch(got, want)
-    if hit is None:
-        return None
-    _, col, count = hit
-    return Mismatch(block.name, f"initialize after {profile.name}", profile.inputs.shape[0],
-                    names[col], got[0, col], want[0, col], count)
+    return _defaults_differ(inst, got_p, got_x, f"initialize after {profile.name}",
+                            profile.inputs.shape[0])
 
 
 def _block_inputs(block: Block, name: str, columns: dict[str, np.ndarray]) -> Profile:
