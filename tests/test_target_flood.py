@@ -7,7 +7,6 @@ bench/flood.py prints the same figures against the no-flood baseline of the same
 
 from __future__ import annotations
 
-import json
 import socket
 import subprocess
 import sys
@@ -15,12 +14,12 @@ import threading
 from pathlib import Path
 
 import pytest
+from slow_daq import slow_daq_config
 from supervising_host import SupervisingHost
 
 from sewt.codegen.build_target import build_target
 from sewt.codegen.config import Config
 from sewt.codegen.interfaces import build_interfaces
-from sewt.codegen.interfaces.can_daq import default_layout, layout_to_dict
 from sewt.codegen.pipeline import Layout, ensure_built
 from sewt.host.flood import p99_us
 from sewt.host.target_lockstep import TargetProcess, daq_frames, free_udp_port, wait_for
@@ -31,11 +30,7 @@ PERIOD_US = 1000
 @pytest.fixture(scope="module")
 def exe(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Config]:
     d = tmp_path_factory.mktemp("flood")
-    layout = layout_to_dict(default_layout())
-    for m in layout["messages"]:
-        m["timeout_ms"] = 500.0  # the feeder is a Python thread
-    (d / "layout.json").write_text(json.dumps(layout))
-    cfg = Config.model_validate({"daq": {"can_layout": str(d / "layout.json")}})
+    cfg = slow_daq_config(d)  # the feeder is a Python thread
     built = Layout(d / "build")
     ensure_built(cfg, built)
     return build_target(built.gen, built.root, "cc"), cfg

@@ -9,18 +9,17 @@ tests them at their own limits).
 
 from __future__ import annotations
 
-import json
 import threading
 from collections.abc import Iterator
 from pathlib import Path
 
 import can
 import pytest
+from slow_daq import slow_daq_config
 
 from sewt.codegen.build_target import build_target
 from sewt.codegen.config import Config
 from sewt.codegen.interfaces import CanDaq, build_interfaces
-from sewt.codegen.interfaces.can_daq import default_layout, layout_to_dict
 from sewt.codegen.pipeline import Layout, ensure_built
 from sewt.host.target_lockstep import (
     TargetProcess,
@@ -35,12 +34,7 @@ NEUTRAL = [760000] * 4
 
 @pytest.fixture(scope="module")
 def slow_daq_cfg(tmp_path_factory: pytest.TempPathFactory) -> Config:
-    d = tmp_path_factory.mktemp("slowdaq")
-    layout = layout_to_dict(default_layout())
-    for m in layout["messages"]:
-        m["timeout_ms"] = 500.0
-    (d / "layout.json").write_text(json.dumps(layout))
-    return Config.model_validate({"daq": {"can_layout": str(d / "layout.json")}})
+    return slow_daq_config(tmp_path_factory.mktemp("slowdaq"))
 
 
 @pytest.fixture(scope="module")
