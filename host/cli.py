@@ -1,38 +1,119 @@
-"""`sewt`: the command line. Each verb lives in its own module under host/commands/.
+"""`sewt`: the command line. Each verb lives in a module under host/commands/.
 
-A verb module exposes `register(subparsers)`, which adds its parser and sets `func`
-(taking the parsed arguments, returning the exit code). A UserError anywhere becomes one
-line on stderr and exit code 2; nothing else is caught, so real bugs keep their traceback.
+The registry is lazy: `VERBS` holds each verb's name and one-line help, and a verb's module
+(`sewt.host.commands.<name>`, or the one `MODULES` names for verbs that share a module) is
+imported only when that verb is selected, so `sewt --help`, `--version` and the one-shot
+operator verbs do not pay for CasADi, SciPy or matplotlib. To add a verb: a module with
+`register(subparsers)` (which adds its parser and sets `func`, taking the parsed arguments
+and returning the exit code) and one line in `VERBS`.
+
+A UserError anywhere becomes one line on stderr and exit code 2, and so does an argparse
+error (no usage block); nothing else is caught, so real bugs keep their traceback.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+from typing import NoReturn
 
 from sewt import __version__
 from sewt.errors import UserError
 
 # Order is the order of `sewt --help`: the user's workflow.
-VERBS = ["demo", "design", "generate", "build", "verify", "sil", "dbc", "vwt", "load", "operate",
-         "monitor", "record", "scenario", "supervise", "analyze", "campaign"]
+VERBS: dict[str, str] = {
+    "demo": "generate, build, verify and run the four scenarios (SIL)",
+    "design": "synthesise the robust inner-loop controller for the wing",
+    "generate": "generate C for every block and the chained model",
+    "build": "compile the generated C and the target (generating first if needed)",
+    "verify": "prove the generated C bit-exact against the CasADi definitions",
+    "sil": "run a paper scenario in software-in-the-loop against the stand-in wing",
+    "dbc": "export the DAQ CAN messages as DBC, or map a lab's DBC onto them",
+    "vwt": "run the virtual wind tunnel: the stand-in wing at 3 kHz",
+    "load": "deploy and start sewt-target with the XCP host link",
+    "supervise": "hold the XCP link and serve the one-shot verbs (started by 'sewt load')",
+    "status": "one line: supervisor state, faults, TET, DAQ freshness, link",
+    "arm": "arm the target (every arming check must hold)",
+    "disarm": "disarm the target: flaps to neutral (needs no key)",
+    "ack": "acknowledge a fault (FAULT -> DISARMED once the causes are gone)",
+    "reset": "reset the model states to their initial values (only while DISARMED)",
+    "ctrl": "switch the controller on or off",
+    "gla": "switch gust load alleviation on or off",
+    "stick": "set the pilot stick: roll-rate command in °/s, within ± the A2L bound",
+    "get": "read a parameter or measurement by its A2L name (--list: all names)",
+    "set": "write a parameter (bounds checked, takes effect at a step boundary)",
+    "monitor": "live terminal view of the target (1 kHz DAQ)",
+    "fly": "fly the target from the keyboard or a joystick (80x24 view)",
+    "record": "record every signal of the live target at 1 kHz into MDF4",
+    "plot": "PNG figures (like the paper's Figs. 11-14) of a recording",
+    "scenario": "run a paper scenario against the live target",
+    "analyze": "linear analysis of the whole closed loop (margins, envelope, GLA sweep)",
+    "campaign": "run an envelope sweep or Monte Carlo of the SIL on Dask",
+}
+
+# Verbs whose module is not sewt.host.commands.<verb>.
+MODULES: dict[str, str] = {
+    **dict.fromkeys(["status", "arm", "disarm", "ack", "reset", "ctrl", "gla", "stick", "get",
+                     "set"], "operate"),
+    "fly": "monitor",
+    "plot": "record",
+}
+
+DESCRIPTION = "Simulation-enhanced wind tunnel toolchain: Python/CasADi → verified C."
 
 
-def parser() -> argparse.ArgumentParser:
-    top = argparse.ArgumentParser(
-        prog="sewt",
-        description="Simulation-enhanced wind tunnel toolchain: Python/CasADi → verified C.",
-    )
+class Parser(argparse.ArgumentParser):
+    """argparse whose errors are one line (the usage is one `--help` away)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def module_of(verb: str) -> str:
+    return f"sewt.host.commands.{MODULES.get(verb, verb)}"
+
+
+def _top() -> tuple[Parser, argparse._SubParsersAction]:
+    top = Parser(prog="sewt", description=DESCRIPTION)
     top.add_argument("--version", action="version", version=f"sewt {__version__}")
-    sub = top.add_subparsers(dest="verb", metavar="VERB", required=True)
-    for verb in VERBS:
-        importlib.import_module(f"sewt.host.commands.{verb}").register(sub)
+    sub = top.add_subparsers(dest="verb", metavar="VERB", required=True,
+                             title="verbs (sewt VERB --help for each)")
+    return top, sub
+
+
+def _selected(argv: list[str]) -> str | None:
+    """The verb the command line selects, if it names one (the first non-option word)."""
+    for word in argv:
+        if not word.startswith("-"):
+            return word if word in VERBS else None
+        if word in ("-h", "--help", "--version"):
+            return None
+    return None
+
+
+def parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser for this command line: the selected verb's module in full, every other verb
+    as its name and help only (without importing its module)."""
+    top, sub = _top()
+    verb = _selected(sys.argv[1:] if argv is None else argv)
+    if verb is None:
+        for name, what in VERBS.items():
+            sub.add_parser(name, help=what, add_help=False)
+        return top
+    importlib.import_module(module_of(verb)).register(sub)
     return top
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+def _quiet_stdout() -> None:
+    """The reader of stdout went away (`sewt build | head -1`): no traceback at exit."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
+def _run(argv: list[str] | None) -> int:
+    args = parser(argv).parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except UserError as exc:
@@ -41,6 +122,20 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"sewt {args.verb}: interrupted", file=sys.stderr)
         return 130
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        try:
+            code = _run(argv)
+        except SystemExit:  # argparse: --help, --version, a usage error
+            sys.stdout.flush()
+            raise
+        sys.stdout.flush()  # here, so that a closed pipe is caught below, not at exit
+        return code
+    except BrokenPipeError:
+        _quiet_stdout()
+        return 1
 
 
 if __name__ == "__main__":

@@ -1,29 +1,44 @@
-"""Options shared by several verbs, so they are spelled the same everywhere."""
+"""Options shared by several verbs, so they are spelled the same everywhere.
+
+Imports nothing heavy at module level: the one-shot operator verbs use `add_build_dir`, and
+`sewt status` must not pay for pydantic or CasADi (issue 14).
+"""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from sewt.codegen.config import Config, load_config
-from sewt.codegen.pipeline import Layout
-from sewt.paths import DEFAULT_BUILD
+from sewt import outputs
+
+if TYPE_CHECKING:
+    from sewt.codegen.config import Config
+    from sewt.codegen.pipeline import Layout
+
+DEFAULT_BUILD = Path("build")  # as sewt.paths.DEFAULT_BUILD, without importing sewt.codegen
 
 
 def add_config(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE", help="TOML configuration (default: built-in)")
 
 
-def add_build_dir(p: argparse.ArgumentParser) -> None:
+def add_build_dir(p: argparse.ArgumentParser, output: bool = False) -> None:
+    """`output`: the verb writes into DIR, so DIR is checked before any work starts."""
     p.add_argument(
-        "--build-dir", metavar="DIR", type=Path, default=DEFAULT_BUILD,
+        "--build-dir", metavar="DIR", type=outputs.directory if output else Path,
+        default=str(DEFAULT_BUILD),  # a string: argparse checks a default too
         help=f"build root: generated C in DIR/gen, library in DIR/lib (default {DEFAULT_BUILD})",
     )
 
 
 def config_of(args: argparse.Namespace) -> Config:
+    from sewt.codegen.config import load_config
+
     return load_config(args.config)
 
 
 def layout_of(args: argparse.Namespace) -> Layout:
+    from sewt.codegen.pipeline import Layout
+
     return Layout(args.build_dir)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from sewt.codegen.pipeline import ensure_built
 from sewt.host.commands._common import add_build_dir, add_config, config_of, layout_of
 
 
@@ -15,11 +14,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "-Wall -Wextra -Werror) into DIR/lib/libsewt.so. The compiler is $CC (default cc).",
     )
     add_config(p)
-    add_build_dir(p)
+    add_build_dir(p, output=True)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from sewt.codegen.pipeline import ensure_built
+
     layout = layout_of(args)
     pipe = ensure_built(config_of(args), layout)
     info = pipe.built.info

@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from sewt import outputs
 from sewt.errors import UserError
 from sewt.host.campaign import engine, spec
 
@@ -25,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="worker processes of the embedded cluster (default: one per core)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on an existing Dask cluster, e.g. tcp://HOST:8786")
-    p.add_argument("--out", type=Path, metavar="DIR",
+    p.add_argument("--out", type=outputs.directory, metavar="DIR",
                    help="results folder (default: build/campaign/<SPEC name>)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run)

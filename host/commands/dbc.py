@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from sewt import outputs
 from sewt.codegen.interfaces import build_interfaces, bus_load
 from sewt.codegen.interfaces.dbc import export_dbc, import_dbc
 from sewt.errors import UserError
@@ -21,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     verbs = p.add_subparsers(dest="dbc_verb", metavar="ACTION", required=True)
     ex = verbs.add_parser("export", help="write the DAQ messages of the config as DBC")
     add_config(ex)
-    ex.add_argument("file", type=Path, metavar="FILE", help="DBC file to write")
+    ex.add_argument("file", type=outputs.file, metavar="FILE", help="DBC file to write")
     ex.set_defaults(func=run_export)
     im = verbs.add_parser(
         "import", help="map a lab's DBC onto the DAQ channels by name",
@@ -33,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     im.add_argument("--map", action="append", default=[], metavar="CHANNEL=SIGNAL",
                     help="take SIGNAL for CHANNEL (repeatable)")
     im.add_argument("--bitrate", type=int, default=1_000_000, help="bus bitrate (default 1e6)")
-    im.add_argument("--out", type=Path, default=Path("."), metavar="DIR",
+    im.add_argument("--out", type=outputs.directory, default=".", metavar="DIR",
                     help="where to write can_layout.json and daq.toml (default .)")
     im.set_defaults(func=run_import)
 

@@ -9,10 +9,12 @@ import sys
 import time
 from pathlib import Path
 
+from sewt import outputs
 from sewt.codegen.config import Config
 from sewt.codegen.library import ModelLibrary
 from sewt.codegen.pipeline import Layout, ensure_built
 from sewt.codegen.verify import verify
+from sewt.errors import UserError
 from sewt.paths import DEFAULT_BUILD
 
 
@@ -24,12 +26,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "Exit 0 when the proof holds and every scenario meets its acceptance.")
     p.add_argument("--steps", type=int, default=100_000, metavar="N",
                    help="random chained-model steps for verification (default 100000)")
-    p.add_argument("--plots", type=Path, default=DEFAULT_BUILD / "demo", metavar="DIR",
+    p.add_argument("--plots", type=outputs.directory, default=str(DEFAULT_BUILD / "demo"),
+                   metavar="DIR",
                    help=f"where the scenario figures go (default {DEFAULT_BUILD / 'demo'})")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.steps < 0:
+        raise UserError(f"--steps {args.steps}: expected 0 or more random steps")
+    outputs.check_dir(DEFAULT_BUILD, "build folder")
     t0 = time.perf_counter()
     cfg, layout = Config(), Layout(DEFAULT_BUILD)
     pipe = ensure_built(cfg, layout)

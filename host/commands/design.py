@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
+from sewt import outputs
 from sewt.codegen.synthesis.run import METHOD_HINF, METHODS, synthesize
 from sewt.errors import UserError
 from sewt.host.commands._common import add_config, config_of
@@ -33,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_config(p)
     p.add_argument("--wing", metavar="FILE", help="wing model (.toml, .mat, .npz)")
-    p.add_argument("--out", metavar="FILE", type=Path, default=Path("robust_inner_loop.json"),
+    p.add_argument("--out", metavar="FILE", type=outputs.file, default="robust_inner_loop.json",
                    help="design file to write (default ./robust_inner_loop.json)")
     p.add_argument("--name", default="robust", help="design name written into the file")
     p.add_argument("--method", choices=METHODS, default=METHOD_HINF,

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from sewt.codegen.chain import build_definitions
-from sewt.codegen.generate import generate
+from sewt import outputs
 from sewt.host.commands._common import add_config, config_of
 
 
@@ -14,13 +12,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("generate", help="generate C for every block and the chained model",
                        description="Generate CasADi C, glue from templates, and manifest.json.")
     add_config(p)
-    p.add_argument("--out", metavar="DIR", type=Path, default=Path("build/gen"),
+    p.add_argument("--out", metavar="DIR", type=outputs.directory, default="build/gen",
                    help="output directory: new, empty, or a previous generation, which is replaced "
                    "(default build/gen)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from sewt.codegen.chain import build_definitions
+    from sewt.codegen.generate import generate
+
     defs = build_definitions(config_of(args))
     gen = generate(defs, args.out)
     files = gen.manifest["files"]

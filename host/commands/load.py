@@ -49,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "definition hash the target reports is DIR/gen/manifest.json's, and write the session "
         "DIR/target.json that the other verbs use. --stop quits the loaded target.",
     )
-    add_build_dir(p)
+    add_build_dir(p, output=True)
     p.add_argument("--xcp-port", type=int, default=5555, help="XCP UDP port (default 5555)")
     p.add_argument("--can", default="udp:127.0.0.1:20000",
                    help="DAQ input of the target (default udp:127.0.0.1:20000)")

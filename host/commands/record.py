@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sewt import outputs
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir
 
@@ -23,13 +24,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         "samples are found from the target's step counter and reported; exit 1 if any.",
     )
     add_build_dir(p)
-    p.add_argument("--seconds", type=float, required=True, metavar="S")
-    p.add_argument("--out", type=Path, required=True, metavar="FILE.mf4")
-    p.add_argument("--csv", type=Path, metavar="FILE", help="also write CSV")
+    p.add_argument("--seconds", type=float, required=True, metavar="S",
+                   help="how long to record, in seconds (Ctrl-C stops early and keeps the samples)")
+    p.add_argument("--out", type=outputs.file, required=True, metavar="FILE.mf4",
+                   help="the MDF4 recording to write (checked before recording starts)")
+    p.add_argument("--csv", type=outputs.file, metavar="FILE", help="also write CSV")
     p.set_defaults(func=run_record)
     p = sub.add_parser("plot", help="PNG figures (like the paper's Figs. 11-14) of a recording")
     p.add_argument("file", type=Path, metavar="FILE.mf4")
-    p.add_argument("--out", type=Path, metavar="DIR", help="folder (default: beside FILE)")
+    p.add_argument("--out", type=outputs.directory, metavar="DIR",
+                   help="folder for the PNGs (default: beside FILE)")
     p.add_argument("--scenario", type=int, choices=[1, 2, 3],
                    help="figure kind (default: from the recording's metadata, else 1)")
     p.set_defaults(func=run_plot)

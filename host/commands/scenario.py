@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from sewt import outputs
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir
 from sewt.host.link import (
@@ -51,7 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "the session's)")
     p.add_argument("--vwt", default="127.0.0.1:20011", metavar="HOST:PORT",
                    help="the virtual wind tunnel's control port (default 127.0.0.1:20011)")
-    p.add_argument("--out", type=Path, metavar="FILE.mf4",
+    p.add_argument("--out", type=outputs.file, metavar="FILE.mf4",
                    help="recording (default DIR/scenarioN.mf4)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.set_defaults(func=run)
@@ -156,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
     session = Session.load(args.build_dir)
     amplitude = load_wing(None).gust_amplitude_m_s
     sc = scenarios.get(args.number, amplitude)
-    out = args.out or args.build_dir / f"scenario{args.number}.mf4"
+    out = args.out or outputs.check_file(args.build_dir / f"scenario{args.number}.mf4", "recording")
     vwt_command(args.vwt, "gust off")
     if args.number == 3:
         vwt_command(args.vwt, f"gust hz {sc.gust_frequency_hz:g}")

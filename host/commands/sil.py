@@ -6,8 +6,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
+from sewt import outputs
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir, add_config, config_of
 from sewt.host.sil import session
@@ -27,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("scenario", type=int, choices=[1, 2, 3, 4], help="scenario number")
     add_config(p)
-    add_build_dir(p)
+    add_build_dir(p, output=True)
     p.add_argument("--wing", metavar="FILE",
                    help="wing model: a .toml parameter file, or a .mat/.npz state space "
                    "(default: the shipped stand-in wing)")
@@ -38,8 +38,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="scenarios 3 and 4: gust frequency in Hz (default 8.5, the first "
                    "bending mode; for a frequency sweep)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--plots", metavar="DIR", type=Path, help="write PNG figures into DIR")
-    p.add_argument("--trace", metavar="FILE", type=Path, help="write every signal as CSV")
+    p.add_argument("--plots", metavar="DIR", type=outputs.directory,
+                   help="write PNG figures into DIR")
+    p.add_argument("--trace", metavar="FILE", type=outputs.file, help="write every signal as CSV")
     p.set_defaults(func=run)
 
 

@@ -29,7 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "all match, 1 at the first mismatch (block, step, signal, both values in hex).",
     )
     add_config(p)
-    add_build_dir(p)
+    add_build_dir(p, output=True)
     p.add_argument("--steps", type=int, metavar="N",
                    help="random chained-model steps, on top of the scenarios (default 100000)")
     p.add_argument("--seed", type=int, default=1, metavar="S", help="random seed (default 1)")
