@@ -30,9 +30,24 @@ class Signal:
             raise ValueError(f"signal name {self.name!r} is not a lower-case C identifier")
 
 
+class ParamRangeError(ValueError):
+    """A parameter value outside its bounds; `param` says which, and from which config key."""
+
+    def __init__(self, param: Param) -> None:
+        super().__init__(f"parameter {param.name} = {param.value} outside "
+                         f"[{param.lo}, {param.hi}]")
+        self.param = param
+        self.block = ""  # the block's name, where known
+
+
 @dataclass(frozen=True)
 class Param:
-    """A tunable parameter: default value and the bounds a runtime write must respect."""
+    """A tunable parameter: default value and the bounds a runtime write must respect.
+
+    `key` is the configuration key the value comes from (`pilot.bank_limit_deg`; list items
+    as `pwm.min_ns.0`), with value = config value × `per_key` (π/180 for a `_deg` key): the
+    config's validation reads these bounds, so each bound is written once, here.
+    """
 
     name: str
     unit: str
@@ -40,12 +55,14 @@ class Param:
     lo: float
     hi: float
     doc: str = ""
+    key: str = ""
+    per_key: float = 1.0
 
     def __post_init__(self) -> None:
         if not _IDENT.match(self.name):
             raise ValueError(f"parameter name {self.name!r} is not a lower-case C identifier")
         if not self.lo <= self.value <= self.hi:
-            raise ValueError(f"parameter {self.name} = {self.value} outside [{self.lo}, {self.hi}]")
+            raise ParamRangeError(self)
 
 
 @dataclass

@@ -6,9 +6,11 @@ blocks is SI. A bad file gets one line naming file, line, key, value and what is
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 import tomllib
+import typing
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -237,30 +239,203 @@ def load_config(path: str | Path | None) -> Config:
     p = Path(path)
     if not p.is_file():
         raise UserError(f"{p}: config file not found")
-    text = p.read_text(encoding="utf-8")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise UserError(f"{p}: not UTF-8 text (byte {exc.start}): a config is a TOML file"
+                        ) from None
+    except OSError as exc:
+        raise UserError(f"{p}: cannot read the config: {exc.strerror}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise UserError(f"{p}: not valid TOML: {exc}") from None
+    _no_booleans(p, text, data, Config, [])
     try:
         cfg = Config.model_validate(data)
     except ValidationError as exc:
         raise UserError(_describe(p, text, data, exc)) from None
+    _check_blocks(p, text, data, cfg)
     return cfg.model_copy(update={"source": str(p)})
+
+
+def _where(path: Path, text: str, loc: list[str]) -> str:
+    line = _line_of(text, loc)
+    return f"{path}:{line}" if line else str(path)
+
+
+def _accepts_bool(annotation: Any) -> bool:
+    return annotation is bool or bool in typing.get_args(annotation)
+
+
+def _no_booleans(path: Path, text: str, data: Any, model: type[BaseModel],
+                 loc: list[str]) -> None:
+    """pydantic takes `true` as 1.0 for a float: a boolean is not a number (issue 14)."""
+    if not isinstance(data, dict):
+        return
+    for key, value in data.items():
+        field = model.model_fields.get(key)
+        if field is None:
+            continue  # pydantic reports the unknown key
+        ann, here = field.annotation, [*loc, key]
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            _no_booleans(path, text, value, ann, here)
+            continue
+        items = list(enumerate(value)) if isinstance(value, list) else [(None, value)]
+        for i, item in items:
+            if isinstance(item, bool) and not _accepts_bool(ann):
+                name = ".".join(here) + ("" if i is None else f"[{i}]")
+                raise UserError(f"{_where(path, text, here)}: {name} = {str(item).lower()}: "
+                                f"a boolean is not a number (expected {_expected(here)})")
+
+
+def _field(loc: list[str]) -> tuple[type[BaseModel], Any] | None:
+    """The section model and field (FieldInfo) at `loc` (list indices skipped)."""
+    model: type[BaseModel] = Config
+    field = None
+    for part in [k for k in loc if not k.isdigit()]:
+        if field is not None:
+            ann = field.annotation
+            if not (isinstance(ann, type) and issubclass(ann, BaseModel)):
+                return None
+            model = ann
+        field = model.model_fields.get(part)
+        if field is None:
+            return None
+    return (model, field) if field is not None else None
+
+
+def _block_bounds() -> dict[str, tuple[float, float, str]]:
+    """Config key → (lo, hi) in the key's own unit, and where the bound comes from: the
+    blocks' parameter bounds, for the default configuration."""
+    from sewt.codegen.blocks import config_params
+
+    out = {}
+    for block, prm in config_params(Config()):
+        if prm.key:
+            lo, hi = sorted((prm.lo / prm.per_key, prm.hi / prm.per_key))
+            out[prm.key] = (lo, hi, f"{block}.{prm.name} in [{prm.lo:g}, {prm.hi:g}] {prm.unit}")
+    return out
+
+
+def _fmt(x: float, upper: bool) -> str:
+    """Shortest text of a bound that stays inside it once read back (85.943669, not 85.94)."""
+    for digits in range(6, 18):
+        s = f"{x:.{digits}g}"
+        if (float(s) <= x) if upper else (float(s) >= x):
+            return s
+    return repr(x)
+
+
+def _range(loc: list[str], block: tuple[float, float] | None = None) -> str:
+    """The whole allowed range of a numeric key: its own bounds and its block's, together."""
+    lo, lo_open, hi, hi_open = -math.inf, False, math.inf, False
+    found = _field(loc)
+    metadata = list(found[1].metadata) if found is not None else []
+    if found is not None and loc[-1].isdigit():  # a list item: list[Annotated[float, ...]]
+        for arg in typing.get_args(found[1].annotation):
+            for info in typing.get_args(arg)[1:]:
+                metadata += getattr(info, "metadata", [])
+    if found is not None:
+        for m in metadata:
+            for attr, is_lo, is_open in (("gt", True, True), ("ge", True, False),
+                                         ("lt", False, True), ("le", False, False)):
+                v = getattr(m, attr, None)
+                if v is None:
+                    continue
+                if is_lo and (v > lo or (v == lo and is_open)):
+                    lo, lo_open = float(v), is_open
+                if not is_lo and (v < hi or (v == hi and is_open)):
+                    hi, hi_open = float(v), is_open
+    if block is None:
+        try:
+            bounds = _block_bounds().get(".".join(loc))
+        except Exception:  # the bound table is a courtesy for the message only
+            bounds = None
+        block = bounds[:2] if bounds else None
+    if block is not None:
+        if block[0] > lo:
+            lo, lo_open = block[0], False
+        if block[1] < hi:
+            hi, hi_open = block[1], False
+    low = f"{_fmt(lo, upper=False)} {'<' if lo_open else '<='} " if lo > -math.inf else ""
+    high = f" {'<' if hi_open else '<='} {_fmt(hi, upper=True)}" if hi < math.inf else ""
+    return f"{low}value{high}" if low or high else "any finite number"
+
+
+def _expected(loc: list[str]) -> str:
+    found = _field(loc)
+    if found is None:
+        return "a number"
+    ann = found[1].annotation
+    if ann is int or (typing.get_origin(ann) is list and typing.get_args(ann)[:1] == (int,)):
+        kind = "an integer"
+    elif ann is str:
+        return "a string"
+    else:
+        kind = "a number"
+    allowed = _range(loc)
+    return kind if allowed == "any finite number" else f"{kind}, {allowed}"
+
+
+def _check_blocks(path: Path, text: str, data: dict[str, Any], cfg: Config) -> None:
+    """Each value inside its block's parameter bounds: the bound is the block's (codegen/
+    blocks/*.py), not a copy, so a value the config took cannot fail the generator later."""
+    from sewt.codegen.block import ParamRangeError
+    from sewt.codegen.blocks import config_params
+
+    try:
+        config_params(cfg)
+    except ParamRangeError as exc:
+        prm = exc.param
+        source = f"{exc.block} block: {prm.name} in [{prm.lo:g}, {prm.hi:g}] {prm.unit}"
+        if not prm.key:
+            raise UserError(f"{path}: {source}, got {prm.value!r}") from None
+        loc = prm.key.split(".")
+        where = tuple(int(k) if k.isdigit() else k for k in loc)
+        value = _lookup(data, where)
+        value = _lookup(cfg.model_dump(), where) if value is _MISSING else value
+        lo, hi = sorted((prm.lo / prm.per_key, prm.hi / prm.per_key))
+        name = loc[0] + "".join(f"[{k}]" if k.isdigit() else f".{k}" for k in loc[1:])
+        raise UserError(f"{_where(path, text, loc)}: {name} = {value!r}: outside the allowed "
+                        f"range {_range(loc, (lo, hi))} ({source})") from None
+
+
+RANGE_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal",
+                "finite_number"}
 
 
 def _describe(path: Path, text: str, data: dict[str, Any], exc: ValidationError) -> str:
     err = exc.errors()[0]
     loc = [str(part) for part in err["loc"]]
     key = ".".join(loc) if loc else "<file>"
-    line = _line_of(text, loc)
-    where = f"{path}:{line}" if line else str(path)
+    where = _where(path, text, loc)
     if err["type"] == "extra_forbidden":
-        return f"{where}: unknown key '{key}'"
+        return f"{where}: unknown key '{key}'{_allowed_keys(loc)}"
     value = _lookup(data, err["loc"])
     shown = f" = {value!r}" if value is not _MISSING else ""
     msg = err["msg"].removeprefix("Value error, ")
+    if err["type"] in RANGE_ERRORS:
+        msg = f"outside the allowed range {_range(loc)}"
+    elif err["type"].endswith(("_type", "_parsing")) and _field(loc) is not None:
+        msg = f"{msg} (expected {_expected(loc)})"
     return f"{where}: {key}{shown}: {msg}"
+
+
+def _allowed_keys(loc: list[str]) -> str:
+    """': did you mean ...? (allowed in [section]: ...)' for an unknown key."""
+    section = loc[:-1]
+    found = _field(section) if section else None
+    if section and found is None:
+        return ""
+    model = Config if not section else found[1].annotation
+    if not (isinstance(model, type) and issubclass(model, BaseModel)):
+        return ""
+    allowed = [k for k, f in model.model_fields.items() if not f.exclude]
+    close = difflib.get_close_matches(loc[-1], allowed, n=3, cutoff=0.6)
+    hint = f": did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+    where = f"[{'.'.join(section)}]" if section else "sections"
+    return f"{hint} (allowed {where}: {', '.join(allowed)})"
 
 
 _MISSING = object()
@@ -275,21 +450,35 @@ def _lookup(data: Any, loc: tuple[Any, ...]) -> Any:
     return data
 
 
+def _keys(text: str) -> list[str]:
+    return [k.strip().strip("\"'") for k in text.split(".")]
+
+
 def _line_of(text: str, loc: list[str]) -> int | None:
-    """Line number of the deepest key of `loc` inside its [section], if it can be found."""
-    keys = [k for k in loc if not k.isdigit()]
-    if not keys:
+    """Line number of `loc` in the TOML text: its `key =` line under its [table] header,
+    a dotted key, the line of an inline table that holds it, or the table's header."""
+    want = [k for k in loc if not k.isdigit()]
+    if not want:
         return None
-    section, leaf = ".".join(keys[:-1]), keys[-1]
-    current = ""
+    header: list[str] = []
+    fallback = None
     for number, raw in enumerate(text.splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()
-        header = re.fullmatch(r"\[([^\[\]]+)\]", line)
-        if header:
-            current = header.group(1).strip()
-            if not section and current == leaf:
-                return number
+        m = re.fullmatch(r"\[([^\[\]]+)\]", line)
+        if m:
+            header = _keys(m.group(1))
+            if header == want and fallback is None:
+                fallback = number
             continue
-        if re.match(rf"{re.escape(leaf)}\s*=", line) and current == section:
+        m = re.match(r"([A-Za-z0-9_\-.\"' ]+?)\s*=", line)
+        if not m:
+            continue
+        path = header + _keys(m.group(1))
+        if path == want:
             return number
-    return None
+        n = len(path)
+        if n < len(want) and path == want[:n]:
+            rest = line[m.end():]
+            if all(re.search(rf"(^|[{{,\s.]){re.escape(k)}\s*=", rest) for k in want[n:]):
+                return number
+    return fallback

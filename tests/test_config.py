@@ -33,7 +33,8 @@ def test_unknown_key_names_file_line_and_key(write_toml) -> None:
     path = write_toml("[pilot]\nrcah_limit_deg = 30\nrate_limit = 3\n")
     with pytest.raises(UserError) as err:
         load_config(path)
-    assert str(err.value) == f"{path}:3: unknown key 'pilot.rate_limit'"
+    assert str(err.value).startswith(f"{path}:3: unknown key 'pilot.rate_limit'")
+    assert "allowed [pilot]: rcah_limit_deg, bank_limit_deg" in str(err.value)
 
 
 def test_out_of_range_value_names_key_value_and_bound(write_toml) -> None:
@@ -42,7 +43,7 @@ def test_out_of_range_value_names_key_value_and_bound(write_toml) -> None:
         load_config(path)
     msg = str(err.value)
     assert msg.startswith(f"{path}:3: reference.zeta = -0.5: ")
-    assert "greater than 0" in msg
+    assert msg.endswith("outside the allowed range 0.001 <= value <= 2")  # the whole range
 
 
 def test_cross_field_rule_is_explained(write_toml) -> None:

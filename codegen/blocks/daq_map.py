@@ -21,12 +21,18 @@ INPUTS = [Signal(f"{ch}_raw", "counts", f"{doc}, raw") for ch, _, _, doc in CHAN
 OUTPUTS = [Signal(name, unit, doc) for _, name, unit, doc in CHANNELS]
 
 
-def build(cfg: Config) -> Block:
+def params_of(cfg: Config) -> list[Param]:
     params: list[Param] = []
     for ch, _, unit, _ in CHANNELS:
         c = getattr(cfg.daq, ch)
-        params.append(Param(f"{ch}_scale", f"{unit}/count", c.scale, -1e9, 1e9))
-        params.append(Param(f"{ch}_offset", unit, c.offset, -1e9, 1e9))
+        params.append(Param(f"{ch}_scale", f"{unit}/count", c.scale, -1e9, 1e9,
+                            key=f"daq.{ch}.scale"))
+        params.append(Param(f"{ch}_offset", unit, c.offset, -1e9, 1e9, key=f"daq.{ch}.offset"))
+    return params
+
+
+def build(cfg: Config) -> Block:
+    params = params_of(cfg)
     x, u, p = Symbols([], "x"), Symbols(INPUTS, "u"), Symbols(params, "p")
     y = [u[f"{ch}_raw"] * p[f"{ch}_scale"] + p[f"{ch}_offset"] for ch, *_ in CHANNELS]
     f = make_function("daq_map", x, u, p, [], y)

@@ -59,25 +59,35 @@ STATES = [
 ]
 
 
-def ideal_reference(cfg: Config, design: Design) -> tuple[float, float]:
+def ideal_reference(cfg: Config, design: Design | None) -> tuple[float, float]:
     """ω_id [rad/s], ζ_id of W_ref: the configuration, else the design's weights, else 10, 0.7."""
-    e, weights = cfg.error_controller, design.metadata.get("weights", {})
+    e = cfg.error_controller
+    weights = design.metadata.get("weights", {}) if design is not None else {}
     omega = e.ideal_omega_rad_s or float(weights.get("ref_omega_rad_s", 10.0))
     zeta = e.ideal_zeta or float(weights.get("ref_zeta", 0.7))
     return omega, zeta
 
 
-def build(cfg: Config, design: Design | None = None) -> Block:
-    e, ts = cfg.error_controller, cfg.timing.ts_s
-    omega_id, zeta_id = ideal_reference(cfg, design or load_design(cfg.inner_loop.design_file, ts))
-    params = [
-        Param("k_rate_1_s", "1/s", e.k_rate_1_s, 0.0, 1e3),
-        Param("k_angle_1_s2", "1/s^2", e.k_angle_1_s2, 0.0, 1e4),
-        Param("k_int_1_s3", "1/s^3", e.k_int_1_s3, 0.0, 1e5),
-        Param("integrator_limit_rad_s2", "rad/s^2", e.integrator_limit_rad_s2, 0.0, 100.0),
-        Param("ideal_omega_rad_s", "rad/s", omega_id, 0.1, 200.0),
-        Param("ideal_zeta", "1", zeta_id, 0.1, 2.0),
+def params_of(cfg: Config, design: Design | None) -> list[Param]:
+    """`design` None: the W_ref defaults without a design (for the config's bound check)."""
+    e = cfg.error_controller
+    omega_id, zeta_id = ideal_reference(cfg, design)
+    k = "error_controller."
+    return [
+        Param("k_rate_1_s", "1/s", e.k_rate_1_s, 0.0, 1e3, key=k + "k_rate_1_s"),
+        Param("k_angle_1_s2", "1/s^2", e.k_angle_1_s2, 0.0, 1e4, key=k + "k_angle_1_s2"),
+        Param("k_int_1_s3", "1/s^3", e.k_int_1_s3, 0.0, 1e5, key=k + "k_int_1_s3"),
+        Param("integrator_limit_rad_s2", "rad/s^2", e.integrator_limit_rad_s2, 0.0, 100.0,
+              key=k + "integrator_limit_rad_s2"),
+        Param("ideal_omega_rad_s", "rad/s", omega_id, 0.1, 200.0,
+              key=k + "ideal_omega_rad_s" if e.ideal_omega_rad_s else ""),
+        Param("ideal_zeta", "1", zeta_id, 0.1, 2.0, key=k + "ideal_zeta" if e.ideal_zeta else ""),
     ]
+
+
+def build(cfg: Config, design: Design | None = None) -> Block:
+    ts = cfg.timing.ts_s
+    params = params_of(cfg, design or load_design(cfg.inner_loop.design_file, ts))
     x, u, p = Symbols(STATES, "x"), Symbols(INPUTS, "u"), Symbols(params, "p")
     engaged = u["ctrl_enable"] > 0.5
     w_id, z_id = p["ideal_omega_rad_s"], p["ideal_zeta"]

@@ -40,6 +40,19 @@ FADE_STATES = [
 ]
 
 
+def params_of(cfg: Config) -> list[Param]:
+    c = cfg.inner_loop
+    return [
+        Param("flap_limit_rad", "rad", c.flap_limit_deg * DEG, 0.0, 30 * DEG,
+              key="inner_loop.flap_limit_deg", per_key=DEG),
+        Param("flap_rate_limit_rad_s", "rad/s", c.flap_rate_limit_deg_s * DEG, 0.0, 5000 * DEG,
+              key="inner_loop.flap_rate_limit_deg_s", per_key=DEG),
+        Param("engage_fade_s", "s", cfg.engagement.fade_s, 0.001, 10.0, key="engagement.fade_s"),
+        Param("gla_fade_s", "s", cfg.engagement.gla_fade_s, 0.001, 10.0,
+              key="engagement.gla_fade_s"),
+    ]
+
+
 def build(cfg: Config, design: Design | None = None) -> Block:
     c, ts = cfg.inner_loop, cfg.timing.ts_s
     design = design or load_design(c.design_file, ts)
@@ -47,12 +60,7 @@ def build(cfg: Config, design: Design | None = None) -> Block:
     states = [Signal(f"k{i}", "1", "controller state") for i in range(n)]
     states += [Signal(f"flap{i}_prev_rad", "rad", "previous flap command") for i in range(1, 5)]
     states += FADE_STATES
-    params = [
-        Param("flap_limit_rad", "rad", c.flap_limit_deg * DEG, 0.0, 30 * DEG),
-        Param("flap_rate_limit_rad_s", "rad/s", c.flap_rate_limit_deg_s * DEG, 0.0, 5000 * DEG),
-        Param("engage_fade_s", "s", cfg.engagement.fade_s, 0.001, 10.0),
-        Param("gla_fade_s", "s", cfg.engagement.gla_fade_s, 0.001, 10.0),
-    ]
+    params = params_of(cfg)
     x, u, p = Symbols(states, "x"), Symbols(INPUTS, "u"), Symbols(params, "p")
     enabled = u["ctrl_enable"] > 0.5
     gla_step = ca.if_else(u["gla_enable"] > 0.5, 1.0, -1.0) * ts / p["gla_fade_s"]

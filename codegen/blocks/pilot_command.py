@@ -48,18 +48,27 @@ STATES = [
 def stick_rate_limit(cfg: Config) -> Param:
     """Shared with the reference model (one runtime parameter)."""
     return Param("stick_rate_limit_rad_s", "rad/s", cfg.pilot.stick_rate_limit_deg_s * DEG,
-                 1e-3, 1.6)
+                 1e-3, 1.6, key="pilot.stick_rate_limit_deg_s", per_key=DEG)
+
+
+def params_of(cfg: Config) -> list[Param]:
+    c = cfg.pilot
+    return [
+        Param("rcah_limit_rad", "rad", c.rcah_limit_deg * DEG, 0.0, 1.5,
+              key="pilot.rcah_limit_deg", per_key=DEG),
+        Param("bank_limit_rad", "rad", c.bank_limit_deg * DEG, 0.0, 1.5,
+              key="pilot.bank_limit_deg", per_key=DEG),
+        stick_rate_limit(cfg),
+        Param("blend_band_rad", "rad", c.blend_band_deg * DEG, 1e-4, 0.2,
+              key="pilot.blend_band_deg", per_key=DEG),
+        Param("stick_fade_s", "s", cfg.engagement.stick_fade_s, 0.001, 10.0,
+              key="engagement.stick_fade_s"),
+    ]
 
 
 def build(cfg: Config) -> Block:
-    c, ts = cfg.pilot, cfg.timing.ts_s
-    params = [
-        Param("rcah_limit_rad", "rad", c.rcah_limit_deg * DEG, 0.0, 1.5),
-        Param("bank_limit_rad", "rad", c.bank_limit_deg * DEG, 0.0, 1.5),
-        stick_rate_limit(cfg),
-        Param("blend_band_rad", "rad", c.blend_band_deg * DEG, 1e-4, 0.2),
-        Param("stick_fade_s", "s", cfg.engagement.stick_fade_s, 0.001, 10.0),
-    ]
+    ts = cfg.timing.ts_s
+    params = params_of(cfg)
     x, u, p = Symbols(STATES, "x"), Symbols(INPUTS, "u"), Symbols(params, "p")
     rate_max = p["stick_rate_limit_rad_s"]
     rcah, bank = p["rcah_limit_rad"], p["bank_limit_rad"]

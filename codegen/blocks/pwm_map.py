@@ -16,19 +16,25 @@ INPUTS = [Signal(f"flap{i}_cmd_rad", "rad", f"flap {i} command") for i in range(
 OUTPUTS = [Signal(f"flap{i}_pulse_ns", "ns", f"flap {i} pulse width") for i in range(1, 5)]
 
 
-def build(cfg: Config) -> Block:
+def params_of(cfg: Config) -> list[Param]:
     w = cfg.pwm
     period = 1e9 / w.frequency_hz
     params: list[Param] = []
     for i in range(4):
         n = i + 1
         params += [
-            Param(f"flap{n}_neutral_ns", "ns", w.neutral_ns[i], 0.0, period),
+            Param(f"flap{n}_neutral_ns", "ns", w.neutral_ns[i], 0.0, period,
+                  key=f"pwm.neutral_ns.{i}"),
             Param(f"flap{n}_gain_ns_per_rad", "ns/rad", w.direction[i] * w.gain_ns_per_rad[i],
-                  -1e8, 1e8),
-            Param(f"flap{n}_min_ns", "ns", w.min_ns[i], 0.0, period),
-            Param(f"flap{n}_max_ns", "ns", w.max_ns[i], 0.0, period),
+                  -1e8, 1e8, key=f"pwm.gain_ns_per_rad.{i}", per_key=w.direction[i]),
+            Param(f"flap{n}_min_ns", "ns", w.min_ns[i], 0.0, period, key=f"pwm.min_ns.{i}"),
+            Param(f"flap{n}_max_ns", "ns", w.max_ns[i], 0.0, period, key=f"pwm.max_ns.{i}"),
         ]
+    return params
+
+
+def build(cfg: Config) -> Block:
+    params = params_of(cfg)
     x, u, p = Symbols([], "x"), Symbols(INPUTS, "u"), Symbols(params, "p")
     y = []
     for n in range(1, 5):

@@ -51,14 +51,20 @@ STATES = [
 ]
 
 
-def build(cfg: Config) -> Block:
-    r, ts = cfg.reference, cfg.timing.ts_s
-    params = [
-        Param("omega0_rad_s", "rad/s", r.omega0_rad_s, 1e-3, 50.0),
-        Param("zeta", "1", r.zeta, 1e-3, 2.0),
+def params_of(cfg: Config) -> list[Param]:
+    r = cfg.reference
+    return [
+        Param("omega0_rad_s", "rad/s", r.omega0_rad_s, 1e-3, 50.0, key="reference.omega0_rad_s"),
+        Param("zeta", "1", r.zeta, 1e-3, 2.0, key="reference.zeta"),
         stick_rate_limit(cfg),
-        Param("ref_accel_limit_rad_s2", "rad/s^2", r.accel_limit_deg_s2 * DEG, 1e-3, 20.0),
+        Param("ref_accel_limit_rad_s2", "rad/s^2", r.accel_limit_deg_s2 * DEG, 1e-3, 20.0,
+              key="reference.accel_limit_deg_s2", per_key=DEG),
     ]
+
+
+def build(cfg: Config) -> Block:
+    ts = cfg.timing.ts_s
+    params = params_of(cfg)
     x, u, p = Symbols(STATES, "x"), Symbols(INPUTS, "u"), Symbols(params, "p")
     w0, zeta = p["omega0_rad_s"], p["zeta"]
     lim, a_max = p["stick_rate_limit_rad_s"], p["ref_accel_limit_rad_s2"]

@@ -32,15 +32,21 @@ OUTPUTS = [
 STATES = [Signal("phi_rad", "rad", "roll angle"), Signal("p_rad_s", "rad/s", "roll rate")]
 
 
-def build(cfg: Config) -> Block:
-    r, ts = cfg.roll_sim, cfg.timing.ts_s
-    params = [
-        Param("jxx_kgm2", "kg*m^2", r.jxx_kgm2, 1e-9, 1e12),
-        Param("jzz_kgm2", "kg*m^2", r.jzz_kgm2, 1e-9, 1e12),
-        Param("jzx_kgm2", "kg*m^2", r.jzx_kgm2, -1e12, 1e12),
-        Param("roll_damping_nms_rad", "N*m*s/rad", r.roll_damping_nms_rad, -1e12, 0.0),
-        Param("m_other_nm", "N*m", r.m_other_nm, -1e12, 1e12),
+def params_of(cfg: Config) -> list[Param]:
+    r, k = cfg.roll_sim, "roll_sim."
+    return [
+        Param("jxx_kgm2", "kg*m^2", r.jxx_kgm2, 1e-9, 1e12, key=k + "jxx_kgm2"),
+        Param("jzz_kgm2", "kg*m^2", r.jzz_kgm2, 1e-9, 1e12, key=k + "jzz_kgm2"),
+        Param("jzx_kgm2", "kg*m^2", r.jzx_kgm2, -1e12, 1e12, key=k + "jzx_kgm2"),
+        Param("roll_damping_nms_rad", "N*m*s/rad", r.roll_damping_nms_rad, -1e12, 0.0,
+              key=k + "roll_damping_nms_rad"),
+        Param("m_other_nm", "N*m", r.m_other_nm, -1e12, 1e12, key=k + "m_other_nm"),
     ]
+
+
+def build(cfg: Config) -> Block:
+    ts = cfg.timing.ts_s
+    params = params_of(cfg)
     x, u, p = Symbols(STATES, "x"), Symbols(INPUTS, "u"), Symbols(params, "p")
     jxx, jzz, jzx = p["jxx_kgm2"], p["jzz_kgm2"], p["jzx_kgm2"]
     phi, rate = x["phi_rad"], x["p_rad_s"]

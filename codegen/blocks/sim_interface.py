@@ -14,12 +14,17 @@ INPUTS = [Signal("mx_wt_nm", "N*m", "balance roll moment, tunnel scale")]
 OUTPUTS = [Signal("mx_ac_nm", "N*m", "wing roll moment, aircraft scale, both wings")]
 
 
-def build(cfg: Config) -> Block:
+def params_of(cfg: Config) -> list[Param]:
     s = cfg.sim_interface
-    params = [
-        Param("moment_scale_wt_to_ac", "1", s.moment_scale_wt_to_ac, 1e-9, 1e15),
-        Param("n_wings", "1", s.n_wings, 1.0, 2.0),
+    return [
+        Param("moment_scale_wt_to_ac", "1", s.moment_scale_wt_to_ac, 1e-9, 1e15,
+              key="sim_interface.moment_scale_wt_to_ac"),
+        Param("n_wings", "1", s.n_wings, 1.0, 2.0, key="sim_interface.n_wings"),
     ]
+
+
+def build(cfg: Config) -> Block:
+    params = params_of(cfg)
     x, u, p = Symbols([], "x"), Symbols(INPUTS, "u"), Symbols(params, "p")
     mx_ac = p["n_wings"] * p["moment_scale_wt_to_ac"] * u["mx_wt_nm"]
     f = make_function("sim_interface", x, u, p, [], [mx_ac])
