@@ -138,3 +138,39 @@ def _validate(path: Path, doc: Any, ts_s: float, sha: str) -> Design:
         sha256=sha,
         **mats,
     )
+
+
+def stated_plant(design: Design) -> Any:
+    """The wing the design says it was made for (metadata plant_source; relative paths from
+    the repository root, where `sewt design` writes them from), else the shipped stand-in."""
+    from sewt.host.wing.model import load_wing
+    from sewt.paths import ROOT
+
+    source = design.metadata.get("plant_source")
+    if not source:
+        return load_wing()
+    path = Path(source)
+    if not path.is_absolute() and not path.exists():
+        path = ROOT / path
+    if not path.is_file():
+        raise UserError(f"design '{design.name}': its plant {source} (metadata.plant_source) "
+                        "is not found: give the wing or pass --allow-unstable-design")
+    return load_wing(path)
+
+
+def check_closed_loop(design: Design, source: str = "") -> float:
+    """UserError unless the discrete 1 kHz inner loop (ZOH wing with its delay, one sample
+    for the DAQ mean / computation) is stable with the design's stated plant — the check
+    `sewt design` makes (codegen/synthesis/analysis.discrete_loop). Returns the spectral
+    radius."""
+    from sewt.codegen.synthesis.analysis import discrete_loop
+    from sewt.codegen.synthesis.lti import SS
+
+    wing = stated_plant(design)
+    kd = SS(design.a, design.b, design.c, design.d, design.ts_s)
+    stable, rho = discrete_loop(wing, kd)
+    if not stable:
+        raise UserError(f"{source or design.name}: the discrete inner loop "
+                        f"with its plant {Path(wing.source).name} is unstable (spectral radius "
+                        f"{rho:.4g} >= 1); refused (--allow-unstable-design to generate anyway)")
+    return rho

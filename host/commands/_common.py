@@ -32,6 +32,22 @@ def add_build_dir(p: argparse.ArgumentParser, output: bool = False) -> None:
     )
 
 
+def add_allow_unstable(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--allow-unstable-design", action="store_true",
+                   help="generate even when the design's discrete inner loop is unstable with "
+                   "its stated plant (for research; the SIL will show it)")
+
+
+def check_design(args: argparse.Namespace, cfg: Config) -> None:
+    """Refuse a closed-loop-unstable inner-loop design before generating (issue 14)."""
+    if getattr(args, "allow_unstable_design", False):
+        return
+    from sewt.codegen.design_file import check_closed_loop, load_design, resolve
+
+    source = cfg.inner_loop.design_file
+    check_closed_loop(load_design(source, cfg.timing.ts_s), str(resolve(source)))
+
+
 def config_of(args: argparse.Namespace) -> Config:
     from sewt.codegen.config import load_config
 

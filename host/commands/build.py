@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from sewt.host.commands._common import add_build_dir, add_config, config_of, layout_of
+from sewt.host.commands._common import (
+    add_allow_unstable,
+    add_build_dir,
+    add_config,
+    check_design,
+    config_of,
+    layout_of,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -15,6 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_config(p)
     add_build_dir(p, output=True)
+    add_allow_unstable(p)
     p.set_defaults(func=run)
 
 
@@ -22,7 +30,9 @@ def run(args: argparse.Namespace) -> int:
     from sewt.codegen.pipeline import ensure_built
 
     layout = layout_of(args)
-    pipe = ensure_built(config_of(args), layout)
+    cfg = config_of(args)
+    check_design(args, cfg)
+    pipe = ensure_built(cfg, layout)
     info = pipe.built.info
     state = "built" if pipe.rebuilt else "up to date"
     print(f"{state}: {pipe.built.library} ({info['cc_version']}; {' '.join(info['cflags'])})")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from sewt import outputs
-from sewt.host.commands._common import add_config, config_of
+from sewt.host.commands._common import add_allow_unstable, add_config, check_design, config_of
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -15,6 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="DIR", type=outputs.directory, default="build/gen",
                    help="output directory: new, empty, or a previous generation, which is replaced "
                    "(default build/gen)")
+    add_allow_unstable(p)
     p.set_defaults(func=run)
 
 
@@ -22,7 +23,9 @@ def run(args: argparse.Namespace) -> int:
     from sewt.codegen.chain import build_definitions
     from sewt.codegen.generate import generate
 
-    defs = build_definitions(config_of(args))
+    cfg = config_of(args)
+    check_design(args, cfg)
+    defs = build_definitions(cfg)
     gen = generate(defs, args.out)
     files = gen.manifest["files"]
     print(f"generated {len(files)} files in {args.out} "
