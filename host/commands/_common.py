@@ -48,6 +48,42 @@ def check_design(args: argparse.Namespace, cfg: Config) -> None:
     check_closed_loop(load_design(source, cfg.timing.ts_s), str(resolve(source)))
 
 
+def port(text: str) -> int:
+    """argparse type: a UDP port, 0 (any free one) to 65535."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a port number 0..65535") from None
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"{value}: expected a port number 0..65535")
+    return value
+
+
+def endpoint(text: str) -> str:
+    """argparse type: HOST:PORT of a UDP peer (the port 1..65535)."""
+    host, sep, number = text.rpartition(":")
+    if not sep or not number.isdigit() or not 0 < int(number) < 65536:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected HOST:PORT, port 1..65535")
+    import socket
+
+    try:
+        socket.getaddrinfo(host or "127.0.0.1", int(number), type=socket.SOCK_DGRAM)
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: unknown host ({exc.strerror})") from None
+    return text
+
+
+def positive(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a finite number > 0")
+    return value
+
+
 def config_of(args: argparse.Namespace) -> Config:
     from sewt.codegen.config import load_config
 
