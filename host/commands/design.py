@@ -46,12 +46,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.iterations < 1:
+        raise UserError(f"--iterations {args.iterations}: must be at least 1")
     cfg = config_of(args)
     wing = load_wing(args.wing)
     print(f"sewt design: wing {wing.source} ({wing.n_states} states, delay "
           f"{wing.delay_s * 1e3:g} ms), method {args.method}", file=sys.stderr)
-    if args.iterations < 1:
-        raise UserError(f"--iterations {args.iterations}: must be at least 1")
     rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=args.method, name=args.name,
                      dk_iterations=args.iterations)
     rep.design.save(args.out)
