@@ -34,6 +34,7 @@ from sewt.host.link import (
     write,
 )
 from sewt.host.supervising import AgentClient
+from sewt.host.xcp_client import A2l as XcpA2l
 from sewt.host.xcp_client import XcpClient, send_disarm
 
 NO_SUPERVISOR = ("no supervising session: start 'sewt supervise --build-dir DIR' "
@@ -53,7 +54,10 @@ def _common(p: argparse.ArgumentParser, key: bool = True) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("status", help="supervisor state, faults, TET, DAQ freshness, link")
+    p = sub.add_parser("status", help="supervisor state, faults, TET, DAQ freshness, link",
+                       description="One line: supervisor state, faults, TET, DAQ freshness, "
+                       "host link, switches, stick and roll angle of the loaded target (the XCP "
+                       "link, or the target's text port while another master holds XCP).")
     _common(p, key=False)
     p.set_defaults(func=run_status)
     for verb, what in (("arm", "arm the target (every arming check must hold)"),
@@ -66,21 +70,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     for verb, what in (("ctrl", "switch the controller on or off"),
                        ("gla", "switch gust load alleviation on or off")):
         p = sub.add_parser(verb, help=what)
-        p.add_argument("switch", choices=["on", "off"])
+        p.add_argument("switch", choices=["on", "off"], help="on or off")
         _common(p)
         p.set_defaults(func=run_switch)
-    p = sub.add_parser("stick", help="pilot stick: roll-rate command in °/s")
-    p.add_argument("deg_per_s", type=float, metavar="DEG_PER_S")
+    p = sub.add_parser("stick", help="pilot stick: roll-rate command in °/s",
+                       description="Set the pilot stick, a roll-rate command in °/s: within "
+                       "± the bound of cmd_stick_roll_rate_rad_s in the A2L (the pilot's stick "
+                       "rate limit, ±15 °/s by default); 0 releases the stick.")
+    p.add_argument("deg_per_s", type=float, metavar="DEG_PER_S",
+                   help="roll-rate command in °/s, e.g. 15 (full right) or -7.5; 0 centres")
     _common(p)
     p.set_defaults(func=run_stick)
-    p = sub.add_parser("get", help="read a parameter or measurement by its A2L name")
-    p.add_argument("name")
+    p = sub.add_parser("get", help="read a parameter or measurement by its A2L name",
+                       description="Read NAME from the loaded target; --list prints every A2L "
+                       "name with its unit, bounds and whether 'sewt set' writes it (from the "
+                       "loaded session's A2L, else DIR/sewt-target.a2l; no target needed).")
+    p.add_argument("name", nargs="?", help="A2L name, e.g. phi_rad or k_rate_1_s")
+    p.add_argument("--list", action="store_true", help="list the A2L names instead")
     _common(p, key=False)
     p.set_defaults(func=run_get)
     p = sub.add_parser("set", help="write a parameter (bounds checked, takes effect at a step "
                        "boundary)")
-    p.add_argument("name")
-    p.add_argument("value", type=float)
+    p.add_argument("name", help="parameter name (see 'sewt get --list': writable ones)")
+    p.add_argument("value", type=float, help="new value, in the unit 'sewt get --list' shows")
     _common(p)
     p.set_defaults(func=run_set)
 
@@ -198,7 +210,37 @@ def run_stick(args: argparse.Namespace) -> int:
     return 0
 
 
+def _a2l_of(root: Path) -> tuple[XcpA2l, Path]:
+    try:
+        session = Session.load(root)
+        return session.a2l_model(), Path(session.a2l)
+    except UserError:
+        path = root / "sewt-target.a2l"
+        if not path.is_file():
+            raise UserError(f"{root}: no loaded target and no {path.name} "
+                            f"(run 'sewt build --build-dir {root}')") from None
+        return XcpA2l.load(path), path
+
+
+def list_names(root: Path) -> int:
+    """Every A2L name: kind, unit, bounds, writable by `sewt set` (cmd_* by the verbs)."""
+    a2l, path = _a2l_of(root)
+    print(f"{'name':34s} {'kind':11s} {'unit':10s} {'min':>12s} {'max':>12s}  writable"
+          f"  ({path})")
+    for name, sig in sorted(a2l.signals.items()):
+        if sig.kind == "CHARACTERISTIC":
+            kind, how = "parameter", "by verb" if name.startswith("cmd_") else "sewt set"
+        else:
+            kind, how = "measurement", "no"
+        print(f"{name:34s} {kind:11s} {sig.unit or '-':10s} {sig.lo:12.6g} {sig.hi:12.6g}  {how}")
+    return 0
+
+
 def run_get(args: argparse.Namespace) -> int:
+    if args.list:
+        return list_names(args.build_dir)
+    if args.name is None:
+        raise UserError("give an A2L NAME to read, or --list for all names")
     session = Session.load(args.build_dir)
     with connect(session) as xcp:
         sig = xcp.a2l[args.name] if args.name in xcp.a2l.signals else None

@@ -31,7 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--csv", type=outputs.file, metavar="FILE", help="also write CSV")
     p.set_defaults(func=run_record)
     p = sub.add_parser("plot", help="PNG figures (like the paper's Figs. 11-14) of a recording")
-    p.add_argument("file", type=Path, metavar="FILE.mf4")
+    p.add_argument("file", type=Path, metavar="FILE.mf4", help="a recording of 'sewt record' "
+                   "or 'sewt scenario run'")
     p.add_argument("--out", type=outputs.directory, metavar="DIR",
                    help="folder for the PNGs (default: beside FILE)")
     p.add_argument("--scenario", type=int, choices=[1, 2, 3],

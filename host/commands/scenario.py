@@ -40,13 +40,17 @@ D = 1.0 / DEG
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "scenario", help="run a paper scenario against the live target",
+        usage="sewt scenario run {1,2,3} [--json] [--out FILE.mf4] [--vwt HOST:PORT] "
+        "[--build-dir DIR] [--key FILE]",
         description="Arms the loaded target, plays scenario 1 (full stick, Fig. 11), 2 "
         "(alternating stick, Fig. 12) or 3 (8.5 Hz gust from the vwt, controller and GLA "
         "switched on at 6 s, Figs. 13-14) while recording every signal, disarms, and prints "
         "the figures of merit. Exit 0 when the scenario's acceptance holds, 1 otherwise.",
     )
-    p.add_argument("action", choices=["run"])
-    p.add_argument("number", type=int, choices=[1, 2, 3], metavar="1|2|3")
+    p.add_argument("action", choices=["run"], metavar="run", help="run the scenario")
+    p.add_argument("number", type=int, choices=[1, 2, 3], metavar="{1,2,3}",
+                   help="1 full stick (Fig. 11), 2 alternating stick (Fig. 12), 3 gust (Figs. "
+                   "13-14, needs the vwt)")
     add_build_dir(p)
     p.add_argument("--key", type=Path, metavar="FILE", help="seed & key secret (default: "
                    "the session's)")

@@ -1,0 +1,68 @@
+"""CLI start-up: `sewt --version` and a one-shot verb (`sewt status`) against a running
+target, beside a bare `python -c pass` measured in the same run (issue 14: --version within
+3x a bare Python start, a one-shot verb within 0.5 s).
+
+The target is the bench build (bench/loop.target_exe), deployed as an operator does it with
+`sewt load` (free ports, no RT, the supervising agent started), so `status` goes through
+the agent like at the tunnel; `sewt load --stop` ends it. Each figure is the median of
+several runs (the VM is shared).
+"""
+
+from __future__ import annotations
+
+import socket
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from bench.common import log
+from bench.loop import TARGET_ROOT, target_exe
+
+RUNS = 7
+
+
+def _sewt() -> list[str]:
+    script = Path(sys.executable).parent / "sewt"
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "sewt.host.cli"]
+
+
+def _median_s(argv: list[str], runs: int = RUNS) -> float:
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, timeout=120)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def run() -> dict[str, Any]:
+    sewt = _sewt()
+    python_start = _median_s([sys.executable, "-c", "pass"])
+    version = _median_s([*sewt, "--version"])
+    helps = _median_s([*sewt, "--help"])
+    log(f"cli: python -c pass {python_start:.3f} s, sewt --version {version:.3f} s, "
+        f"--help {helps:.3f} s")
+    target_exe()
+    root = str(TARGET_ROOT)
+    load = [*sewt, "load", "--build-dir", root, "--no-rt", "--xcp-port", str(_free_port()),
+            "--cmd-port", str(_free_port()), "--can", f"udp:127.0.0.1:{_free_port()}",
+            "--pwm", f"udp:127.0.0.1:{_free_port()}"]
+    subprocess.run(load, check=True, stdout=subprocess.DEVNULL, timeout=180)
+    try:
+        status = _median_s([*sewt, "status", "--build-dir", root])
+    finally:
+        subprocess.run([*sewt, "load", "--stop", "--build-dir", root], check=False,
+                       stdout=subprocess.DEVNULL, timeout=60)
+    log(f"cli: sewt status (running target, through the agent) {status:.3f} s")
+    return {"python_start_s": round(python_start, 4), "cli_version_s": round(version, 4),
+            "cli_help_s": round(helps, 4), "cli_status_s": round(status, 4),
+            "cli_version_over_python": round(version / python_start, 2)}

@@ -1,0 +1,83 @@
+"""The CLI's help and start-up (issue 14): every verb has a one-line description in
+`sewt --help`, every option has help text, and the operator's one-shot verbs, `--help` and
+`--version` import no numerical or plotting library (they cost seconds on a loaded machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sewt.host import cli
+
+HEAVY = ("casadi", "scipy", "control", "matplotlib", "numpy", "pydantic", "asammdf", "pyxcp",
+         "cantools", "jinja2", "dask", "pandas")
+
+
+def test_every_verb_has_a_one_line_description_in_top_help(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        cli.main(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for verb, what in cli.VERBS.items():
+        assert what and "\n" not in what
+        assert f"{verb} {' '.join(what.split())}" in text, verb
+
+
+def _actions(p: argparse.ArgumentParser, name: str):
+    for a in p._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for n, sp in a.choices.items():
+                yield from _actions(sp, f"{name} {n}")
+        elif not isinstance(a, argparse._HelpAction):
+            yield name, a
+
+
+@pytest.mark.parametrize("verb", list(cli.VERBS))
+def test_every_option_has_help_text(verb: str) -> None:
+    top, sub = cli._top()
+    importlib.import_module(cli.module_of(verb)).register(sub)
+    assert verb in sub.choices, f"{cli.module_of(verb)} does not register '{verb}'"
+    missing = [f"{n}: {a.option_strings or a.dest}" for n, a in _actions(sub.choices[verb], verb)
+               if not a.help]
+    assert not missing
+
+
+def test_stick_states_its_range_and_scenario_usage_reads_naturally(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        cli.main(["stick", "--help"])
+    assert "±15 °/s" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        cli.main(["scenario", "--help"])
+    assert capsys.readouterr().out.startswith("usage: sewt scenario run {1,2,3} ")
+
+
+PROBE = """
+import json, sys
+from sewt.host.cli import main
+try:
+    main(sys.argv[1:])
+except SystemExit:
+    pass
+heavy = sorted({m.split('.')[0] for m in sys.modules} & set(json.loads({heavy!r})))
+print(json.dumps(heavy), file=sys.__stderr__)
+"""
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["--help"], ["status"], ["arm"],
+                                  ["stick", "5"], ["get", "phi_rad"], ["get", "--list"],
+                                  ["set", "k_rate_1_s", "1"], ["disarm"], ["status", "--help"]])
+def test_one_shot_verbs_import_no_heavy_library(argv: list[str], tmp_path: Path) -> None:
+    code = PROBE.replace("{heavy!r}", repr(json.dumps(HEAVY)))
+    res = subprocess.run([sys.executable, "-c", code, *argv, *(
+        ["--build-dir", str(tmp_path)] if argv[0] != "--version" and argv[0] != "--help" else [])],
+        capture_output=True, text=True, timeout=300, check=False)
+    heavy = json.loads(res.stderr.strip().splitlines()[-1])
+    assert heavy == [], f"sewt {' '.join(argv)} imported {heavy}"
