@@ -19,6 +19,7 @@ import math
 import os
 import signal
 import socket
+import sys
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -201,16 +202,24 @@ def state_name(value: float) -> str:
     return STATES[k] if 0 <= k < len(STATES) else f"?{k}"
 
 
+def _xcp_timeout(exc: BaseException) -> bool:
+    """A pyxcp response timeout. Without importing pyxcp: its package imports asammdf
+    (seconds), and a one-shot verb served by the agent never loads it — if pyxcp is not
+    loaded, the exception cannot be its timeout."""
+    types = sys.modules.get("pyxcp.types")
+    return types is not None and isinstance(exc, types.XcpTimeoutError)
+
+
 def retry(fn: Callable[..., T], *args: Any, attempts: int = 3) -> T:
     """Run an idempotent XCP exchange again when its response timed out. On a loaded host a
     response can be lost (UDP) or the target's sender starved; writes here carry absolute
     values (a request counter is written as read + 1), so repeating one is harmless."""
-    from pyxcp.types import XcpTimeoutError
-
     for k in range(attempts):
         try:
             return fn(*args)
-        except XcpTimeoutError:
+        except Exception as exc:
+            if not _xcp_timeout(exc):
+                raise
             if k == attempts - 1:
                 raise UserError(f"the target stopped answering ({attempts} timeouts)") from None
     raise AssertionError("unreachable")

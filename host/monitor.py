@@ -16,7 +16,10 @@ SIGNALS = ["tm.state", "tm.faults", "tm.step_counter", "tm.tet_ns", "tm.tet_max_
            "mx_wt_nm", "mx_ac_nm", "flap1_cmd_rad", "flap2_cmd_rad", "flap3_cmd_rad",
            "flap4_cmd_rad", "tm.flap1_rad", "tm.flap2_rad", "tm.flap3_rad", "tm.flap4_rad",
            "ctrl_enable", "gla_enable"]
-WIDTH, HEIGHT = 31, 9
+# `sewt fly` and `sewt monitor` fit an 80x24 terminal: the horizon and the 11 text lines
+# side by side, then a blank line and the key help (issue 14).
+COLUMNS, ROWS = 80, 24
+WIDTH, HEIGHT = 21, 11
 
 
 def horizon(phi_rad: float, width: int = WIDTH, height: int = HEIGHT) -> list[str]:
@@ -58,12 +61,12 @@ def frame(v: Mapping[str, float], tet_mean_us: float | None = None) -> str:
         f"AC {v['mx_ac_nm']:+9.2f} N·m",
         "flap cmd " + " ".join(f"{deg[f'flap{i}_cmd_rad']:+6.2f}" for i in range(1, 5)) + " °",
         "flap out " + " ".join(f"{deg[f'tm.flap{i}_rad']:+6.2f}" for i in range(1, 5)) + " °",
-        f"TET {v['tm.tet_ns'] / 1e3:6.1f} µs{mean} max {v['tm.tet_max_ns'] / 1e3:.1f}  "
-        f"overruns {int(v['tm.overruns'])} skipped {int(v['tm.skipped_periods'])}",
-        f"DAQ {fresh} (age {int(v['tm.daq_age_steps'])} steps)  host link {link}  "
-        f"step {int(v['tm.step_counter'])}",
+        f"TET {v['tm.tet_ns'] / 1e3:6.1f} µs{mean} max {v['tm.tet_max_ns'] / 1e3:.1f}",
+        f"overruns {int(v['tm.overruns'])}  skipped {int(v['tm.skipped_periods'])}",
+        f"DAQ {fresh} (age {int(v['tm.daq_age_steps'])} steps)",
+        f"host link {link}  step {int(v['tm.step_counter'])}",
     ]
-    lines = [f"{a}  {b}" for a, b in zip(left, right, strict=True)]
+    lines = [f"{a}  {b}"[:COLUMNS] for a, b in zip(left, right, strict=True)]
     return "\n".join(lines)
 
 

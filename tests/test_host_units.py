@@ -66,10 +66,23 @@ def test_reading_something_else_is_a_user_error(tmp_path: Path) -> None:
 
 def test_horizon_tilts_against_the_bank() -> None:
     level = horizon(0.0)
-    assert level[4].count("=") == 22 and "o" in level[4]
+    mid = len(level) // 2
+    assert level[mid].count("=") == len(level[mid]) - 2 - 9 and "o" in level[mid]
     right = horizon(math.radians(30))  # right wing down: ground rises on the left
     assert right[-1].startswith("|.") and right[0].endswith("  |")
     assert right[2].index("=") < right[6].index("=") or "=" not in right[2]
+
+
+def test_frame_and_fly_help_fit_80x24() -> None:
+    """`sewt fly` on an 80-column terminal: no line wraps, frame + help within 24 rows."""
+    from sewt.host.commands.monitor import FLY_HELP
+
+    v = dict.fromkeys(SIGNALS, 0.0)
+    v.update({"tm.state": 4.0, "tm.faults": float(0x3F), "tm.step_counter": 8.64e8,
+              "tm.tet_max_ns": 9.99e9, "tm.overruns": 1e6, "tm.skipped_periods": 1e7,
+              "tm.daq_age_steps": 8.64e8, "mx_ac_nm": -1.2e6, "phi_rad": -1.0})
+    lines = (frame(v, 123.4) + "\n\n" + FLY_HELP).splitlines()
+    assert len(lines) <= 24 and max(len(x) for x in lines) <= 80
 
 
 def test_frame_shows_every_part_in_degrees() -> None:

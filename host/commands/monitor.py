@@ -25,6 +25,7 @@ from sewt.host.monitor import SIGNALS, TetMean, frame
 from sewt.host.xcp_client import XcpClient
 
 CLEAR = "\x1b[H\x1b[2J"
+FLY_HELP = "←/→ stick  space centre  a arm  d disarm  c ctrl  g gla  k ack  q quit"
 JS_EVENT = struct.Struct("<IhBB")  # linux/joystick.h: time, value, type, number
 JS_AXIS = 0x02
 
@@ -146,8 +147,7 @@ def _fly(screen: Any, xcp: XcpClient, args: argparse.Namespace, joy: Joystick | 
             sent = stick
         v = read_frame(xcp)
         screen.erase()
-        help_line = "←/→ stick  space centre  a arm  d disarm  c ctrl  g gla  k ack  q quit"
-        screen.addstr(0, 0, frame(v, tet.update(v)) + f"\n\n{help_line}")
+        screen.addstr(0, 0, frame(v, tet.update(v)) + f"\n\n{FLY_HELP}")
         screen.refresh()
         time.sleep(0.05)  # also keeps the XCP link alive
 

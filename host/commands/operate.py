@@ -225,14 +225,18 @@ def _a2l_of(root: Path) -> tuple[XcpA2l, Path]:
 def list_names(root: Path) -> int:
     """Every A2L name: kind, unit, bounds, writable by `sewt set` (cmd_* by the verbs)."""
     a2l, path = _a2l_of(root)
-    print(f"{'name':34s} {'kind':11s} {'unit':10s} {'min':>12s} {'max':>12s}  writable"
-          f"  ({path})")
+    def bound(x: float) -> str:
+        return "-" if abs(x) >= 1e300 else f"{x:.6g}"  # a double's whole range: unbounded
+
+    print(f"# {len(a2l.signals)} names in {path}")
+    print(f"{'name':32s} {'kind':11s} {'unit':11s} {'min':>10s} {'max':>10s}  writable")
     for name, sig in sorted(a2l.signals.items()):
         if sig.kind == "CHARACTERISTIC":
             kind, how = "parameter", "by verb" if name.startswith("cmd_") else "sewt set"
         else:
             kind, how = "measurement", "no"
-        print(f"{name:34s} {kind:11s} {sig.unit or '-':10s} {sig.lo:12.6g} {sig.hi:12.6g}  {how}")
+        print(f"{name:32s} {kind:11s} {sig.unit or '-':11s} {bound(sig.lo):>10s} "
+              f"{bound(sig.hi):>10s}  {how}")
     return 0
 
 
