@@ -3,7 +3,10 @@
 shares a GIL with the DAQ feeder:
 
 - `can`: 65,000-byte datagrams to the DAQ port, as fast as the socket takes them;
-- `xcp`: datagrams packed with XCP GET_SEED commands to the XCP port.
+- `xcp`: datagrams packed with XCP GET_SEED commands to the XCP port;
+- `xcp-tcp`: the same packed GET_SEED/UNLOCK stream over TCP, on more connections than the
+  target keeps (it evicts), none of which reads its answers (stalled readers); prints the
+  messages sent.
 
 `p99_us` turns two snapshots of the target's TET histogram (`tet_hist=` in its status line,
 10 µs bins, the last one open) into the 99th percentile of the steps in between.
@@ -11,6 +14,7 @@ shares a GIL with the DAQ feeder:
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import struct
 import sys
@@ -25,11 +29,58 @@ def payload(kind: str) -> bytes:
     if kind == "xcp":
         get_seed = struct.pack("<HH", 2, 0) + b"\xf8\x00"  # LEN, CTR, GET_SEED mode 0
         return get_seed * (1400 // len(get_seed))
-    raise ValueError(f"unknown flood {kind!r} (can, xcp)")
+    if kind == "xcp-tcp":
+        get_seed = struct.pack("<HH", 3, 0) + b"\xf8\x00\x01"  # GET_SEED CAL/PAG
+        unlock = struct.pack("<HH", 34, 0) + b"\xf7\x20" + bytes(32)  # a wrong key
+        return (get_seed + unlock) * (1400 // (len(get_seed) + len(unlock)))
+    raise ValueError(f"unknown flood {kind!r} (can, xcp, xcp-tcp)")
+
+
+TCP_CONNECTIONS = 6  # more than the target's XCP_TCP_MAX_CONNS (4)
+
+
+def flood_tcp(host: str, port: int, seconds: float) -> int:
+    """Packed GET_SEED/UNLOCK on TCP_CONNECTIONS connections that never read, reconnecting
+    when the target closes one; returns the messages sent (whole messages only)."""
+    import selectors
+
+    data = payload("xcp-tcp")
+    per_payload = 1400 // 42 * 2
+    sel = selectors.DefaultSelector()
+    sent_bytes = 0
+    end = time.monotonic() + seconds
+
+    def open_one() -> None:
+        with contextlib.suppress(OSError):
+            s = socket.create_connection((host, port), timeout=1.0)
+            s.setblocking(False)
+            sel.register(s, selectors.EVENT_WRITE)
+
+    for _ in range(TCP_CONNECTIONS):
+        open_one()
+    while time.monotonic() < end:
+        for key, _ in sel.select(timeout=0.01):
+            s = key.fileobj
+            assert isinstance(s, socket.socket)
+            try:
+                sent_bytes += s.send(data)
+            except BlockingIOError:
+                pass
+            except OSError:  # closed by the target (evicted): come back
+                sel.unregister(s)
+                s.close()
+                open_one()
+        if len(sel.get_map()) < TCP_CONNECTIONS:
+            open_one()
+    for key in list(sel.get_map().values()):
+        key.fileobj.close()  # type: ignore[union-attr]
+    return sent_bytes * per_payload // len(data)
 
 
 def flood(kind: str, host: str, port: int, seconds: float) -> int:
     """Send until `seconds` have passed; returns the datagrams sent."""
+    if kind == "xcp-tcp":
+        return flood_tcp(host, port, seconds)
     data = payload(kind)
     sent = 0
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:

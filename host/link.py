@@ -55,6 +55,7 @@ class Session:
     log: str = ""
     started: str = ""
     agent_socket: str = ""  # the supervising agent's local socket ('' = none started)
+    xcp_transport: str = "udp"  # "tcp": `load --xcp-transport tcp`; every verb follows it
 
     def save(self, build_dir: Path) -> Path:
         path = build_dir / SESSION
@@ -73,7 +74,7 @@ class Session:
 
     def a2l_model(self) -> A2l:
         a2l = A2l.load(self.a2l)
-        a2l.host, a2l.port = self.host, self.xcp_port
+        a2l.host, a2l.port, a2l.transport = self.host, self.xcp_port, self.xcp_transport
         return a2l
 
     def local_alive(self) -> bool:

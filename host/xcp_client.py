@@ -111,6 +111,7 @@ class A2l:
 
     host: str = "127.0.0.1"
     port: int = 5555
+    transport: str = "udp"  # "tcp": XCP on TCP (the A2L's XCP_ON_TCP_IP, or the session's)
     events: dict[str, int] = field(default_factory=dict)
     signals: dict[str, Signal] = field(default_factory=dict)
 
@@ -137,8 +138,9 @@ class A2l:
                 out._add(_measurement(body))
             elif block == "CHARACTERISTIC":
                 out._add(_characteristic(body, record_types))
-            elif block == "XCP_ON_UDP_IP":
+            elif block in ("XCP_ON_UDP_IP", "XCP_ON_TCP_IP"):
                 out.port = int(body[1], 0)
+                out.transport = "tcp" if block == "XCP_ON_TCP_IP" else "udp"
                 if "ADDRESS" in body:
                     out.host = body[body.index("ADDRESS") + 1].lstrip('"')
             elif block == "EVENT":
@@ -237,21 +239,61 @@ def preempt_tag(secret: bytes, challenge: bytes) -> bytes:
     return hmac.new(secret, PREEMPT_LABEL + challenge, hashlib.sha256).digest()[:TAG_BYTES]
 
 
+def _framed_response(recv: Callable[[], bytes]) -> bytes | None:
+    """The first RES or ERR among the XCP messages `recv` returns (EVs, DTOs skipped)."""
+    data = recv()
+    while len(data) >= 5:
+        size = struct.unpack_from("<H", data)[0]
+        if data[4] in (0xFF, 0xFE):  # RES or ERR, not an EV/DTO
+            return data[4 : 4 + size]
+        data = data[4 + size :] or recv()
+    return None
+
+
+def _recv_stream(sock: socket.socket) -> Callable[[], bytes]:
+    """TCP: whole messages out of the byte stream (one per call)."""
+    buf = bytearray()
+
+    def recv() -> bytes:
+        while len(buf) < 4 or len(buf) < 4 + struct.unpack_from("<H", buf)[0]:
+            chunk = sock.recv(4096)
+            if not chunk:
+                raise OSError("connection closed")
+            buf.extend(chunk)
+        size = 4 + struct.unpack_from("<H", buf)[0]
+        out = bytes(buf[:size])
+        del buf[:size]
+        return out
+
+    return recv
+
+
 def raw_user_command(host: str, port: int, body: bytes, timeout_s: float = 1.0,
-                     sock: socket.socket | None = None) -> bytes | None:
-    """One USER_CMD over a plain UDP socket, outside any session (DISARM, HELLO): the
-    response packet, or None without an answer."""
+                     sock: socket.socket | None = None, transport: str = "udp"
+                     ) -> bytes | None:
+    """One USER_CMD outside any session (DISARM, HELLO), over a plain UDP socket or a TCP
+    connection of its own (`transport="tcp"`): the response packet, or None without an
+    answer."""
+    packet = bytes([CMD_USER]) + body
+    frame = struct.pack("<HH", len(packet), 0) + packet
+    end = time.monotonic() + timeout_s
+    if transport == "tcp":
+        try:
+            with sock or socket.create_connection((host, port), timeout=timeout_s) as s:
+                s.settimeout(timeout_s)
+                s.sendall(frame)
+                return _framed_response(_recv_stream(s))
+        except OSError:
+            return None
     own = sock is None
     s = sock or socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
         s.settimeout(timeout_s)
-        packet = bytes([CMD_USER]) + body
-        s.sendto(struct.pack("<HH", len(packet), 0) + packet, (host, port))
-        end = time.monotonic() + timeout_s
+        s.sendto(frame, (host, port))
         while time.monotonic() < end:
-            data = s.recv(2048)
-            if len(data) >= 5 and data[4] in (0xFF, 0xFE):  # RES or ERR, not an EV/DTO
-                return data[4 : 4 + struct.unpack_from("<H", data)[0]]
+            res = _framed_response(lambda: s.recv(2048))
+            if res is not None:
+                return res
         return None
     except OSError:
         return None
@@ -260,11 +302,12 @@ def raw_user_command(host: str, port: int, body: bytes, timeout_s: float = 1.0,
             s.close()
 
 
-def send_disarm(host: str, port: int, timeout_s: float = 1.0, attempts: int = 3) -> bool:
+def send_disarm(host: str, port: int, timeout_s: float = 1.0, attempts: int = 3,
+                transport: str = "udp") -> bool:
     """DISARM from any source: needs no session and no key (the safe direction). True when
     the target acknowledged it."""
     for _ in range(attempts):
-        res = raw_user_command(host, port, bytes([USER_DISARM]), timeout_s)
+        res = raw_user_command(host, port, bytes([USER_DISARM]), timeout_s, transport=transport)
         if res is not None:
             return res[:1] == b"\xff"
     return False
@@ -277,10 +320,11 @@ class Hello:
     connected: bool
 
 
-def hello(host: str, port: int, timeout_s: float = 1.0) -> Hello | None:
+def hello(host: str, port: int, timeout_s: float = 1.0, transport: str = "udp"
+          ) -> Hello | None:
     """Ask the target (any source, any session state) for its pre-emption challenge; None
     when nothing answers: no target on that port."""
-    res = raw_user_command(host, port, bytes([USER_HELLO]), timeout_s)
+    res = raw_user_command(host, port, bytes([USER_HELLO]), timeout_s, transport=transport)
     if res is None or res[:1] != b"\xff" or len(res) < 19:
         return None
     return Hello(res[1:17], bool(res[17]), bool(res[18]))
@@ -310,7 +354,8 @@ class DaqResult:
 
 
 class XcpClient:
-    """pyxcp Master on the A2L's UDP endpoint. Use as a context manager.
+    """pyxcp Master on the A2L's endpoint (UDP, or TCP when a2l.transport is "tcp"). Use as
+    a context manager.
 
     `supervise`: after unlock, send the authenticated heartbeat every HEARTBEAT_S, making
     this session the target's supervising session (arming needs one). `preempt`: when
@@ -337,7 +382,8 @@ class XcpClient:
         self._seeds: dict[int, bytes] = {}
         config: dict[str, Any] = {
             "Transport": {
-                "Eth": {"host": self.host, "port": a2l.port, "protocol": "UDP"},
+                "Eth": {"host": self.host, "port": a2l.port,
+                        "protocol": "TCP" if a2l.transport == "tcp" else "UDP"},
             },
             # pyxcp's error handler retries and finally raises SystemExit; an XCP error is
             # an answer this client passes on as XcpTargetError.
@@ -361,7 +407,7 @@ class XcpClient:
         self.heartbeats_failed_in_a_row = 0
 
     def __enter__(self) -> XcpClient:
-        self.master.transport.connect()  # the UDP socket (pyxcp's Master.__enter__ does this)
+        self.master.transport.connect()  # the socket (pyxcp's Master.__enter__ does this)
         self._take_over()
         self.master.connect()
         return self
@@ -377,7 +423,7 @@ class XcpClient:
 
         if self.secret is None or self.preempt == "never":
             return
-        info = hello(self.host, self.a2l.port)
+        info = hello(self.host, self.a2l.port, transport=self.a2l.transport)
         if info is None or not info.connected or (info.keyed and self.preempt != "any"):
             return
         with self._lock, contextlib.suppress(XcpResponseError):  # wrong key, back-off

@@ -99,16 +99,24 @@ static int read_key(const char *path, uint8_t *out, size_t max, size_t *size)
     return ok ? 0 : -1;
 }
 
+/* --xcp [udp:|tcp:][ADDR:]PORT: UDP unless it says tcp. */
 static int open_socket(struct sewt_target *t, char *err, size_t err_size)
 {
     struct sockaddr_in where;
     char addr[INET_ADDRSTRLEN];
-    if (net_parse_endpoint(t->opt.xcp_endpoint, "0.0.0.0", &where) != 0
+    const char *spec = t->opt.xcp_endpoint;
+    const bool tcp = strncmp(spec, "tcp:", 4) == 0;
+    if (tcp || strncmp(spec, "udp:", 4) == 0) {
+        spec += 4;
+    }
+    if (net_parse_endpoint(spec, "0.0.0.0", &where) != 0
         || inet_ntop(AF_INET, &where.sin_addr, addr, sizeof addr) == NULL) {
-        snprintf(err, err_size, "--xcp %s: expected [ADDR:]PORT", t->opt.xcp_endpoint);
+        snprintf(err, err_size, "--xcp %s: expected [udp:|tcp:][ADDR:]PORT",
+                 t->opt.xcp_endpoint);
         return -1;
     }
-    return xcp_udp_initialize(&sewt_xcp_udp, addr, ntohs(where.sin_port), err, err_size);
+    return tcp ? xcp_tcp_initialize(&sewt_xcp_udp, addr, ntohs(where.sin_port), err, err_size)
+               : xcp_udp_initialize(&sewt_xcp_udp, addr, ntohs(where.sin_port), err, err_size);
 }
 
 static int register_memory(struct sewt_target *t)
@@ -293,6 +301,13 @@ void host_link_terminate(struct sewt_target *t)
     xcp_terminate(&sewt_xcp);
     sender_running = 0;
     (void)pthread_join(sender, NULL);
+    if (sewt_xcp_udp.tcp.enabled) {
+        const xcp_tcp_t *c = &sewt_xcp_udp.tcp;
+        printf("xcp tcp: accepted=%u evicted=%u closed=%u framing_errors=%u tx_dropped=%u "
+               "budget_deferred=%u\n", (unsigned)c->accepted, (unsigned)c->evicted,
+               (unsigned)c->closed, (unsigned)c->framing_errors, (unsigned)c->tx_dropped,
+               (unsigned)c->budget_deferred);
+    }
     xcp_udp_terminate(&sewt_xcp_udp);
     enabled = false;
 }

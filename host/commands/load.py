@@ -1,4 +1,5 @@
-"""sewt load [--build-dir DIR] [--xcp-port P] [--can SPEC] [--pwm SPEC] [--remote DEST] ...
+"""sewt load [--build-dir DIR] [--xcp-port P] [--xcp-transport udp|tcp] [--can SPEC]
+[--pwm SPEC] [--remote DEST] ...
 
 Deploys the built target: a fresh seed & key secret (DIR/xcp.key), sewt-target started with
 `--xcp` and `--key`, the definition hash it reports checked against DIR/gen/manifest.json,
@@ -51,6 +52,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_build_dir(p)
     p.add_argument("--xcp-port", type=int, default=5555, help="XCP UDP port (default 5555)")
+    p.add_argument("--xcp-transport", choices=("udp", "tcp"), default="udp",
+                   help="XCP on UDP (default) or on TCP; recorded in the session, so every "
+                   "verb uses it (the same seed & key and authentication on both)")
     p.add_argument("--can", default="udp:127.0.0.1:20000",
                    help="DAQ input of the target (default udp:127.0.0.1:20000)")
     p.add_argument("--pwm", default="sysfs",
@@ -77,8 +81,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _target_args(args: argparse.Namespace, exe: str, key: str) -> list[str]:
+    where = f"0.0.0.0:{args.xcp_port}" if args.remote else f"127.0.0.1:{args.xcp_port}"
+    transport = getattr(args, "xcp_transport", "udp")
     cmd = [exe, "--can", args.can, "--pwm", args.pwm, "--cmd", f"127.0.0.1:{args.cmd_port}",
-           "--xcp", f"0.0.0.0:{args.xcp_port}" if args.remote else f"127.0.0.1:{args.xcp_port}",
+           "--xcp", f"tcp:{where}" if transport == "tcp" else where,
            "--key", key, "--link-timeout-ms", str(args.link_timeout_ms)]
     if args.overrun_limit is not None:
         cmd += ["--overrun-limit", str(args.overrun_limit)]
@@ -186,8 +192,9 @@ def _running_target(args: argparse.Namespace, old: Session | None) -> str:
     if old is not None:
         ports.add((old.host, old.xcp_port))
     for h, port in sorted(ports):
-        if hello(h, port, timeout_s=0.5) is not None:
-            return f"a target answering XCP on {h}:{port}"
+        for transport in ("udp", "tcp"):  # either transport holds the key in use
+            if hello(h, port, timeout_s=0.5, transport=transport) is not None:
+                return f"a target answering XCP on {h}:{port}"
     return ""
 
 
@@ -260,6 +267,7 @@ def run(args: argparse.Namespace) -> int:
     expected = manifest_hash(root)
     session = _start_remote(args, root) if args.remote else _start_local(args, root)
     session.started = datetime.now(UTC).isoformat(timespec="seconds")
+    session.xcp_transport = args.xcp_transport
     if session.definition_sha256 != expected:
         stop_local(session)
         raise UserError(f"target reports definition {session.definition_sha256[:12]}…, "
@@ -267,7 +275,8 @@ def run(args: argparse.Namespace) -> int:
     with connect(session) as xcp:
         step = int(read(xcp, "tm.step_counter"))
     path = session.save(root)
-    print(f"loaded: sewt-target pid {session.pid} on {session.host}, XCP UDP "
+    print(f"loaded: sewt-target pid {session.pid} on {session.host}, "
+          f"XCP {session.xcp_transport.upper()} "
           f"{session.host}:{session.xcp_port}, definition {expected[:12]}… matches, step {step}; "
           f"session {path}")
     if not args.no_supervise:

@@ -132,7 +132,7 @@ def _state_anyhow(session: Session) -> str:
 def run_disarm(session: Session) -> int:
     """DISARM from any source (no session, no key): works while anyone holds the link."""
     before = _state_anyhow(session)
-    if not send_disarm(session.host, session.xcp_port):
+    if not send_disarm(session.host, session.xcp_port, transport=session.xcp_transport):
         raise UserError(f"no XCP answer to DISARM from {session.host}:{session.xcp_port}")
     end = time.monotonic() + 1.0
     state = _state_anyhow(session)

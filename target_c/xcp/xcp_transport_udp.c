@@ -106,6 +106,9 @@ static int enqueue(xcp_udp_t *u, const uint8_t *packet, uint16_t size)
 
 int xcp_udp_flush(xcp_udp_t *u)
 {
+    if (u->tcp.enabled) {
+        return xcp_tcp_flush(u);
+    }
     uint32_t tail = u->tx_tail;
     const uint32_t head = __atomic_load_n(&u->tx_head, __ATOMIC_ACQUIRE);
     int n = 0;
@@ -139,6 +142,9 @@ static int udp_send(void *ctx, const uint8_t *packet, uint16_t size)
     }
     if (u->deferred) {
         return enqueue(u, packet, size);
+    }
+    if (u->tcp.enabled) {
+        return xcp_tcp_send_now(u, to, packet, size);
     }
     put_u16(&u->tx[0], size);
     put_u16(&u->tx[2], u->ctr++);
@@ -216,7 +222,7 @@ uint16_t xcp_udp_port(const xcp_udp_t *u)
 {
     struct sockaddr_in sa;
     socklen_t len = sizeof sa;
-    if (getsockname(u->fd, (struct sockaddr *)&sa, &len) != 0) {
+    if (getsockname(u->tcp.enabled ? u->tcp.listen_fd : u->fd, (struct sockaddr *)&sa, &len) != 0) {
         return 0u;
     }
     return ntohs(sa.sin_port);
@@ -264,13 +270,13 @@ static void take_preemption(xcp_udp_t *u, xcp_slave_t *x, const struct sockaddr_
  * A DISARM's source is recorded (stats); a successful PREEMPT ends the master's session
  * (told to the old master) and keeps the next CONNECT for the new one. */
 static void serve_foreign(xcp_udp_t *u, xcp_slave_t *x, const struct sockaddr_in *from,
-                          size_t n, uint64_t now_ns)
+                          const uint8_t *data, size_t n, uint64_t now_ns)
 {
     const uint32_t malformed = x->stats.rx_malformed;
     x->stats.rx_foreign++; /* counted per datagram; only those three commands are served */
     u->reply_to = *from;
     u->reply_override = 1u;
-    (void)dispatch_frames(x, u->rx, n, now_ns, handle_foreign);
+    (void)dispatch_frames(x, data, n, now_ns, handle_foreign);
     x->stats.rx_malformed = malformed; /* another peer's garbage is not the link's */
     u->reply_override = 0u;
     take_preemption(u, x, from, now_ns);
@@ -287,8 +293,32 @@ static void take_preemption(xcp_udp_t *u, xcp_slave_t *x, const struct sockaddr_
     }
 }
 
+void xcp_eth_serve(xcp_udp_t *u, xcp_slave_t *x, const struct sockaddr_in *from,
+                   const uint8_t *data, size_t n, uint64_t now_ns)
+{
+    const uint32_t disarms = x->stats.disarms;
+    if (!accept_source(u, x, from, now_ns)) {
+        serve_foreign(u, x, from, data, n, now_ns);
+    } else {
+        (void)xcp_eth_dispatch(x, data, n, now_ns);
+        if (xcp_is_connected(x)) {
+            u->reserved_until_ns = 0u; /* the reservation is used up by its CONNECT */
+        }
+        take_preemption(u, x, from, now_ns);
+    }
+    if (x->stats.disarms != disarms) { /* who disarmed: kept for the log and the A2L */
+        x->stats.disarm_source_ip = from->sin_addr.s_addr;
+        x->stats.disarm_source_port = ntohs(from->sin_port);
+    }
+}
+
 void xcp_udp_poll(xcp_udp_t *u, xcp_slave_t *x, uint64_t now_ns)
 {
+    if (u->tcp.enabled) {
+        xcp_tcp_poll(u, x, now_ns);
+        xcp_link_check(x, now_ns);
+        return;
+    }
     for (unsigned i = 0u; u->fd >= 0 && i < XCP_UDP_MAX_DATAGRAMS_PER_POLL; ++i) {
         struct sockaddr_in from;
         socklen_t from_len = sizeof from;
@@ -300,26 +330,14 @@ void xcp_udp_poll(xcp_udp_t *u, xcp_slave_t *x, uint64_t now_ns)
         if (from_len != sizeof from || from.sin_family != AF_INET) {
             continue;
         }
-        const uint32_t disarms = x->stats.disarms;
-        if (!accept_source(u, x, &from, now_ns)) {
-            serve_foreign(u, x, &from, (size_t)n, now_ns);
-        } else {
-            (void)xcp_eth_dispatch(x, u->rx, (size_t)n, now_ns);
-            if (xcp_is_connected(x)) {
-                u->reserved_until_ns = 0u; /* the reservation is used up by its CONNECT */
-            }
-            take_preemption(u, x, &from, now_ns);
-        }
-        if (x->stats.disarms != disarms) { /* who disarmed: kept for the log and the A2L */
-            x->stats.disarm_source_ip = from.sin_addr.s_addr;
-            x->stats.disarm_source_port = ntohs(from.sin_port);
-        }
+        xcp_eth_serve(u, x, &from, u->rx, (size_t)n, now_ns);
     }
     xcp_link_check(x, now_ns);
 }
 
 void xcp_udp_terminate(xcp_udp_t *u)
 {
+    xcp_tcp_terminate(u);
     if (u->fd >= 0) {
         close(u->fd);
     }

@@ -1,4 +1,4 @@
-/* XCP on Ethernet, UDP (ASAM XCP Part 3): framing and a non-blocking POSIX socket.
+/* XCP on Ethernet, UDP or TCP (ASAM XCP Part 3): framing and non-blocking POSIX sockets.
  *
  * Each XCP message is LEN:u16 CTR:u16 (little-endian) followed by LEN bytes of packet; a
  * datagram may hold several. The master's CTR is not checked (the standard leaves it to
@@ -6,7 +6,11 @@
  *
  * The socket is served by xcp_udp_poll() from the real-time thread once per step: it reads
  * at most XCP_UDP_MAX_DATAGRAMS_PER_POLL datagrams without blocking, so the time it takes
- * per step is bounded whatever the master sends. */
+ * per step is bounded whatever the master sends.
+ *
+ * TCP (xcp_tcp_initialize, xcp_transport_tcp.c) is the same protocol over a byte stream, for
+ * labs that prefer it: the same LEN:u16 CTR:u16 framing, the same seed & key and session
+ * rules, and the same work bound per step (bytes and messages, not connections). */
 #ifndef XCP_TRANSPORT_UDP_H
 #define XCP_TRANSPORT_UDP_H
 
@@ -22,6 +26,48 @@
 /* Deferred mode: frames queued between two flushes. 256 ms of 1 kHz DTOs: the sender
  * thread may be starved for a while (a loaded machine) without losing samples. */
 #define XCP_UDP_TX_SLOTS 256u
+
+/* XCP on TCP: a few connections at once, so that a master that holds the link (a squatter)
+ * cannot keep a keyed host from reaching it to PREEMPT, or anyone from sending DISARM. One
+ * connection is the session's master; the others are served like foreign UDP sources. */
+#define XCP_TCP_MAX_CONNS 4u
+#define XCP_TCP_ACCEPTS_PER_POLL 2u
+/* Per step, over all connections: as many bytes as XCP_UDP_MAX_DATAGRAMS_PER_POLL full
+ * datagrams, and at most this many messages. A flood fills the kernel's buffers and TCP's
+ * flow control stops the sender; the step reads no more than this. */
+#define XCP_TCP_RX_BYTES_PER_POLL (XCP_UDP_MAX_DATAGRAMS_PER_POLL * XCP_UDP_MAX_DATAGRAM)
+#define XCP_TCP_MSGS_PER_POLL 64u
+/* A master that does not read: its frames wait here (whole frames only, so a full socket
+ * never cuts one and the stream stays framed); what does not fit is dropped and counted. */
+#define XCP_TCP_TX_BYTES 65536u
+
+enum { XCP_TCP_FREE = 0, XCP_TCP_OPEN = 1, XCP_TCP_CLOSING = 2 };
+
+typedef struct {
+    int fd;
+    uint32_t state; /* XCP_TCP_*; the real-time thread opens, the consumer frees (atomics) */
+    struct sockaddr_in peer;
+    uint64_t opened_ns;
+    uint32_t rx_fill;                   /* real-time thread only */
+    uint8_t rx[XCP_UDP_MAX_DATAGRAM];   /* one message at most this long, framed */
+    uint32_t tx_fill;                   /* consumer (flush, or inline: the one thread) only */
+    uint8_t tx[XCP_TCP_TX_BYTES];
+} xcp_tcp_conn_t;
+
+typedef struct {
+    uint8_t enabled;
+    int listen_fd;
+    int pending_fd;             /* accepted, waiting for a slot (-1: none) */
+    struct sockaddr_in pending_peer;
+    uint32_t next;              /* round robin: where the next poll starts reading */
+    uint32_t accepted;
+    uint32_t evicted;           /* connections closed to make room for a new one */
+    uint32_t closed;            /* by the peer, or for an error or bad framing */
+    uint32_t framing_errors;
+    uint32_t tx_dropped;        /* frames that did not fit a connection's output buffer */
+    uint32_t budget_deferred;   /* polls that left input for the next step (work budget) */
+    xcp_tcp_conn_t conns[XCP_TCP_MAX_CONNS];
+} xcp_tcp_t;
 
 /* One queued frame, with the peer it was addressed to when queued. */
 typedef struct {
@@ -50,6 +96,7 @@ typedef struct {
     uint32_t tx_ring_full;  /* frames dropped because the ring was full (producer) */
     uint32_t tx_send_errors; /* sendto failures (consumer) */
     xcp_udp_slot_t ring[XCP_UDP_TX_SLOTS];
+    xcp_tcp_t tcp; /* tcp.enabled: the TCP transport instead of the UDP socket */
 } xcp_udp_t;
 
 /* Bind a non-blocking UDP socket to addr:port ("127.0.0.1", "0.0.0.0", ...).
@@ -57,7 +104,12 @@ typedef struct {
 int xcp_udp_initialize(xcp_udp_t *u, const char *addr, uint16_t port, char *err,
                        size_t err_size);
 
-/* The UDP port actually bound (useful with port 0). */
+/* The same on TCP: a non-blocking listening socket on addr:port. Every other function
+ * (configure, deferred, flush, poll, port, terminate) then serves TCP. */
+int xcp_tcp_initialize(xcp_udp_t *u, const char *addr, uint16_t port, char *err,
+                       size_t err_size);
+
+/* The UDP (or TCP) port actually bound (useful with port 0). */
 uint16_t xcp_udp_port(const xcp_udp_t *u);
 
 /* Fill the transport's callbacks into a slave configuration (send, random, clock). */
@@ -86,6 +138,18 @@ void xcp_udp_poll(xcp_udp_t *u, xcp_slave_t *x, uint64_t now_ns);
  * datagram is handled (no reply flood towards a spoofed source). Returns the number of
  * packets handed on. No socket involved, so tests can feed it directly. */
 int xcp_eth_dispatch(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t now_ns);
+
+/* One datagram (or one TCP message, framed) from `from`: the master's, or served as a
+ * foreign source's (DISARM, HELLO, PREEMPT), pre-emption and DISARM source kept. */
+void xcp_eth_serve(xcp_udp_t *u, xcp_slave_t *x, const struct sockaddr_in *from,
+                   const uint8_t *data, size_t n, uint64_t now_ns);
+
+/* TCP internals (xcp_transport_tcp.c), called through the functions above. */
+void xcp_tcp_poll(xcp_udp_t *u, xcp_slave_t *x, uint64_t now_ns);
+int xcp_tcp_flush(xcp_udp_t *u);
+int xcp_tcp_send_now(xcp_udp_t *u, const struct sockaddr_in *to, const uint8_t *packet,
+                     uint16_t size);
+void xcp_tcp_terminate(xcp_udp_t *u);
 
 /* CLOCK_MONOTONIC in ns. */
 uint64_t xcp_udp_now_ns(void);
