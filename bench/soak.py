@@ -16,17 +16,32 @@ watchdog's neutral datagram after 20 ms, then STEP_GAP|WATCHDOG when the loop re
 `forgery` (the relay holds the real DAQ back while an in-range feed from another port
 arrives → dropped as foreign, DAQ_TIMEOUT), `flood` (0.5 s of 65 kB datagrams to the DAQ
 port from a separate process → the step keeps its schedule: no OVERRUN or STEP_GAP; the
-crowded-out DAQ may end, safely, in DAQ_TIMEOUT). The squatter (an XCP master without the
-key) needs the host link and is left to the XCP soak.
+crowded-out DAQ may end, safely, in DAQ_TIMEOUT). With the host link (`--xcp-transport
+udp|tcp`, the default udp; `--no-xcp` for the text port alone) a keyed supervising host runs
+as a process of its own (`bench/soak.py --host ...`, authenticated heartbeat) and three more:
+`xcp_flood` (0.5 s of datagrams packed with GET_SEED, or on TCP packed GET_SEED/UNLOCK on
+more connections than the target keeps, none reading → the schedule is kept and the
+supervising session survives: still ACTIVE), `squatter` (the host is killed -9, a master
+without the key CONNECTs at once and holds the link if it can → HOST_LINK, neutral within
+the link timeout (UDP: the dead host's heartbeat ages out) or the next step (TCP: its
+connection closes); then a new keyed host pre-empts the squatter and the next cycle arms
+again), `disarm_any` (a source that is not the master sends CONNECT, then DISARM without
+the key → DISARMED).
 Reports faults injected, detected (the expected cause in the target's status within 1 s;
 otherwise the state and causes it showed instead),
 time to neutral (injection → first neutral PWM datagram; a 50 ms DAQ stop includes the
 5 ms timeout), spontaneous faults (none injected: VM stalls starve the DAQ), and samples
-lost: DAQ frames vwt → relay → target, PWM steps target → relay.
+lost: DAQ frames vwt → relay → target, PWM steps target → relay. PWM steps are numbered in
+the datagram: a missing number is a datagram the target sent (it counts write errors) that
+did not reach the relay; the relay's PWM socket reports how many datagrams the kernel dropped
+on it because its buffer was full (SO_RXQ_OVFL), so the loss is split into "at the receiver"
+(the Python relay, starved) and "elsewhere" (the rest: at the target). The PWM socket gets
+8 MB of buffer (SO_RCVBUFFORCE) and a thread of its own.
 
 usage: bench/soak.py [--minutes M] [--seed S] [--json] [--max-step-gap-ms T]
-                     [--watchdog-ms T]     (default 10 minutes, 50 ms, 20 ms: a shared VM
-                     stalls for more than the target's default 3 ms gap limit)
+                     [--watchdog-ms T] [--xcp-transport udp|tcp | --no-xcp]
+                     [--link-timeout-ms T]  (default 10 minutes, 50 ms, 20 ms, udp, 1000 ms:
+                     a shared VM stalls for more than the target's default 3 ms gap limit)
 """
 
 from __future__ import annotations
@@ -58,6 +73,10 @@ NEUTRAL_NS = 760000
 EXPECTED = {"daq_stop": "DAQ_TIMEOUT", "nan": "NONFINITE", "out_of_range": "OUT_OF_RANGE",
             "slow": "OVERRUN", "freeze": "STEP_GAP", "kill": "neutral", "forgery": "DAQ_TIMEOUT",
             "flood": "schedule kept"}
+XCP_EXPECTED = {"xcp_flood": "schedule kept", "squatter": "HOST_LINK",
+                "disarm_any": "DISARMED"}
+SO_RXQ_OVFL = 40  # Linux: the socket's kernel drop count comes with every datagram
+PWM_RCVBUF = 8 << 20
 STICK_RAD_S = 0.0872664625997165  # 5 °/s
 WATCHDOG_STEP = 0xFFFFFFFF  # the step field of the watchdog's datagrams (docs/target.md)
 FREEZE_S = 0.2
@@ -86,6 +105,7 @@ class Relay:
     pwm_datagrams: int = 0
     pwm_step_gaps: int = 0
     pwm_steps_missing: int = 0
+    pwm_kernel_drops: int = 0  # datagrams the kernel dropped on the relay's full PWM socket
     last_step: int = -1
     neutral_after: float | None = None  # set to a time: the first neutral datagram after it
     neutral_at: float | None = None
@@ -97,14 +117,22 @@ class Relay:
         self.can_in.bind(("127.0.0.1", 0))
         self.pwm_in = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.pwm_in.bind(("127.0.0.1", 0))
+        self.pwm_in.setsockopt(socket.SOL_SOCKET, SO_RXQ_OVFL, 1)
+        for opt in (getattr(socket, "SO_RCVBUFFORCE", 33), socket.SO_RCVBUF):
+            try:
+                self.pwm_in.setsockopt(socket.SOL_SOCKET, opt, PWM_RCVBUF)
+                break
+            except OSError:
+                continue
+        self.pwm_in.settimeout(0.1)
         self.out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.lock = threading.Lock()
 
     def run(self) -> None:
+        """The DAQ direction; the PWM one has its own thread (run_pwm)."""
         can_to = ("127.0.0.1", self.target_can)
-        pwm_to = ("127.0.0.1", self.vwt_pwm)
         while self.running:
-            ready, _, _ = select.select([self.can_in, self.pwm_in], [], [], 0.1)
+            ready, _, _ = select.select([self.can_in], [], [], 0.1)
             if self.can_in in ready:
                 data = self.can_in.recv(65536)
                 self.daq_datagrams_in += 1
@@ -116,29 +144,125 @@ class Relay:
                     self.out.sendto(data, can_to)
                     self.daq_datagrams_out += 1
                     self.daq_frames_out += frames
-            if self.pwm_in in ready:
-                data = self.pwm_in.recv(64)
-                now = time.monotonic()
-                self.out.sendto(data, pwm_to)
-                if len(data) != 28:
-                    continue
-                _, step, _, *duty = struct.unpack(">7I", data)
-                self.pwm_datagrams += 1
-                if step == WATCHDOG_STEP:
-                    pass  # the watchdog's neutral datagram: not one of the loop's steps
-                elif self.last_step >= 0 and step < self.last_step:
-                    self.last_step = step  # a new target (after a kill) counts from 0
-                else:
-                    if self.last_step >= 0 and step != self.last_step + 1:
-                        self.pwm_step_gaps += 1
-                        self.pwm_steps_missing += step - self.last_step - 1
-                    self.last_step = step
-                neutral = all(d == NEUTRAL_NS for d in duty)
-                with self.lock:
-                    self.last_neutral = neutral
-                    if (neutral and self.neutral_after is not None and self.neutral_at is None
-                            and now >= self.neutral_after):
-                        self.neutral_at = now
+
+    def run_pwm(self) -> None:
+        pwm_to = ("127.0.0.1", self.vwt_pwm)
+        out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        while self.running:
+            try:
+                data, anc, _, _ = self.pwm_in.recvmsg(64, socket.CMSG_SPACE(4))
+            except (TimeoutError, OSError):
+                continue
+            now = time.monotonic()
+            out.sendto(data, pwm_to)
+            for level, kind, raw in anc:
+                if level == socket.SOL_SOCKET and kind == SO_RXQ_OVFL and len(raw) >= 4:
+                    self.pwm_kernel_drops = struct.unpack("I", raw[:4])[0]
+            if len(data) != 28:
+                continue
+            self.pwm_step(data, now)
+
+    def pwm_step(self, data: bytes, now: float) -> None:
+        _, step, _, *duty = struct.unpack(">7I", data)
+        self.pwm_datagrams += 1
+        if step == WATCHDOG_STEP:
+            pass  # the watchdog's neutral datagram: not one of the loop's steps
+        elif self.last_step >= 0 and step < self.last_step:
+            self.last_step = step  # a new target (after a kill) counts from 0
+        else:
+            if self.last_step >= 0 and step != self.last_step + 1:
+                self.pwm_step_gaps += 1
+                self.pwm_steps_missing += step - self.last_step - 1
+            self.last_step = step
+        neutral = all(d == NEUTRAL_NS for d in duty)
+        with self.lock:
+            self.last_neutral = neutral
+            if (neutral and self.neutral_after is not None and self.neutral_at is None
+                    and now >= self.neutral_after):
+                self.neutral_at = now
+
+
+class Host:
+    """The keyed supervising host, a process of its own (`bench/soak.py --host ...`), so the
+    relay's threads cannot starve its heartbeat; killed -9 to play a host crash."""
+
+    def __init__(self, xcp: XcpLink, preempt: str = "any") -> None:
+        self.proc = subprocess.Popen(
+            [sys.executable, str(Path(__file__).resolve()), "--host", str(xcp.a2l),
+             str(xcp.key), str(xcp.port), xcp.transport, preempt],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
+        assert self.proc.stdout is not None
+        ready = select.select([self.proc.stdout], [], [], 60)[0]
+        self.line = self.proc.stdout.readline().strip() if ready else "no answer in 60 s"
+        self.ok = self.line == "keyed"
+
+    def alive(self) -> bool:
+        return self.ok and self.proc.poll() is None
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait(timeout=10)
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()  # an authenticated DISCONNECT
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.kill()
+
+
+@dataclass
+class XcpLink:
+    """The target's host link in this soak."""
+
+    transport: str
+    port: int
+    key: Path
+    a2l: Path
+    link_timeout_ms: int
+
+    def target_args(self) -> list[str]:
+        where = f"127.0.0.1:{self.port}"
+        return ["--xcp", f"tcp:{where}" if self.transport == "tcp" else where, "--key",
+                str(self.key), "--allow-cmd-port-control", "--link-timeout-ms",
+                str(self.link_timeout_ms)]
+
+    def squat(self) -> socket.socket:
+        """A master without the key: CONNECT (held if the link is free), never unlocks."""
+        connect = struct.pack("<HH", 2, 0) + b"\xff\x00"
+        if self.transport == "tcp":
+            s = socket.create_connection(("127.0.0.1", self.port), timeout=1.0)
+            s.sendall(connect)
+        else:
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.sendto(connect, ("127.0.0.1", self.port))
+        return s
+
+
+def host_main(a2l_path: str, key_path: str, port: str, transport: str, preempt: str) -> int:
+    """--host: connect (pre-empting per `preempt`), unlock, heartbeat until SIGTERM."""
+    from sewt.host.link import quiet_pyxcp
+    from sewt.host.xcp_client import A2l, XcpClient, read_secret
+
+    quiet_pyxcp()
+    a2l = A2l.load(a2l_path)
+    a2l.port, a2l.transport = int(port), transport
+    client = XcpClient(a2l, read_secret(key_path), preempt=preempt)
+    try:
+        client.__enter__()
+        client.unlock()
+    except Exception as exc:  # reported to the soak, which counts it
+        print(f"host failed: {(str(exc).splitlines() or [type(exc).__name__])[0]}", flush=True)
+        return 1
+    print("keyed", flush=True)
+    done = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: done.set())
+    while not done.wait(0.5):
+        pass
+    client.close()
+    return 0
 
 
 def _wait_state(t: RunningTarget, want: str, timeout_s: float) -> dict[str, str]:
@@ -166,6 +290,24 @@ def _rearm(t: RunningTarget) -> bool:
             t.command("arm")
         time.sleep(0.05)
     return False
+
+
+def _inject_xcp(t: RunningTarget, xcp: XcpLink, kind: str, host: Host) -> socket.socket | None:
+    """The host-link faults; the squatter's socket is returned (closed by the caller)."""
+    from sewt.host.xcp_client import send_disarm
+
+    del t
+    if kind == "xcp_flood":
+        flood = "xcp-tcp" if xcp.transport == "tcp" else "xcp"
+        subprocess.run([sys.executable, "-m", "sewt.host.flood", flood, "127.0.0.1",
+                        str(xcp.port), str(FLOOD_S)], capture_output=True, timeout=60)
+        return None
+    if kind == "squatter":
+        host.kill()  # the host crashes: no DISCONNECT
+        return xcp.squat()
+    squatter = xcp.squat()  # disarm_any: a non-master source, then DISARM without the key
+    send_disarm("127.0.0.1", xcp.port, transport=xcp.transport)
+    return squatter
 
 
 def _inject(t: RunningTarget, relay: Relay, kind: str) -> None:
@@ -211,12 +353,37 @@ def _outcome(kind: str, st: dict[str, str], killed: bool) -> bool:
         return killed
     if kind == "flood":
         return "OVERRUN" not in causes and "STEP_GAP" not in causes
-    return st.get("state") == "FAULT" and EXPECTED[kind] in causes
+    if kind == "xcp_flood":  # and the supervising session's heartbeats got through
+        return ("OVERRUN" not in causes and "STEP_GAP" not in causes
+                and st.get("state") == "ACTIVE")
+    if kind == "disarm_any":
+        return st.get("state") == "DISARMED"
+    return st.get("state") == "FAULT" and (EXPECTED | XCP_EXPECTED)[kind] in causes
 
 
-def soak(minutes: float, seed: int, gap_ms: float = 50.0,
-         watchdog_ms: int = 20) -> dict[str, Any]:
+def _xcp_link(transport: str | None, link_timeout_ms: int) -> XcpLink | None:
+    from bench.loop import target_exe
+
+    if transport is None:
+        return None
+    key = ROOT / "build" / "bench" / "soak.key"
+    key.parent.mkdir(parents=True, exist_ok=True)
+    key.write_text("5a" * 32 + "\n")
+    if transport == "tcp":
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            s.bind(("127.0.0.1", 0))
+            port = int(s.getsockname()[1])
+    else:
+        port = free_udp_port()
+    return XcpLink(transport, port, key, target_exe().parent / "sewt-target.a2l",
+                   link_timeout_ms)
+
+
+def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
+         transport: str | None = "udp", link_timeout_ms: int = 1000) -> dict[str, Any]:
     rng = random.Random(seed)
+    xcp = _xcp_link(transport, link_timeout_ms)
+    kinds = EXPECTED | (XCP_EXPECTED if xcp is not None else {})
     seconds = minutes * 60.0
     target_can = free_udp_port()
     vwt_pwm, vwt_ctl = free_udp_port(), free_udp_port()
@@ -232,20 +399,24 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0,
         return {"soak_error": f"vwt did not start: {ready}{vwt.communicate(timeout=5)[0]}"}
     th = threading.Thread(target=relay.run, daemon=True)
     th.start()
+    th_pwm = threading.Thread(target=relay.run_pwm, daemon=True)
+    th_pwm.start()
     # the target's PWM goes to the relay; its CAN port is the one the relay forwards to
     target_args = ["--allow-inject", "--max-step-gap-ms", f"{gap_ms:g}", "--watchdog-ms",
-                   str(watchdog_ms)]
+                   str(watchdog_ms), *(xcp.target_args() if xcp is not None else [])]
 
     def launch() -> RunningTarget:
         return start_target(target_args, can_port=target_can,
                             pwm_port=relay.pwm_in.getsockname()[1], duration_s=seconds + 60)
 
     t = launch()
+    host = Host(xcp) if xcp is not None else None
+    host_starts, host_failures = int(host is not None), 0
     restarts = 0  # after a kill the dead target's frame count is unknown
-    injected: dict[str, int] = {k: 0 for k in EXPECTED}
-    detected: dict[str, int] = {k: 0 for k in EXPECTED}
-    to_neutral: dict[str, list[float]] = {k: [] for k in EXPECTED}
-    to_report: dict[str, list[float]] = {k: [] for k in EXPECTED}
+    injected: dict[str, int] = {k: 0 for k in kinds}
+    detected: dict[str, int] = {k: 0 for k in kinds}
+    to_neutral: dict[str, list[float]] = {k: [] for k in kinds}
+    to_report: dict[str, list[float]] = {k: [] for k in kinds}
     spontaneous: dict[str, int] = {}
     masked: dict[str, int] = {}  # injected, but the FAULT the target reported had other causes
     rearm_failures = 0
@@ -253,6 +424,11 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0,
     try:
         time.sleep(0.5)
         while time.monotonic() - start < seconds:
+            if xcp is not None and host is not None and not host.alive():
+                host.kill()
+                host = Host(xcp)  # pre-empts whatever holds the link
+                host_starts += 1
+                host_failures += 0 if host.ok else 1
             if not _rearm(t):
                 rearm_failures += 1
                 time.sleep(0.2)
@@ -269,13 +445,18 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0,
                 time.sleep(0.1)
             if not healthy:
                 continue
-            kind = rng.choice(sorted(EXPECTED))
+            kind = rng.choice(sorted(kinds))
             with relay.lock:
                 relay.neutral_at = None
                 was_neutral = relay.last_neutral
                 t0 = time.monotonic()
                 relay.neutral_after = t0
-            _inject(t, relay, kind)
+            squatter = None
+            if kind in XCP_EXPECTED:
+                assert xcp is not None and host is not None
+                squatter = _inject_xcp(t, xcp, kind, host)
+            else:
+                _inject(t, relay, kind)
             injected[kind] += 1
             if kind == "daq_stop":  # by time and count: a relay behind still makes the gap
                 end = time.monotonic() + 2.0
@@ -291,9 +472,15 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0,
                 restarts += 1
                 t.stop()
                 t = launch()
+                if host is not None:
+                    host.kill()  # its target is gone; the next cycle starts a new one
                 st: dict[str, str] = {}
-            elif kind == "flood":
+            elif kind in ("flood", "xcp_flood"):
                 st = t.status()
+            elif kind == "disarm_any":
+                st = _wait_state(t, "DISARMED", 1.0)
+            elif kind == "squatter":  # the dead host's heartbeat ages out (UDP)
+                st = _wait_state(t, "FAULT", 1.0 + link_timeout_ms / 1e3)
             else:
                 st = _wait_state(t, "FAULT", 1.0)
             t_report = time.monotonic() - t0
@@ -309,8 +496,16 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0,
                     to_neutral[kind].append((relay.neutral_at - t0) * 1e3)
                 relay.neutral_after = None
             _clear(t, relay, kind)
+            if kind == "squatter" and xcp is not None:  # the keyed host comes back: PREEMPT
+                host = Host(xcp)
+                host_starts += 1
+                host_failures += 0 if host.ok else 1
+            if squatter is not None:
+                squatter.close()
             time.sleep(0.02)
     finally:
+        if host is not None:
+            host.stop()
         relay.drop_daq = True  # nothing more reaches the target: its counter is final
         time.sleep(0.2)
         final = t.status()
@@ -328,6 +523,7 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0,
             vwt.communicate()
         relay.running = False
         th.join(timeout=2)
+        th_pwm.join(timeout=2)
     vwt_kv = dict(p.split("=", 1) for p in vwt_status.split() if "=" in p)
     target_frames = int(final.get("can_frames", "0"))
 
@@ -358,19 +554,41 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0,
         "soak_vwt_samples_skipped": int(vwt_kv.get("skipped", "0")),
         "soak_pwm_datagrams": relay.pwm_datagrams,
         "soak_pwm_steps_missing": relay.pwm_steps_missing,
+        "soak_pwm_steps_dropped_at_receiver": relay.pwm_kernel_drops,
+        "soak_pwm_steps_lost_at_target": max(relay.pwm_steps_missing - relay.pwm_kernel_drops,
+                                             0),
+        "soak_pwm_write_errors": _pwm_write_errors(out),
+        "soak_xcp_transport": transport or "none",
+        "soak_host_starts": host_starts,
+        "soak_host_failures": host_failures,
         "soak_target_summary": next((ln for ln in out.splitlines() if "CAN frames" in ln), ""),
     }
 
 
+def _pwm_write_errors(out: str) -> int | None:
+    """The target's own count (its exit statistics): a step it could not send."""
+    for line in out.splitlines():
+        if "PWM write errors" in line:
+            return int(line.split("PWM write errors")[0].rsplit(",", 1)[-1].strip() or 0)
+    return None
+
+
 def main() -> int:
+    if len(sys.argv) > 1 and sys.argv[1] == "--host":
+        return host_main(*sys.argv[2:7])
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--max-step-gap-ms", type=float, default=50.0)
     ap.add_argument("--watchdog-ms", type=int, default=20)
+    ap.add_argument("--xcp-transport", choices=("udp", "tcp"), default="udp")
+    ap.add_argument("--no-xcp", action="store_true",
+                    help="no host link (text port only; the XCP faults are left out)")
+    ap.add_argument("--link-timeout-ms", type=int, default=1000)
     a = ap.parse_args()
-    r = soak(a.minutes, a.seed, a.max_step_gap_ms, a.watchdog_ms)
+    r = soak(a.minutes, a.seed, a.max_step_gap_ms, a.watchdog_ms,
+             None if a.no_xcp else a.xcp_transport, a.link_timeout_ms)
     print(json.dumps(r) if a.json else json.dumps(r, indent=1))
     return 0
 

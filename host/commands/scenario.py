@@ -1,9 +1,12 @@
-"""sewt scenario run 1|2|3 [--json] [--out FILE.mf4] [--vwt HOST:PORT] [--build-dir DIR]
+"""sewt scenario run 1|2|3|4 [--json] [--out FILE.mf4] [--vwt HOST:PORT] [--build-dir DIR]
 
 The paper's scenarios against the live target: the stick profile (1, 2) or the harmonic
 gust through the virtual wind tunnel's control port (3: controller and GLA off, then on at
 6 s), every signal recorded at 1 kHz meanwhile, the figures of merit as `sewt sil N --json`
-computes them.
+computes them. 4: bumpless engagement, live: 20 s armed with the controller off, the stick
+fully deflected and half the gust running, then controller and GLA on together;
+`engage_flap_jump_deg` and `engage_flap_peak_deg` as `sewt sil 4` (which also biases the
+sensors: the live wing's sensors are what they are).
 """
 
 from __future__ import annotations
@@ -41,11 +44,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "scenario", help="run a paper scenario against the live target",
         description="Arms the loaded target, plays scenario 1 (full stick, Fig. 11), 2 "
         "(alternating stick, Fig. 12) or 3 (8.5 Hz gust from the vwt, controller and GLA "
-        "switched on at 6 s, Figs. 13-14) while recording every signal, disarms, and prints "
+        "switched on at 6 s, Figs. 13-14) or 4 (engagement after 20 s with the controller off, "
+        "stick deflected, gust on) while recording every signal, disarms, and prints "
         "the figures of merit. Exit 0 when the scenario's acceptance holds, 1 otherwise.",
     )
     p.add_argument("action", choices=["run"])
-    p.add_argument("number", type=int, choices=[1, 2, 3], metavar="1|2|3")
+    p.add_argument("number", type=int, choices=[1, 2, 3, 4], metavar="1|2|3|4")
     add_build_dir(p)
     p.add_argument("--key", type=Path, metavar="FILE", help="seed & key secret (default: "
                    "the session's)")
@@ -77,13 +81,13 @@ def _prepare(xcp: XcpClient, number: int) -> None:
     if state == "FAULT":
         raise UserError(f"target in FAULT ({fault_names(int(read(xcp, 'tm.faults')))}): "
                         "'sewt ack' first")
-    on = 0.0 if number == 3 else 1.0
+    on = 0.0 if number in (3, 4) else 1.0
     write(xcp, "cmd_stick_roll_rate_rad_s", 0.0)
     write(xcp, "cmd_ctrl_enable", on)
     write(xcp, "cmd_gla_enable", on)
     if state == "DISARMED":
         bump(xcp, "cmd_arm_count")
-    want = {"ARMED"} if number == 3 else {"ACTIVE"}
+    want = {"ARMED"} if number in (3, 4) else {"ACTIVE"}
     got = wait_state(xcp, want, 1.0)
     if got not in want:
         raise UserError(f"target did not arm ({got}); see 'sewt status'")
@@ -108,7 +112,17 @@ def _ticker(xcp: XcpClient, sc: Any, vwt: str, amplitude: float) -> Any:
             sent[name] = value
 
     def tick(t: float) -> None:
-        if sc.number == 3:
+        if sc.number == 4:
+            if sent.get("gust_amp") != amplitude / 2:  # half the gust, as `sewt sil 4`
+                env = 0.5 - 0.5 * math.cos(math.pi * min(t / RAMP_S, 1.0))
+                vwt_command(vwt, f"gust amp {env * amplitude / 2:.6g}")
+                sent["gust_amp"] = env * amplitude / 2 if t < RAMP_S else amplitude / 2
+            hi = xcp.a2l["cmd_stick_roll_rate_rad_s"].hi
+            put("cmd_stick_roll_rate_rad_s", min(max(sc.stick(t), -hi), hi))
+            on = 1.0 if t >= sc.t_engage_s else 0.0
+            put("cmd_ctrl_enable", on)
+            put("cmd_gla_enable", on)
+        elif sc.number == 3:
             if sent.get("gust_amp") != amplitude:  # raised-cosine run-up through the vwt
                 env = 0.5 - 0.5 * math.cos(math.pi * min(t / RAMP_S, 1.0))
                 vwt_command(vwt, f"gust amp {env * amplitude:.6g}")
@@ -140,9 +154,14 @@ def metrics_of(rec: Any, sc: Any) -> dict[str, Any]:
     from sewt.host.sil import metrics
 
     t = rec.t_s
-    if sc.number == 3:
+    if sc.number in (3, 4):
         ctrl = rec.data["ctrl_enable"]
         k = int(np.argmax(ctrl >= 1.0)) if (ctrl >= 1.0).any() else t.size - 1
+        if sc.number == 4:  # the engagement the model saw, at its recorded step
+            import dataclasses
+
+            live = dataclasses.replace(sc, t_engage_s=float(t[k]))
+            return metrics.compute(trace_of(rec), live, Config())
         return gla_metrics(t, rec.data, float(t[k]), float(t[-1]))
     return metrics.compute(trace_of(rec), sc, Config())
 
@@ -158,12 +177,12 @@ def run(args: argparse.Namespace) -> int:
     sc = scenarios.get(args.number, amplitude)
     out = args.out or args.build_dir / f"scenario{args.number}.mf4"
     vwt_command(args.vwt, "gust off")
-    if args.number == 3:
+    if args.number in (3, 4):
         vwt_command(args.vwt, f"gust hz {sc.gust_frequency_hz:g}")
         vwt_command(args.vwt, "gust amp 0")
     with connect(session, unlock=True, key_file=args.key) as xcp:
         _prepare(xcp, args.number)
-        if args.number == 3:
+        if args.number in (3, 4):
             vwt_command(args.vwt, "gust on")
         try:
             rec = record(xcp, measurements(xcp), sc.duration_s,
