@@ -202,7 +202,7 @@ def start_target(extra: list[str] | None = None, xcp_key: Path | None = None,
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     assert proc.stdout is not None
     first = proc.stdout.readline()
-    while first.startswith("sewt-target: warning"):
+    while first.startswith(("sewt-target: warning", "sewt-watchdog:")):
         log(first.strip())
         first = proc.stdout.readline()
     if "ready" not in first:

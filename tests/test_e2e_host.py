@@ -304,6 +304,32 @@ def test_scenario3_live_gla_reduction_agrees_with_sil(
         assert (tmp_path / fig).stat().st_size > 10_000
 
 
+@pytest.mark.slow
+def test_scenario4_live_engagement_is_bumpless_after_states_left_anywhere(
+        rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The live `sewt sil 4`: a previous run leaves the model's states wherever it left them
+    (here: armed, controller on, stick held, then disarmed mid-roll); scenario 4 then keeps
+    the controller off for 20 s with the stick deflected and the gust on, and engages.
+    Judged by the same figures as the SIL from the live 1 kHz recording."""
+    rc, _, err = _run(["ctrl", "on", *rig.args()], capsys)
+    assert rc == 0, err
+    assert _run(["stick", "10", *rig.args()], capsys)[0] == 0
+    assert _run(["arm", *rig.args()], capsys)[0] == 0
+    time.sleep(1.0)  # rolling: states far from where they were
+    assert _run(["disarm", *rig.args()], capsys)[0] == 0
+    _run(["ctrl", "off", *rig.args()], capsys)
+    _run(["stick", "0", *rig.args()], capsys)
+    rc, out, err = _run(["scenario", "run", "4", "--json", "--vwt", f"127.0.0.1:{rig.vwt_port}",
+                         "--out", str(tmp_path / "s4.mf4"), *rig.args()], capsys)
+    assert out, err
+    live = json.loads(out)
+    assert live["samples_lost"] == 0 and "FAULT" not in live["states"], (live, err)
+    assert live["engage_flap_jump_deg"] <= 0.5, live
+    assert live["engage_flap_peak_deg"] <= 5.0, live
+    assert rc == 0  # accepted: the same acceptance as `sewt sil 4`
+    assert rig.target()["state"] == "DISARMED"
+
+
 # ---- the host link under attack: supervision, forgery, squatters, keys (issue 10) ---------
 
 
