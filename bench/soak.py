@@ -276,20 +276,22 @@ def _wait_state(t: RunningTarget, want: str, timeout_s: float) -> dict[str, str]
     return st
 
 
-def _rearm(t: RunningTarget) -> bool:
+def _rearm(t: RunningTarget) -> str:
+    """'' once ACTIVE, else why not (the target's last arming refusal, or its state)."""
     t.command(f"stick {STICK_RAD_S.hex()}")  # rolling: the flaps are off neutral
     t.command("ctrl 1")
     t.command("gla 1")
+    st: dict[str, str] = {}
     for _ in range(20):
         st = t.status()
         if st.get("state") == "ACTIVE":
-            return True
+            return ""
         if st.get("state") == "FAULT":
             t.command("ack")
         else:
             t.command("arm")
         time.sleep(0.05)
-    return False
+    return f"{st.get('state', '?')}: reject {st.get('reject', '?')}, faults {st.get('faults', '?')}"
 
 
 def _inject_xcp(t: RunningTarget, xcp: XcpLink, kind: str, host: Host) -> socket.socket | None:
@@ -420,6 +422,7 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
     spontaneous: dict[str, int] = {}
     masked: dict[str, int] = {}  # injected, but the FAULT the target reported had other causes
     rearm_failures = 0
+    rearm_why: dict[str, int] = {}
     start = time.monotonic()
     try:
         time.sleep(0.5)
@@ -429,8 +432,10 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
                 host = Host(xcp)  # pre-empts whatever holds the link
                 host_starts += 1
                 host_failures += 0 if host.ok else 1
-            if not _rearm(t):
+            why = _rearm(t)
+            if why:
                 rearm_failures += 1
+                rearm_why[why] = rearm_why.get(why, 0) + 1
                 time.sleep(0.2)
                 continue
             hold_end = time.monotonic() + rng.uniform(0.5, 2.0)
@@ -544,6 +549,7 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
         "soak_not_detected_as_injected": masked,
         "soak_spontaneous_faults": spontaneous,
         "soak_rearm_failures": rearm_failures,
+        "soak_rearm_failure_reasons": rearm_why,
         "soak_daq_frames_vwt_sent": int(vwt_kv.get("frames", "0")),
         "soak_daq_frames_relay_in": relay.daq_frames_in,
         "soak_daq_frames_forwarded": relay.daq_frames_out,
