@@ -40,8 +40,9 @@ on it because its buffer was full (SO_RXQ_OVFL), so the loss is split into "at t
 
 usage: bench/soak.py [--minutes M] [--seed S] [--json] [--max-step-gap-ms T]
                      [--watchdog-ms T] [--xcp-transport udp|tcp | --no-xcp]
-                     [--link-timeout-ms T]  (default 10 minutes, 50 ms, 20 ms, udp, 1000 ms:
-                     a shared VM stalls for more than the target's default 3 ms gap limit)
+                     [--link-timeout-ms T] [--daq-timeout-ms T]
+                     (default 10 minutes, 50 ms, 20 ms, udp, 1000 ms, 5 ms: a shared VM
+                     stalls for more than the target's default 3 ms gap limit)
 """
 
 from __future__ import annotations
@@ -85,6 +86,7 @@ FLOOD_S = 0.5
 FORGED = bytes.fromhex("0200000002") + bytes.fromhex("0000010002d007") + \
     bytes.fromhex("0000010108") + bytes.fromhex("d007") * 4
 DAQ_STOP_DATAGRAMS = 150  # 50 ms of the vwt's 3 kHz samples (one datagram each)
+DAQ_TIMEOUT_S = 0.005  # the build's DAQ timeout (--daq-timeout-ms builds another)
 
 
 @dataclass
@@ -323,15 +325,17 @@ def _inject(t: RunningTarget, relay: Relay, kind: str) -> None:
     elif kind == "forgery":
         relay.drop_daq = True
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-            for _ in range(30):  # 30 ms of forged feed while the real one is held back
+            # 30 ms past the DAQ timeout of forged feed while the real one is held back
+            for _ in range(int(DAQ_TIMEOUT_S * 1e3) + 25):
                 s.sendto(FORGED, ("127.0.0.1", relay.target_can))
                 time.sleep(0.001)
     elif kind == "flood":
         subprocess.run([sys.executable, "-m", "sewt.host.flood", "can", "127.0.0.1",
                         str(relay.target_can), str(FLOOD_S)], capture_output=True, timeout=60)
     elif kind == "daq_stop":
-        relay.drop_until = time.monotonic() + 0.05
-        relay.drop_next = DAQ_STOP_DATAGRAMS
+        stop_s = max(0.05, DAQ_TIMEOUT_S + 0.045)
+        relay.drop_until = time.monotonic() + stop_s
+        relay.drop_next = int(DAQ_STOP_DATAGRAMS * stop_s / 0.05)
     elif kind == "nan":
         t.command("stick nan")
     elif kind == "out_of_range":
@@ -381,9 +385,35 @@ def _xcp_link(transport: str | None, link_timeout_ms: int) -> XcpLink | None:
                    link_timeout_ms)
 
 
+def _use_daq_timeout(timeout_ms: float) -> None:
+    """A build whose DAQ messages time out after `timeout_ms` (the default layout's 5 ms
+    otherwise): on a loaded VM the Python vwt stalls for longer than 5 ms."""
+    global DAQ_TIMEOUT_S
+    import bench.loop as loop
+    from sewt.codegen.build_target import build_target
+    from sewt.codegen.config import Config
+    from sewt.codegen.interfaces.can_daq import default_layout, layout_to_dict
+    from sewt.codegen.pipeline import Layout, ensure_built
+
+    DAQ_TIMEOUT_S = timeout_ms / 1e3
+    root = ROOT / "build" / "bench" / f"soak_daq{timeout_ms:g}"
+    root.mkdir(parents=True, exist_ok=True)
+    layout = layout_to_dict(default_layout())
+    for m in layout["messages"]:
+        m["timeout_ms"] = timeout_ms
+    (root / "layout.json").write_text(json.dumps(layout))
+    cfg = Config.model_validate({"daq": {"can_layout": str(root / "layout.json")}})
+    built = Layout(root)
+    ensure_built(cfg, built)
+    loop._built[:] = [build_target(built.gen, built.root, "cc")]
+
+
 def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
-         transport: str | None = "udp", link_timeout_ms: int = 1000) -> dict[str, Any]:
+         transport: str | None = "udp", link_timeout_ms: int = 1000,
+         daq_timeout_ms: float = 5.0) -> dict[str, Any]:
     rng = random.Random(seed)
+    if daq_timeout_ms != 5.0:
+        _use_daq_timeout(daq_timeout_ms)
     xcp = _xcp_link(transport, link_timeout_ms)
     kinds = EXPECTED | (XCP_EXPECTED if xcp is not None else {})
     seconds = minutes * 60.0
@@ -541,6 +571,7 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
 
     return {
         "soak_minutes": minutes,
+        "soak_daq_timeout_ms": daq_timeout_ms,
         "soak_seed": seed,
         "soak_faults_injected": injected,
         "soak_faults_detected": detected,
@@ -592,9 +623,12 @@ def main() -> int:
     ap.add_argument("--no-xcp", action="store_true",
                     help="no host link (text port only; the XCP faults are left out)")
     ap.add_argument("--link-timeout-ms", type=int, default=1000)
+    ap.add_argument("--daq-timeout-ms", type=float, default=5.0,
+                    help="build the target with this DAQ timeout (default 5: the default "
+                    "layout's); DAQ stop and forgery last 45 ms longer than it")
     a = ap.parse_args()
     r = soak(a.minutes, a.seed, a.max_step_gap_ms, a.watchdog_ms,
-             None if a.no_xcp else a.xcp_transport, a.link_timeout_ms)
+             None if a.no_xcp else a.xcp_transport, a.link_timeout_ms, a.daq_timeout_ms)
     print(json.dumps(r) if a.json else json.dumps(r, indent=1))
     return 0
 
