@@ -28,7 +28,36 @@ from sewt.errors import UserError
 from sewt.host.xcp_client import XcpClient
 
 COUNTER = "tm.step_counter"
+DAQ_TIME = "daq_timestamp_ns"  # the target's own DAQ timestamp, beside the step-based axis
 TS_S = 1e-3
+DIMENSIONLESS = "1"  # the unit written for a channel without one: dimensionless, declared
+ACTIVE = "_active"   # a parameter as the model used it at the step (A2L measurement NAME_active)
+# numpy dtype of each A2L datatype: counters stay integers in the files
+DTYPES = {"UBYTE": "uint8", "SBYTE": "int8", "UWORD": "uint16", "SWORD": "int16",
+          "ULONG": "uint32", "SLONG": "int32", "A_UINT64": "uint64", "A_INT64": "int64",
+          "FLOAT32_IEEE": "float32", "FLOAT64_IEEE": "float64"}
+STEP_GROUP = "sewt-target step_1kHz DAQ"
+PARAM_GROUP = "parameter writes"
+PARAM_STEP = "param_write_step"
+MASTER = 2  # MDF4 channel type of a group's time axis
+
+
+@dataclass
+class ParamTable:
+    """Every parameter write with the step at which it took effect: row i is the whole
+    active parameter set from step `steps[i]` (a target step counter value) on; row 0 is
+    the set at the first recorded step."""
+
+    names: list[str]
+    steps: np.ndarray                    # (rows,) step counter values, increasing
+    values: np.ndarray                   # (rows, len(names)) float64
+    units: dict[str, str] = field(default_factory=dict)
+    comments: dict[str, str] = field(default_factory=dict)
+
+    def at(self, step: int) -> np.ndarray:
+        """The parameter set the model used at `step`."""
+        i = int(np.searchsorted(self.steps, step, side="right")) - 1
+        return self.values[max(i, 0)]
 
 
 @dataclass
@@ -37,6 +66,9 @@ class Recording:
     units: dict[str, str]
     data: dict[str, np.ndarray]          # by name, one value per sample
     meta: dict[str, str] = field(default_factory=dict)
+    comments: dict[str, str] = field(default_factory=dict)
+    dtypes: dict[str, str] = field(default_factory=dict)  # numpy dtype; float64 if absent
+    params: ParamTable | None = None
 
     @property
     def t_s(self) -> np.ndarray:
@@ -114,7 +146,7 @@ def record(client: XcpClient, names: Sequence[str], seconds: float,
         with contextlib.suppress(Exception):  # the link may be what failed
             client.stop_daq(stream)
         if keep and on_interrupt is not None:
-            on_interrupt(_collect(policy.rows, header, names, sigs))
+            on_interrupt(_collect(policy, header, names, sigs, client))
         raise
     client.stop_daq(stream)
     if not keep:
@@ -123,18 +155,52 @@ def record(client: XcpClient, names: Sequence[str], seconds: float,
                          {n: np.zeros(0) for n in names},
                          {"samples": str(count.samples), "gaps": str(count.gaps),
                           "lost": str(count.lost)})
-    return _collect(policy.rows, header, names, sigs)
+    return _collect(policy, header, names, sigs, client)
 
 
-def _collect(raw: list[list[float]], header: list[str], names: list[str],
-             sigs: Sequence[Any]) -> Recording:
-    raw = raw[:]  # a snapshot: after an error the receiver thread may still be appending
+def _collect(policy: Any, header: list[str], names: list[str], sigs: Sequence[Any],
+             client: XcpClient | None = None) -> Recording:
+    """The samples by name, in step order, with the DAQ timestamps, each channel's unit,
+    description and integer type from the A2L, and the parameter writes."""
+    raw = policy.rows[:]  # a snapshot: after an error the receiver thread may still append
+    stamps = list(getattr(policy, "timestamps", []))[: len(raw)]
+    raw = raw[: len(stamps)] if stamps else raw
     rows = np.asarray(raw, dtype=float).reshape(-1, len(header))
     order: np.ndarray = (np.argsort(rows[:, header.index(COUNTER)], kind="stable") if rows.size
                          else np.zeros(0, dtype=int))
     data = {n: rows[order, header.index(n)] if rows.size else np.zeros(0) for n in names}
     units = {s.name: s.unit for s in sigs}
-    return Recording(names, units, data)
+    comments = {s.name: getattr(s, "doc", "") for s in sigs}
+    dtypes = {s.name: DTYPES.get(s.datatype, "float64") for s in sigs}
+    out_names = list(names)
+    if stamps:
+        out_names.insert(1, DAQ_TIME)
+        data[DAQ_TIME] = np.asarray(stamps, dtype=np.uint64)[order].astype(float)
+        units[DAQ_TIME] = "ns"
+        comments[DAQ_TIME] = ("the target's DAQ timestamp of the sample (XCP, 1 us "
+                              "resolution, as ns; unwrapped by the master)")
+        dtypes[DAQ_TIME] = "uint64"
+    rec = Recording(out_names, units, data, comments=comments, dtypes=dtypes)
+    if client is not None:
+        rec.params = params_from_active(rec, client.a2l)
+    return rec
+
+
+def params_from_active(rec: Recording, a2l: Any) -> ParamTable | None:
+    """The parameter writes, from the per-step `NAME_active` measurements: a row where any
+    parameter's bit pattern changes (a commit that took effect at that step)."""
+    names = [n[: -len(ACTIVE)] for n in rec.names
+             if n.endswith(ACTIVE) and n[: -len(ACTIVE)] in a2l.signals]
+    if not names or rec.samples == 0:
+        return None
+    values = np.column_stack([rec.data[n + ACTIVE] for n in names])
+    bits = values.view(np.uint64)
+    change = np.flatnonzero(np.any(bits[1:] != bits[:-1], axis=1)) + 1
+    rows = np.concatenate([[0], change]).astype(int)
+    sigs = [a2l.signals[n] for n in names]
+    return ParamTable(names, rec.data[COUNTER][rows].astype(np.uint64), values[rows].copy(),
+                      {s.name: s.unit for s in sigs},
+                      {s.name: getattr(s, "doc", "") for s in sigs})
 
 
 def _keepalive(client: XcpClient) -> None:
@@ -220,16 +286,43 @@ def _write_beside(path: Path, write: Callable[[IO[bytes]], None]) -> Path:
     return path
 
 
+def unit_of(unit: str) -> str:
+    return unit or DIMENSIONLESS
+
+
+def _comment(name: str, doc: str) -> str:
+    return doc or name
+
+
+def _typed(values: np.ndarray, dtype: str) -> np.ndarray:
+    if dtype.startswith(("uint", "int")):
+        return np.asarray(values).astype(dtype)
+    return np.asarray(values, dtype=dtype)
+
+
+def _master_comment(mdf: Any, group: int, text: str) -> None:
+    mdf.groups[group].channels[0].comment = text
+
+
 def write_mf4(rec: Recording, path: Path) -> Path:
+    """MDF4: the samples on the step-based time axis (units, descriptions, integer counters
+    as integers, float64 bit patterns as they are), the parameter writes in a group of their
+    own, the metadata in the header."""
     from asammdf import MDF, Signal
 
     if rec.samples == 0:
         raise UserError("nothing recorded: no DAQ sample arrived")
     mdf = MDF(version="4.10")
     t = rec.t_s
-    signals = [Signal(rec.data[n], t, name=n, unit=rec.units.get(n, ""))
+    signals = [Signal(_typed(rec.data[n], rec.dtypes.get(n, "float64")), t, name=n,
+                      unit=unit_of(rec.units.get(n, "")),
+                      comment=_comment(n, rec.comments.get(n, "")))
                for n in rec.names]
-    mdf.append(signals, comment="sewt-target step_1kHz DAQ")
+    mdf.append(signals, comment=STEP_GROUP)
+    _master_comment(mdf, 0, f"time from the first recorded step: ({COUNTER} - first) * "
+                    f"{TS_S:g} s (the target's step counter, not the host's clock)")
+    if rec.params is not None:
+        _append_params(mdf, rec.params, rec.data[COUNTER][0])
     mdf.header.comment = _header_comment(rec.meta)
     try:
         return _write_beside(path, lambda fh: mdf.save(fh, overwrite=True))
@@ -237,23 +330,45 @@ def write_mf4(rec: Recording, path: Path) -> Path:
         mdf.close()
 
 
+def _append_params(mdf: Any, table: ParamTable, first_step: float) -> None:
+    from asammdf import Signal
+
+    t = (table.steps.astype(float) - first_step) * TS_S
+    sigs = [Signal(table.steps.astype(np.uint64), t, name=PARAM_STEP, unit="step",
+                   comment=f"the {COUNTER} value of the first step that used this row's "
+                   "parameter set (row 0: the set at the first recorded step)")]
+    sigs += [Signal(np.asarray(table.values[:, i], dtype=np.float64), t, name=n,
+                    unit=unit_of(table.units.get(n, "")),
+                    comment=_comment(n, table.comments.get(n, "")))
+             for i, n in enumerate(table.names)]
+    mdf.append(sigs, comment=PARAM_GROUP)
+    _master_comment(mdf, len(mdf.groups) - 1, "time of the step at which the write took "
+                    "effect, on the recording's step-based axis")
+
+
 def write_csv(rec: Recording, path: Path) -> Path:
+    """One header row, `name [unit]` per cell, so any CSV reader takes it as it is."""
     def rows(fh: IO[bytes]) -> None:
         text = io.TextIOWrapper(fh, encoding="utf-8", newline="")
         t = rec.t_s
         w = csv.writer(text)
-        w.writerow(["t_s", *rec.names])
-        w.writerow(["s", *(rec.units.get(n, "") for n in rec.names)])
+        w.writerow(["t_s [s]", *(f"{n} [{unit_of(rec.units.get(n, ''))}]" for n in rec.names)])
+        cols = [_typed(rec.data[n], rec.dtypes.get(n, "float64")) for n in rec.names]
         for k in range(rec.samples):
-            w.writerow([f"{t[k]:.3f}", *(repr(float(rec.data[n][k])) for n in rec.names)])
+            w.writerow([f"{t[k]:.3f}", *(_csv_value(c[k]) for c in cols)])
         text.flush()
         text.detach()  # the caller closes the file
 
     return _write_beside(path, rows)
 
 
+def _csv_value(v: Any) -> str:
+    return str(int(v)) if isinstance(v, np.integer) else repr(float(v))
+
+
 def read_mf4(path: Path) -> Recording:
-    """A recording back from MDF4 (names, units, samples, header metadata)."""
+    """A recording back from MDF4 (names, units, comments, types, samples, parameter
+    writes, header metadata)."""
     import re
 
     from asammdf import MDF
@@ -264,22 +379,53 @@ def read_mf4(path: Path) -> Recording:
         mdf = MDF(path)
     except Exception as exc:  # asammdf raises many kinds for a file that is not MDF
         raise UserError(f"{path}: not an MDF4 file ({exc})") from None
-    names, units, data = [], {}, {}
-    for group in mdf.groups:
-        for ch in group.channels:
-            if ch.name in data or ch.name in ("time", "t"):
-                continue
-            sig = mdf.get(ch.name)
-            names.append(ch.name)
-            units[ch.name] = str(sig.unit or "")
-            data[ch.name] = np.asarray(sig.samples, dtype=float)
-    comment = str(mdf.header.comment or "")
-    meta = {unescape(k): unescape(v)
-            for k, v in re.findall(r'<e name="([^"]*)">([^<]*)</e>', comment)}
-    mdf.close()
-    if COUNTER not in data:
+    try:
+        rec = _read_groups(mdf)
+        comment = str(mdf.header.comment or "")
+    finally:
+        mdf.close()
+    rec.meta = {unescape(k): unescape(v)
+                for k, v in re.findall(r'<e name="([^"]*)">([^<]*)</e>', comment)}
+    if COUNTER not in rec.data:
         raise UserError(f"{path}: no {COUNTER} channel (not a sewt recording)")
-    return Recording(names, units, data, meta)
+    return rec
+
+
+def _read_groups(mdf: Any) -> Recording:
+    rec = Recording([], {}, {})
+    for gi, group in enumerate(mdf.groups):
+        is_params = str(group.channel_group.comment or "") == PARAM_GROUP
+        chans = [(ci, ch) for ci, ch in enumerate(group.channels)
+                 if ch.channel_type != MASTER and ch.name not in ("time", "t")]
+        if is_params:
+            rec.params = _read_params(mdf, gi, chans)
+            continue
+        for ci, ch in chans:
+            if ch.name in rec.data:
+                continue
+            sig = mdf.get(ch.name, gi, ci)
+            rec.names.append(ch.name)
+            rec.units[ch.name] = str(sig.unit or "")
+            rec.comments[ch.name] = str(sig.comment or "")
+            rec.dtypes[ch.name] = str(sig.samples.dtype)
+            rec.data[ch.name] = np.asarray(sig.samples, dtype=float)
+    return rec
+
+
+def _read_params(mdf: Any, gi: int, chans: list[tuple[int, Any]]) -> ParamTable:
+    steps = np.zeros(0, dtype=np.uint64)
+    names, cols, units, comments = [], [], {}, {}
+    for ci, ch in chans:
+        sig = mdf.get(ch.name, gi, ci)
+        if ch.name == PARAM_STEP:
+            steps = np.asarray(sig.samples, dtype=np.uint64)
+            continue
+        names.append(ch.name)
+        cols.append(np.asarray(sig.samples, dtype=np.float64))
+        units[ch.name] = str(sig.unit or "")
+        comments[ch.name] = str(sig.comment or "")
+    values = np.column_stack(cols) if cols else np.zeros((steps.size, 0))
+    return ParamTable(names, steps, values, units, comments)
 
 
 def gap_report(rec: Recording) -> str:

@@ -53,7 +53,8 @@ def test_mdf4_round_trip_keeps_units_samples_and_metadata(tmp_path: Path) -> Non
     assert back.meta["definition_sha256"] == "ab" * 32
     write_csv(rec, tmp_path / "r.csv")
     lines = (tmp_path / "r.csv").read_text().splitlines()
-    assert lines[0] == f"t_s,{COUNTER},phi_rad" and lines[1] == "s,,rad" and len(lines) == 1002
+    # one header row, name and unit in one cell (a unit-less channel declared dimensionless)
+    assert lines[0] == f"t_s [s],{COUNTER} [1],phi_rad [rad]" and len(lines) == 1001
 
 
 def test_reading_something_else_is_a_user_error(tmp_path: Path) -> None:

@@ -52,7 +52,7 @@ def test_a_failed_write_keeps_the_data_and_says_where(tmp_path: Path, write) -> 
         assert np.array_equal(back.data[COUNTER], rec.data[COUNTER])
         assert np.array_equal(back.data["phi_rad"], rec.data["phi_rad"])
     else:
-        assert len(kept.read_text().splitlines()) == 2 + rec.samples
+        assert len(kept.read_text().splitlines()) == 1 + rec.samples
 
 
 def test_mf4_keeps_the_name_it_is_given(tmp_path: Path) -> None:

@@ -40,6 +40,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--plots", metavar="DIR", type=Path, help="write PNG figures into DIR")
     p.add_argument("--trace", metavar="FILE", type=Path, help="write every signal as CSV")
+    p.add_argument("--record", metavar="FILE.mf4", type=Path,
+                   help="write the run as a recording `sewt replay` proves: the model's "
+                   "inputs, outputs and states per step, parameters and hashes (MDF4)")
     p.set_defaults(func=run)
 
 
@@ -50,9 +53,16 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--gust-amplitude {args.gust_amplitude}: expected 0 < m/s <= 5")
     if not 0.1 <= args.gust_hz <= 100.0:
         raise UserError(f"--gust-hz {args.gust_hz}: expected 0.1 <= Hz <= 100")
+    if args.record is not None:
+        from sewt.host.recording import check_writable
+
+        check_writable(args.record)  # now, not after the run
     res = session.run(cfg, args.scenario, wing, build_root=args.build_dir,
-                      gust_amplitude_m_s=args.gust_amplitude, gust_frequency_hz=args.gust_hz)
-    written = session.write_outputs(res, cfg, args.plots, args.trace)
+                      gust_amplitude_m_s=args.gust_amplitude, gust_frequency_hz=args.gust_hz,
+                      record=args.record is not None)
+    meta = {"config": str(args.config or "built-in"), "wing": str(args.wing or "built-in"),
+            "gust_hz": repr(args.gust_hz)}
+    written = session.write_outputs(res, cfg, args.plots, args.trace, args.record, meta)
     if args.json:
         doc = {"scenario": args.scenario, "title": res.scenario.title,
                "design": cfg.inner_loop.design_file, "accepted": res.accepted, **res.metrics}

@@ -62,6 +62,9 @@ class Trace:
     flap_applied_rad: np.ndarray  # angle the wing saw at the step (PWM-quantised), (n, 4)
     m_wr_x_nm: np.ndarray
     m_wr_y_nm: np.ndarray
+    # with `record`: the model's inputs as it saw them and its state after each step
+    model_in: np.ndarray | None = None     # (n, inputs)
+    model_state: np.ndarray | None = None  # (n, states)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.model_out[name]
@@ -122,6 +125,9 @@ class CasadiInstance:
         self._x = np.asarray(x_next, dtype=float).reshape(-1)
         return np.asarray(y, dtype=float).reshape(-1)
 
+    def get_state(self) -> np.ndarray:
+        return self._x.copy()
+
 
 def casadi_instances(cfg: Config) -> Instances:
     defs = build_definitions(cfg)
@@ -129,7 +135,9 @@ def casadi_instances(cfg: Config) -> Instances:
 
 
 def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None = None,
-        ) -> Trace:
+        record: bool = False) -> Trace:
+    """`record`: keep the model's inputs and its state after every step too (what
+    `sewt replay` needs); the model instance then needs `get_state()`."""
     model, pwm_map = instances or library_instances(cfg)
     model.reset()
     ts = cfg.timing.ts_s
@@ -155,11 +163,16 @@ def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None 
     next_edge = 0.0
     bias = np.asarray(sc.sensor_bias, dtype=float)
     u = np.zeros(8)
+    u_all = np.zeros((n, 8)) if record else None
+    x_all = np.zeros((n, len(model.get_state()))) if record else None  # type: ignore[attr-defined]
     for k in range(n):
         u[0], u[1], u[2] = stick[k], ctrl[k], gla[k]
         u[3:] = samples.mean(axis=0)
         y = model.step(u)
         y_all[k] = y
+        if u_all is not None and x_all is not None:
+            u_all[k] = u
+            x_all[k] = model.get_state()  # type: ignore[attr-defined]
         pending = np.asarray(pwm_map.step(y[:4]))
         applied[k] = pwm.angle(latched)
         for j in range(substeps):
@@ -172,4 +185,4 @@ def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None 
         m_wr[k] = out.m_wr_x_nm, out.m_wr_y_nm
     return Trace(t, stick, ctrl, gla, gust_sub[:, 0],
                  {name: y_all[:, i] for i, name in enumerate(outputs)}, applied,
-                 m_wr[:, 0], m_wr[:, 1])
+                 m_wr[:, 0], m_wr[:, 1], u_all, x_all)

@@ -22,17 +22,25 @@ class SilResult:
 def run(cfg: Config, number: int, wing: WingModel | None = None,
         instances: runner.Instances | None = None,
         build_root: Path | None = None, gust_amplitude_m_s: float | None = None,
-        gust_frequency_hz: float = 8.5) -> SilResult:
+        gust_frequency_hz: float = 8.5, record: bool = False) -> SilResult:
+    """`record`: keep what `sewt replay` needs (the model's inputs and states per step)."""
     wing = wing or load_wing()
     sc = scenarios.get(number, gust_amplitude_m_s or wing.gust_amplitude_m_s, gust_frequency_hz)
-    tr = runner.run(cfg, wing, sc, instances or runner.library_instances(cfg, build_root))
+    tr = runner.run(cfg, wing, sc, instances or runner.library_instances(cfg, build_root),
+                    record=record)
     m = metrics.compute(tr, sc, cfg)
     return SilResult(sc, tr, m, metrics.accepted(number, m, cfg))
 
 
 def write_outputs(res: SilResult, cfg: Config, plots_dir: Path | None,
-                  trace_file: Path | None) -> list[Path]:
+                  trace_file: Path | None, record_file: Path | None = None,
+                  meta: dict[str, str] | None = None) -> list[Path]:
     written: list[Path] = []
+    if record_file is not None:
+        from sewt.host.recording import write_mf4
+
+        write_mf4(trace.recording(res.trace, cfg, res.scenario.number, meta or {}), record_file)
+        written.append(record_file)
     if plots_dir is not None:
         written += plots.write(res.trace, res.scenario, cfg, plots_dir)
     if trace_file is not None:

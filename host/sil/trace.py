@@ -5,10 +5,15 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sewt.host.sil.runner import Trace
+
+if TYPE_CHECKING:
+    from sewt.codegen.config import Config
+    from sewt.host.recording import Recording
 
 D = 180.0 / math.pi
 
@@ -44,3 +49,51 @@ def write(tr: Trace, path: Path) -> None:
         w.writerow([name for name, _ in cols])
         for row in data:
             w.writerow([f"{v:.9g}" for v in row])
+
+
+def recording(tr: Trace, cfg: Config, scenario: int, meta: dict[str, str]) -> Recording:
+    """The SIL run in the live recording's format (`sewt replay` reads both): the model's
+    inputs as it saw them, its outputs and its state after each step, under the A2L's names,
+    the step counter as the target counts (steps completed, this one included), and the
+    parameter set as one write at the first step. The run starts from the model's reset
+    state, so replay starts there too."""
+    from datetime import UTC, datetime
+
+    from sewt import __version__
+    from sewt.codegen.chain import build_definitions
+    from sewt.codegen.generate import definition_sha256, params_sha256
+    from sewt.host.recording import COUNTER, ParamTable, Recording
+
+    if tr.model_in is None or tr.model_state is None:
+        raise ValueError("the SIL run was not made with record=True")
+    defs = build_definitions(cfg)
+    model = defs.model
+    n = tr.t_s.size
+    rec = Recording([COUNTER], {COUNTER: "step"},
+                    {COUNTER: np.arange(1, n + 1, dtype=float)},
+                    comments={COUNTER: "steps completed, this one included (as the target's "
+                              "tm.step_counter)"}, dtypes={COUNTER: "uint32"})
+    columns = [(model.inputs, tr.model_in), (model.states, tr.model_state)]
+    for signals, values in columns:
+        for i, s in enumerate(signals):
+            _add(rec, s.name, s.unit, s.doc, values[:, i])
+    for s in model.outputs:
+        _add(rec, s.name, s.unit, s.doc, tr.model_out[s.name])
+    rec.params = ParamTable([p.name for p in model.params], np.array([1], dtype=np.uint64),
+                            np.array([model.param_values()], dtype=np.float64),
+                            {p.name: p.unit for p in model.params},
+                            {p.name: p.doc for p in model.params})
+    rec.meta = {
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
+        "source": "sil", "scenario": str(scenario), "initial_state": "reset",
+        "definition_sha256": definition_sha256(defs), "params_sha256": params_sha256(model),
+        "design": defs.design.name, "sewt_version": __version__, **meta,
+    }
+    return rec
+
+
+def _add(rec: Recording, name: str, unit: str, doc: str, values: np.ndarray) -> None:
+    rec.names.append(name)
+    rec.units[name] = unit
+    rec.comments[name] = doc
+    rec.data[name] = np.asarray(values, dtype=np.float64)
