@@ -142,13 +142,13 @@ def record(client: XcpClient, names: Sequence[str], seconds: float,
                 _keepalive(client)
                 last_keepalive = now
             time.sleep(min(tick_s, max(0.0, start + seconds - time.monotonic())))
+        client.stop_daq(stream)  # inside: a link that fails here still keeps the samples
     except BaseException:
         with contextlib.suppress(Exception):  # the link may be what failed
             client.stop_daq(stream)
         if keep and on_interrupt is not None:
             on_interrupt(_collect(policy, header, names, sigs, client))
         raise
-    client.stop_daq(stream)
     if not keep:
         _live_step(policy.rows, header, count, None, keep)
         return Recording(names, {s.name: s.unit for s in sigs},
@@ -232,7 +232,9 @@ def run_metadata(build_dir: Path, **extra: str) -> dict[str, str]:
     """Definition hash, design name, date: what makes a recording traceable."""
     import json
 
-    meta = {"date": datetime.now(UTC).isoformat(timespec="seconds")}
+    # live: the first sample's state is where replay starts (host/replay.py)
+    meta = {"date": datetime.now(UTC).isoformat(timespec="seconds"), "source": "live",
+            "initial_state": "recorded"}
     path = build_dir / "gen" / "manifest.json"
     if path.is_file():
         doc: dict[str, Any] = json.loads(path.read_text())
@@ -279,7 +281,7 @@ def _write_beside(path: Path, write: Callable[[IO[bytes]], None]) -> Path:
     try:
         with fh:
             write(fh)
-        os.replace(tmp, path)
+        _publish(tmp, path)
     except OSError as exc:
         raise UserError(f"{path}: cannot write the recording ({exc.strerror or exc}); it is "
                         f"kept in {tmp}") from None
@@ -302,6 +304,11 @@ def _typed(values: np.ndarray, dtype: str) -> np.ndarray:
 
 def _master_comment(mdf: Any, group: int, text: str) -> None:
     mdf.groups[group].channels[0].comment = text
+
+
+def _publish(tmp: Path, path: Path) -> None:
+    """The last step of a write: the complete temporary becomes the file (a test seam)."""
+    os.replace(tmp, path)
 
 
 def write_mf4(rec: Recording, path: Path) -> Path:

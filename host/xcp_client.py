@@ -92,6 +92,7 @@ class Signal:
     unit: str
     lo: float
     hi: float
+    doc: str = ""  # the A2L's description (recordings carry it as each channel's comment)
 
     @property
     def size(self) -> int:
@@ -179,14 +180,16 @@ def _measurement(b: list[str]) -> Signal:
     # name "long id" datatype conversion resolution accuracy lower upper [keywords]
     unit = _keyword(b, "PHYS_UNIT", '"').lstrip('"')
     addr = int(_keyword(b, "ECU_ADDRESS", "0"), 0)
-    return Signal(b[0], "MEASUREMENT", addr, b[2], unit, float(b[6]), float(b[7]))
+    return Signal(b[0], "MEASUREMENT", addr, b[2], unit, float(b[6]), float(b[7]),
+                  b[1].lstrip('"'))
 
 
 def _characteristic(b: list[str], record_types: dict[str, str]) -> Signal:
     # name "long id" VALUE address record_layout maxdiff conversion lower upper [keywords]
     unit = _keyword(b, "PHYS_UNIT", '"').lstrip('"')
     return Signal(
-        b[0], "CHARACTERISTIC", int(b[3], 0), record_types[b[4]], unit, float(b[7]), float(b[8])
+        b[0], "CHARACTERISTIC", int(b[3], 0), record_types[b[4]], unit, float(b[7]), float(b[8]),
+        b[1].lstrip('"'),
     )
 
 

@@ -250,6 +250,7 @@ static void fill_telemetry(struct sewt_target *t)
     m->host_link_lost = host_link_lost(t) ? 1u : 0u;
     m->arm_rejects = t->sup.arm_rejects;
     m->params_match = t->params_match ? 1u : 0u;
+    m->resets = t->resets;
     m->flap1_rad = t->flap_rad[0];
     m->flap2_rad = t->flap_rad[1];
     m->flap3_rad = t->flap_rad[2];

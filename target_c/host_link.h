@@ -53,6 +53,7 @@ typedef struct {
     uint32_t arm_rejects;
     uint32_t params_match;
     uint32_t commits;       /* calibration commits that took effect */
+    uint32_t resets;        /* model-state resets done: a recording's replay restarts there */
     double flap1_rad;       /* flap angles after the limits (neutral unless ACTIVE) */
     double flap2_rad;
     double flap3_rad;
