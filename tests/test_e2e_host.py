@@ -213,7 +213,7 @@ def test_record_and_monitor_lose_no_samples(rig: Rig, tmp_path: Path,
     assert rec.meta["definition_sha256"] == manifest["definition_sha256"]
     assert rec.meta["design"] == manifest["design"]["name"] and rec.meta["date"]
     header = (tmp_path / "rec.csv").read_text().splitlines()[0].split(",")
-    assert header[:2] == ["t_s", "tm.step_counter"]
+    assert header[0] == "t_s [s]" and header[1].startswith("tm.step_counter [")  # name [unit]
     rc, out, _ = _run(["monitor", "--seconds", "2", "--plain", *rig.args()], capsys)
     assert rc == 0 and "samples at 1 kHz, 0 lost in 0 gaps" in out
 

@@ -103,3 +103,115 @@ def test_a_recording_stopped_early_keeps_what_it_took(rig: Rig, tmp_path: Path) 
     rec = read_mf4(out)
     assert rec.samples > 0 and rec.meta["stopped_early"] == "1"
     assert rec.gaps() == (0, 0)
+
+
+def _sewt(*args: str) -> None:
+    from sewt.host.cli import main
+
+    assert main(list(args)) == 0, args
+
+
+def test_a_live_recording_replays_bit_exact(rig: Rig, tmp_path: Path) -> None:  # noqa: F811
+    """vwt + sewt-target + the host on loopback: while `sewt record` runs, a parameter is
+    written (and written back), the model is reset, the target armed, the controller
+    switched on and the stick moved; `sewt replay` re-runs CasADi and the generated library
+    over the recorded inputs and finds every output and state bit-exact, the writes at the
+    steps they took effect, the reset where it happened."""
+    import json
+    import time
+
+    out = tmp_path / "live.mf4"
+    proc = subprocess.Popen([sys.executable, "-m", "sewt.host.cli", "record", "--seconds", "6",
+                             "--out", str(out), "--csv", str(tmp_path / "live.csv"),
+                             *rig.args()], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    b = rig.args()
+    try:
+        assert proc.stdout is not None
+        assert proc.stdout.readline().startswith("recording 6 s to ")
+        _sewt("set", "k_rate_1_s", "4.5", *b)
+        time.sleep(0.3)
+        _sewt("set", "k_rate_1_s", "3.0", *b)  # arming needs the default set back
+        _sewt("reset", *b)
+        _sewt("arm", *b)
+        _sewt("ctrl", "on", *b)
+        _sewt("stick", "5", *b)
+        time.sleep(1.0)
+        _sewt("stick", "0", *b)
+        _sewt("ctrl", "off", *b)
+        _sewt("disarm", *b)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, stdout + stderr
+    rec = read_mf4(out)
+    assert rec.gaps() == (0, 0) and rec.meta["source"] == "live"
+    assert rec.data["ctrl_enable"].max() == 1.0  # the model flew, not only tracked
+    res = subprocess.run([sys.executable, "-m", "sewt.host.cli", "replay", str(out), "--json",
+                          "--config", str(rig.config), *rig.args()],
+                         capture_output=True, text=True, timeout=900)
+    assert res.returncode == 0, res.stdout + res.stderr
+    doc = json.loads(res.stdout)
+    assert doc["line"] == (f"replay bit-exact: {rec.samples - 1} steps, 60 signals, "
+                           "0 mismatches")
+    assert doc["param_writes"] == 2 and doc["resets"] == 1 and doc["gaps"] == 0
+
+
+def test_live_channels_carry_units_comments_types_and_daq_time(
+        rig: Rig, tmp_path: Path) -> None:  # noqa: F811
+    """Every channel of a live recording has a unit (or '1') and the A2L's description;
+    the target's counters are integers; the DAQ timestamps are a channel of their own
+    beside the step-based time axis; the CSV has one header row of `name [unit]`."""
+    from asammdf import MDF
+
+    from sewt.host.cli import main
+    from sewt.host.recording import DAQ_TIME
+
+    out = tmp_path / "u.mf4"
+    assert main(["record", "--seconds", "1", "--out", str(out), "--csv",
+                 str(tmp_path / "u.csv"), *rig.args()]) == 0
+    mdf = MDF(out)
+    try:
+        for gi, group in enumerate(mdf.groups):
+            for ci, ch in enumerate(group.channels):
+                sig = mdf.get(ch.name, gi, ci)
+                assert str(sig.unit).strip() and str(sig.comment).strip(), ch.name
+        assert mdf.get(COUNTER).samples.dtype == np.uint32
+        assert mdf.get("tm.tet_sum_ns").samples.dtype == np.uint64
+        assert mdf.get("phi_rad").samples.dtype == np.float64
+        stamps = mdf.get(DAQ_TIME).samples
+        assert stamps.dtype == np.uint64 and np.all(np.diff(stamps.astype(np.int64)) > 0)
+        assert mdf.get("phi_rad").comment  # the A2L's description
+    finally:
+        mdf.close()
+    import pandas as pd
+
+    df = pd.read_csv(tmp_path / "u.csv")
+    assert df.columns[0] == "t_s [s]" and f"{COUNTER} [" in df.columns[1]
+    assert df[df.columns[1]].dtype.kind == "i"
+
+
+def test_a_failed_final_write_keeps_the_recording(
+        rig: Rig, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,  # noqa: F811
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """The data is taken, then the last step of the write fails (a full disk, say): one
+    line, exit 2, and the recording is on disk where the line says."""
+    import errno
+
+    from sewt.host import recording
+    from sewt.host.cli import main
+
+    def full(tmp: Path, path: Path) -> None:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+
+    monkeypatch.setattr(recording, "_publish", full)
+    out = tmp_path / "x.mf4"
+    rc = main(["record", "--seconds", "1", "--out", str(out), *rig.args()])
+    _, err = capsys.readouterr()
+    assert rc == 2 and err.count("\n") == 1, err
+    kept = Path(re.search(r"it is kept in (\S+)$", err.strip()).group(1))  # type: ignore[union-attr]
+    assert not out.exists() and kept.parent == tmp_path
+    back = read_mf4(kept)
+    assert back.samples > 0 and back.gaps() == (0, 0)
