@@ -48,6 +48,7 @@ VERBS: dict[str, str] = {
     "fly": "fly the target from the keyboard or a joystick (80x24)",
     "record": "record every signal of the live target at 1 kHz (MDF4)",
     "plot": "PNG figures (as the paper's Figs. 11-14) of a recording",
+    "replay": "prove a recording bit-exact against the definitions (post-test proof)",
     "scenario": "run a paper scenario against the live target",
     "analyze": "linear analysis of the closed loop (margins, envelope)",
     "campaign": "envelope sweep or Monte Carlo of the SIL on Dask",
