@@ -26,10 +26,14 @@ from typing import Any
 import jinja2
 
 from sewt import __version__, atomic
+from sewt.codegen.a2l_docs import implicit_unit, leaf_doc, runtime_docs
 from sewt.codegen.xcp_bounds import model_block
 from sewt.errors import UserError
 
 FLOAT64 = "FLOAT64_IEEE"
+# The slave's DAQ list count (XCP_MAX_DAQ_LISTS in target_c/xcp/xcp_slave.h; the tests
+# compare the two): the A2L's DAQ and EVENT say what the slave allocates.
+MAX_DAQ_LISTS = 8
 F64_MAX = 1.7976931348623157e308
 # A2L datatype for a DWARF base type: (byte size, signed/unsigned/float).
 _BASE_TYPES = {
@@ -83,6 +87,7 @@ class SymbolMap:
     states: str
     params: str  # the calibration shadow: what DOWNLOAD writes (CHARACTERISTIC addresses)
     params_active: str | None = None  # what the model reads, measured as NAME_active
+    epk: str | None = None  # the EPK string in target memory (ADDR_EPK; GET_ID answers it)
     extras: Sequence[Extra] = ()
     commands: Sequence[Command] = ()
 
@@ -91,6 +96,7 @@ class SymbolMap:
 class XcpEndpoint:
     host: str = "127.0.0.1"
     port: int = 5555
+    protocol: str = "UDP"  # "UDP" (XCP_ON_UDP_IP) or "TCP" (XCP_ON_TCP_IP)
     event_name: str = "step_1kHz"
     event_channel: int = 0
     cycle_ms: int = 1
@@ -152,6 +158,17 @@ class Image:
             self.layouts: dict[str, Member] = (
                 _dwarf_variables(elf, set(self.symbols)) if elf.has_dwarf_info() else {}
             )
+            self.sections = [
+                (int(sec["sh_addr"]), sec.data()) for sec in elf.iter_sections()
+                if sec["sh_addr"] and sec["sh_type"] == "SHT_PROGBITS"
+            ]
+
+    def read(self, addr: int, size: int) -> bytes | None:
+        """The initial bytes at [addr, addr+size) of the image (None outside its data)."""
+        for base, data in self.sections:
+            if base <= addr and addr + size <= base + len(data):
+                return bytes(data[addr - base : addr - base + size])
+        return None
 
     def resolve(self, path: str) -> tuple[int, Member | None]:
         """Absolute address of `symbol.member...` and its DWARF layout (None without -g)."""
@@ -251,6 +268,23 @@ def _check_struct(image: Image, path: str, names: list[str], node: Member | None
             )
 
 
+def _owners(manifest: Mapping[str, Any]) -> dict[str, str]:
+    """Which block (other than the chained model) defines each parameter."""
+    owners: dict[str, str] = {}
+    for block, body in manifest.get("blocks", {}).items():
+        if block != "model":
+            for p in body.get("params", []):
+                owners.setdefault(p["name"], block)
+    return owners
+
+
+def _param_doc(name: str, owner: str, active: bool) -> str:
+    """A parameter without a doc in its definition: say whose it is and which copy this is."""
+    what = "as the model uses it (active copy)" if active else "(calibration shadow: XCP writes"
+    what += "" if active else " here, committed at a step boundary)"
+    return f"{owner or 'model'} parameter {name} {what}"
+
+
 def _struct_items(
     image: Image,
     path: str,
@@ -258,11 +292,15 @@ def _struct_items(
     kind: str,
     group: str,
     suffix: str = "",
+    owners: Mapping[str, str] | None = None,
 ) -> list[Item]:
     base, node = image.resolve(path)
     _check_struct(image, path, [s["name"] for s in signals], node)
     items = []
     for i, s in enumerate(signals):
+        doc = str(s.get("doc", ""))
+        if not doc and owners is not None:
+            doc = _param_doc(s["name"], owners.get(s["name"], ""), bool(suffix))
         lo, hi = _limits(s)
         default = s.get("value", s.get("initial"))
         items.append(
@@ -273,7 +311,7 @@ def _struct_items(
                 address=base + 8 * i,
                 datatype=FLOAT64,
                 unit=str(s.get("unit", "")),
-                doc=str(s.get("doc", "")),
+                doc=doc,
                 lo=lo,
                 hi=hi,
                 default=float(default) if default is not None else None,
@@ -290,7 +328,8 @@ def _leaves(name: str, addr: int, node: Member) -> Iterator[tuple[str, int, Memb
         yield from _leaves(f"{name}.{member}", addr + child.offset, child)
 
 
-def _extra_items(image: Image, extra: Extra) -> list[Item]:
+def _extra_items(image: Image, extra: Extra, docs: Mapping[str, tuple[str, str]]) -> list[Item]:
+    """One measurement per leaf; a struct's members get their own unit and description."""
     addr, node = image.resolve(extra.path)
     if node is None:
         raise UserError(f"{image.path}: extra '{extra.path}' needs DWARF (-g) for its type")
@@ -300,9 +339,11 @@ def _extra_items(image: Image, extra: Extra) -> list[Item]:
         if leaf.base not in _BASE_TYPES:
             raise UserError(f"{image.path}: '{name}': unsupported type {leaf.base}")
         datatype, lo, hi = _BASE_TYPES[leaf.base]
-        items.append(
-            Item(name, "measurement", "runtime", a, datatype, extra.unit, extra.doc, lo, hi)
-        )
+        if name == extra.name:  # a scalar extra: its own unit and text
+            unit, doc = implicit_unit(name, extra.unit), extra.doc or name
+        else:
+            unit, doc = leaf_doc(docs, name, extra.unit, extra.doc)
+        items.append(Item(name, "measurement", "runtime", a, datatype, unit, doc, lo, hi))
     return items
 
 
@@ -310,26 +351,45 @@ def _command_item(image: Image, cmd: Command) -> Item:
     addr, node = image.resolve(cmd.path)
     if node is None or node.base != (8, "f"):
         raise UserError(f"{image.path}: command '{cmd.path}' must be a double (and needs -g)")
-    return Item(
-        cmd.name, "characteristic", "commands", addr, FLOAT64, cmd.unit, cmd.doc, cmd.lo, cmd.hi
-    )
+    return Item(cmd.name, "characteristic", "commands", addr, FLOAT64,
+                implicit_unit(cmd.name, cmd.unit), cmd.doc, cmd.lo, cmd.hi)
+
+
+def epk_of(manifest: Mapping[str, Any]) -> str:
+    """The EPK: which definitions and which built-in parameters (both sha256, hex)."""
+    return f"{manifest.get('definition_sha256', '')}/{manifest.get('params_sha256', '')}"
+
+
+def epk_address(manifest: Mapping[str, Any], image: Image, symbols: SymbolMap) -> int | None:
+    """ADDR_EPK, after checking that the image holds exactly the manifest's EPK there."""
+    if symbols.epk is None:
+        return None
+    addr, _ = image.resolve(symbols.epk)
+    want = epk_of(manifest).encode("ascii") + b"\0"
+    have = image.read(addr, len(want))
+    if have != want:
+        raise UserError(f"{image.path}: '{symbols.epk}' holds {have!r}, the manifest's EPK is "
+                        f"{want!r}: rebuild the executable from this generation")
+    return addr
 
 
 def collect_items(manifest: Mapping[str, Any], image: Image, symbols: SymbolMap) -> list[Item]:
     """Every measurement and characteristic with its verified address."""
     model = model_block(manifest)
+    owners = _owners(manifest)
     items = [
         *_struct_items(image, symbols.inputs, model["inputs"], "measurement", "inputs"),
         *_struct_items(image, symbols.outputs, model["outputs"], "measurement", "outputs"),
         *_struct_items(image, symbols.states, model["states"], "measurement", "states"),
-        *_struct_items(image, symbols.params, model["params"], "characteristic", "parameters"),
+        *_struct_items(image, symbols.params, model["params"], "characteristic", "parameters",
+                       owners=owners),
     ]
     if symbols.params_active:
-        items += _struct_items(
-            image, symbols.params_active, model["params"], "measurement", "active", "_active"
-        )
+        items += _struct_items(image, symbols.params_active, model["params"], "measurement",
+                               "active", "_active", owners)
+    docs = runtime_docs(manifest) if "config" in manifest else {}
     for extra in symbols.extras:
-        items += _extra_items(image, extra)
+        items += _extra_items(image, extra, docs)
     items += [_command_item(image, c) for c in symbols.commands]
     seen: dict[str, Item] = {}
     for it in items:
@@ -381,6 +441,7 @@ def render_a2l(
     items: Sequence[Item],
     endpoint: XcpEndpoint,
     project: str = "sewt",
+    addr_epk: int | None = None,
 ) -> str:
     cm = compu_names([it.unit for it in items])
     groups: dict[str, dict[str, Any]] = {}
@@ -396,6 +457,10 @@ def render_a2l(
         "definition_sha256": manifest.get("definition_sha256", ""),
         "params_sha256": manifest.get("params_sha256", ""),
         "ep": endpoint,
+        "transport": _transport_block(endpoint),
+        "epk": _quote(epk_of(manifest)),
+        "addr_epk": f"0x{addr_epk:X}" if addr_epk is not None else None,
+        "max_daq_lists": MAX_DAQ_LISTS,
         "compu": [{"name": name, "unit": _quote(u)} for u, name in cm.items()],
         "groups": groups,
         "items": [
@@ -428,8 +493,38 @@ def generate_a2l(
     """Write the A2L for the executable at `elf_path`; return what it describes."""
     image = Image(elf_path)
     items = collect_items(manifest, image, symbols)
-    atomic.write_text(out_path, render_a2l(manifest, items, endpoint or XcpEndpoint()), "ascii")
+    addr = epk_address(manifest, image, symbols)
+    text = render_a2l(manifest, items, endpoint or XcpEndpoint(), addr_epk=addr)
+    atomic.write_text(out_path, text, "ascii")
     return items
+
+
+# ---- the endpoint of a running target ---------------------------------------------------
+
+_TRANSPORT = re.compile(
+    r"^( *)/begin XCP_ON_(?:UDP|TCP)_IP\n.*?^ */end XCP_ON_(?:UDP|TCP)_IP\n", re.S | re.M)
+
+
+def _transport_block(ep: XcpEndpoint, indent: str = "      ") -> str:
+    """IF_DATA XCP_ON_UDP_IP / XCP_ON_TCP_IP: transport layer version 1.0, port, address."""
+    proto = ep.protocol.upper()
+    if proto not in ("UDP", "TCP"):
+        raise UserError(f"XCP transport {ep.protocol!r}: expected UDP or TCP")
+    return (f"{indent}/begin XCP_ON_{proto}_IP\n"
+            f"{indent}  0x0100 {int(ep.port)} ADDRESS \"{_quote(ep.host)}\"\n"
+            f"{indent}/end XCP_ON_{proto}_IP\n")
+
+
+def with_endpoint(a2l_text: str, endpoint: XcpEndpoint) -> str:
+    """The A2L of a build with the endpoint a running target serves (the session A2L):
+    only the transport block changes; addresses, EPK and limits stay the build's."""
+    matches = list(_TRANSPORT.finditer(a2l_text))
+    if len(matches) != 1:
+        raise UserError("A2L: expected exactly one XCP_ON_UDP_IP/XCP_ON_TCP_IP block, found "
+                        f"{len(matches)} (not an A2L written by sewt build?)")
+    m = matches[0]
+    block = _transport_block(endpoint, m.group(1))
+    return a2l_text[: m.start()] + block + a2l_text[m.end():]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -133,7 +133,7 @@ def symbol_map(gen_dir: Path) -> SymbolMap:
     ]
     return SymbolMap(inputs="target.in", outputs="target.out", states="target.model.x",
                      params="target.params_shadow", params_active="target.model.p",
-                     extras=extras, commands=commands)
+                     extras=extras, commands=commands, epk="sewt_target_epk")
 
 
 def write_a2l(gen_dir: Path, exe: Path, out: Path, host: str = "127.0.0.1",

@@ -20,6 +20,13 @@ static xcp_udp_t sewt_xcp_udp;
 static pthread_t sender;
 static volatile int sender_running;
 static int event_channel = -1;
+/* The EPK (A2L MOD_PAR EPK at ADDR_EPK; GET_ID answers it): which definitions and which
+ * built-in parameters this executable was generated from. The A2L generator reads these
+ * bytes from the ELF and refuses a mismatch with the manifest (codegen/a2l.py). */
+const char sewt_target_epk[] = SEWT_TARGET_DEFINITION_SHA256 "/" SEWT_TARGET_PARAMS_SHA256;
+/* The name of the A2L a master should open (GET_ID type 1): `sewt load` writes the
+ * session A2L DIR/target.a2l with the endpoint this target serves. */
+#define SEWT_TARGET_A2L_NAME "target"
 static bool enabled;
 static uint64_t step_now_ns; /* the time of this step's poll: supervision is judged at it */
 static bool stale_at_wake; /* the heartbeat had expired when this step woke */
@@ -149,6 +156,8 @@ int host_link_initialize(struct sewt_target *t, char *err, size_t err_size)
     cfg.secret_size = secret_size;
     cfg.link_timeout_ms = t->opt.link_timeout_ms;
     cfg.auth_writes = 1u; /* flap-moving writes need the session key (docs/xcp.md) */
+    cfg.epk = sewt_target_epk;
+    cfg.a2l_name = SEWT_TARGET_A2L_NAME;
     const int rc = xcp_initialize(&sewt_xcp, &cfg);
     memset(secret, 0, sizeof secret); /* the slave keeps its own copy */
     if (rc != 0 || register_memory(t) != 0) {

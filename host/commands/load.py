@@ -2,8 +2,9 @@
 
 Deploys the built target: a fresh seed & key secret (DIR/xcp.key), sewt-target started with
 `--xcp` and `--key`, the definition hash it reports checked against DIR/gen/manifest.json,
-one XCP read to prove the link, the session written to DIR/target.json, and the
-supervising agent (`sewt supervise`) started in the background unless --no-supervise.
+one XCP read to prove the link, the session written to DIR/target.json with the session
+A2L DIR/target.a2l (the build's A2L with the endpoint this target serves: the file a
+master opens), and the supervising agent (`sewt supervise`) started in the background unless --no-supervise.
 
 The key of a running target is never replaced: a target that answers on the XCP port (or,
 with --remote, whose process is alive over ssh) makes `load` refuse unless --restart, which
@@ -38,6 +39,7 @@ from sewt.host.link import (
 from sewt.host.supervising import AGENT_SOCKET, AgentError, agent_alive, ask
 from sewt.host.xcp_client import hello
 
+SESSION_A2L = "target.a2l"  # GET_ID type 1 answers its name (target_c/host_link.c)
 READY = re.compile(r"sewt-target: ready \(.*xcp (\d+), definition ([0-9a-f]{64})\)")
 
 
@@ -233,6 +235,36 @@ def _start_agent(root: Path) -> tuple[int, Path]:
     raise UserError(f"the supervising agent did not start: {last}")
 
 
+def _session_protocol(session: Session) -> str:
+    """UDP, or TCP if the session says so (an XCP-on-TCP load records it in target.json)."""
+    for key in ("xcp_protocol", "xcp_transport", "transport", "protocol"):
+        value = str(getattr(session, key, "") or "")
+        if value:
+            return "TCP" if "tcp" in value.lower() else "UDP"
+    return "UDP"
+
+
+def _session_a2l(root: Path, session: Session) -> Path:
+    """DIR/target.a2l: the build's A2L with the host, port and transport served now."""
+    from sewt.codegen.a2l import XcpEndpoint, with_endpoint
+
+    built = Path(session.a2l)
+    endpoint = XcpEndpoint(host=session.host, port=session.xcp_port,
+                           protocol=_session_protocol(session))
+    path = root / SESSION_A2L
+    atomic.write_text(path, with_endpoint(built.read_text(encoding="ascii"), endpoint), "ascii")
+    return path.resolve()
+
+
+def _check_a2l(root: Path) -> None:
+    """Refuse before anything starts if the build's A2L cannot become a session A2L."""
+    from sewt.codegen.a2l import XcpEndpoint, with_endpoint
+
+    built = root / "sewt-target.a2l"
+    if built.is_file():
+        with_endpoint(built.read_text(encoding="ascii", errors="replace"), XcpEndpoint())
+
+
 def run(args: argparse.Namespace) -> int:
     root: Path = args.build_dir
     old = None
@@ -258,18 +290,22 @@ def run(args: argparse.Namespace) -> int:
             raise UserError(f"--restart: {still} still; stop it first (its key stays)")
     _stop_agent(old)  # an agent left from a target that died holds the old key
     expected = manifest_hash(root)
+    _check_a2l(root)
     session = _start_remote(args, root) if args.remote else _start_local(args, root)
     session.started = datetime.now(UTC).isoformat(timespec="seconds")
     if session.definition_sha256 != expected:
         stop_local(session)
         raise UserError(f"target reports definition {session.definition_sha256[:12]}…, "
                         f"{root}/gen/manifest.json says {expected[:12]}…: rebuild and load again")
+    session.a2l = str(_session_a2l(root, session))
     with connect(session) as xcp:
         step = int(read(xcp, "tm.step_counter"))
     path = session.save(root)
     print(f"loaded: sewt-target pid {session.pid} on {session.host}, XCP UDP "
           f"{session.host}:{session.xcp_port}, definition {expected[:12]}… matches, step {step}; "
           f"session {path}")
+    print(f"A2L for an XCP master: {session.a2l} (XCP_ON_{_session_protocol(session)}_IP "
+          f"{session.host}:{session.xcp_port})")
     if not args.no_supervise:
         pid, sock = _start_agent(root)
         print(f"supervising: agent pid {pid}, local API {sock} (the one-shot verbs use it)")

@@ -55,6 +55,13 @@ void xcp_count_unlock_failure(xcp_slave_t *x);
 /* USER_CMD (xcp_auth.c): authenticated download, heartbeat, disconnect; DISARM, HELLO. */
 void xcp_user_command(xcp_slave_t *x, const uint8_t *p, size_t size);
 
+/* Identification and calibration pages (xcp_ident.c): GET_ID, GET_CAL_PAGE, SET_CAL_PAGE.
+ * `p` has at least the command's minimum length. */
+int xcp_ident_register(xcp_slave_t *x); /* the EPK as a readable region; 0 on success */
+void xcp_cmd_get_id(xcp_slave_t *x, const uint8_t *p);
+void xcp_cmd_get_cal_page(xcp_slave_t *x, const uint8_t *p);
+void xcp_cmd_set_cal_page(xcp_slave_t *x, const uint8_t *p);
+
 /* DAQ command handlers (xcp_daq.c); `p` has at least the command's minimum length. */
 void xcp_daq_handle(xcp_slave_t *x, const uint8_t *p, size_t size);
 void xcp_daq_free(xcp_slave_t *x);

@@ -15,6 +15,7 @@
 #define XCP_CMD_GET_STATUS 0xFDu
 #define XCP_CMD_SYNCH 0xFCu
 #define XCP_CMD_GET_COMM_MODE_INFO 0xFBu
+#define XCP_CMD_GET_ID 0xFAu
 #define XCP_CMD_GET_SEED 0xF8u
 #define XCP_CMD_UNLOCK 0xF7u
 #define XCP_CMD_SET_MTA 0xF6u
@@ -23,6 +24,8 @@
 #define XCP_CMD_USER 0xF1u
 #define XCP_CMD_DOWNLOAD 0xF0u
 #define XCP_CMD_SHORT_DOWNLOAD 0xEDu
+#define XCP_CMD_SET_CAL_PAGE 0xEBu
+#define XCP_CMD_GET_CAL_PAGE 0xEAu
 #define XCP_CMD_SET_DAQ_PTR 0xE2u
 #define XCP_CMD_WRITE_DAQ 0xE1u
 #define XCP_CMD_SET_DAQ_LIST_MODE 0xE0u
@@ -46,12 +49,26 @@
 #define XCP_ERR_WRITE_PROTECTED 0x23u
 #define XCP_ERR_ACCESS_DENIED 0x24u
 #define XCP_ERR_ACCESS_LOCKED 0x25u
+#define XCP_ERR_PAGE_NOT_VALID 0x26u
 #define XCP_ERR_MODE_NOT_VALID 0x27u
+#define XCP_ERR_SEGMENT_NOT_VALID 0x28u
 #define XCP_ERR_SEQUENCE 0x29u
 #define XCP_ERR_DAQ_CONFIG 0x2Au
 #define XCP_ERR_MEMORY_OVERFLOW 0x30u
 #define XCP_ERR_GENERIC 0x31u
 #define XCP_ERR_RESOURCE_TEMPORARY_NOT_ACCESSIBLE 0x33u
+
+/* GET_ID identification types (the ones this slave answers; others: length 0). */
+#define XCP_ID_ASCII 0x00u    /* ASCII text: the EPK, in the response */
+#define XCP_ID_ASAM_MC2 0x01u /* ASAM-MC2 file name without path and extension */
+#define XCP_ID_EPK 0x05u      /* the EPK, uploaded from ADDR_EPK (MTA set there) */
+/* GET_ID mode bit 0: the identification is in the response (else: UPLOAD from MTA). */
+#define XCP_ID_MODE_IN_RESPONSE 0x01u
+
+/* SET_CAL_PAGE / GET_CAL_PAGE mode bits. */
+#define XCP_CAL_PAGE_ECU 0x01u
+#define XCP_CAL_PAGE_XCP 0x02u
+#define XCP_CAL_PAGE_ALL 0x80u
 
 /* Event codes (second byte of an EV packet). */
 #define XCP_EV_SESSION_TERMINATED 0x07u

@@ -50,7 +50,7 @@ int xcp_initialize(xcp_slave_t *x, const xcp_config_t *cfg)
     if (x->cfg.random != NULL) {
         (void)x->cfg.random(x->cfg.random_ctx, x->challenge, XCP_CHALLENGE_BYTES);
     }
-    return 0;
+    return xcp_ident_register(x);
 }
 
 /* XCP addresses are 32 bits: only an image whose data lies below 4 GiB (non-PIE, as built
@@ -570,15 +570,16 @@ static size_t min_length(uint8_t cmd)
 {
     switch (cmd) {
     case XCP_CMD_CONNECT: case XCP_CMD_UPLOAD: case XCP_CMD_DOWNLOAD:
-    case XCP_CMD_START_STOP_SYNCH: case XCP_CMD_UNLOCK:
+    case XCP_CMD_START_STOP_SYNCH: case XCP_CMD_UNLOCK: case XCP_CMD_GET_ID:
         return 2u;
     case XCP_CMD_DISCONNECT: case XCP_CMD_GET_STATUS: case XCP_CMD_SYNCH:
     case XCP_CMD_GET_COMM_MODE_INFO: case XCP_CMD_GET_DAQ_CLOCK: case XCP_CMD_FREE_DAQ:
     case XCP_CMD_GET_DAQ_PROCESSOR_INFO: case XCP_CMD_GET_DAQ_RESOLUTION_INFO:
         return 1u;
-    case XCP_CMD_GET_SEED:
+    case XCP_CMD_GET_SEED: case XCP_CMD_GET_CAL_PAGE:
         return 3u;
     case XCP_CMD_START_STOP_DAQ_LIST: case XCP_CMD_GET_DAQ_EVENT_INFO: case XCP_CMD_ALLOC_DAQ:
+    case XCP_CMD_SET_CAL_PAGE:
         return 4u;
     case XCP_CMD_ALLOC_ODT:
         return 5u;
@@ -610,6 +611,9 @@ static void dispatch(xcp_slave_t *x, const uint8_t *p, size_t size)
     case XCP_CMD_DOWNLOAD: cmd_download(x, p, size); break;
     case XCP_CMD_SHORT_DOWNLOAD: cmd_short_download(x, p, size); break;
     case XCP_CMD_USER: xcp_user_command(x, p, size); break;
+    case XCP_CMD_GET_ID: xcp_cmd_get_id(x, p); break;
+    case XCP_CMD_GET_CAL_PAGE: xcp_cmd_get_cal_page(x, p); break;
+    case XCP_CMD_SET_CAL_PAGE: xcp_cmd_set_cal_page(x, p); break;
     default: xcp_daq_handle(x, p, size); break;
     }
 }

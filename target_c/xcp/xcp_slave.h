@@ -74,6 +74,11 @@ typedef struct {
     size_t secret_size;
     uint32_t link_timeout_ms; /* supervision: heartbeat older than this → not supervised */
     uint8_t auth_writes; /* 1: after UNLOCK only authenticated writes (USER_CMD) count */
+    /* GET_ID: the EPK (NUL-terminated, in static memory: registered readable at init, so
+     * a master UPLOADs it from the A2L's ADDR_EPK) and the A2L's name without path and
+     * extension. NULL: GET_ID answers length 0 for them. */
+    const char *epk;
+    const char *a2l_name;
 } xcp_config_t;
 
 #define XCP_BOUND_RANGE 0u  /* any value in [lo, hi] */
