@@ -1,10 +1,12 @@
 """DBC through cantools: export the DAQ messages, import a lab's DBC onto the DAQ channels.
 
 Export writes each DAQ signal with the config's scale and offset and, as its physical
-min/max, the image of `[daq.<channel>] raw_min..raw_max`. Rate and timeout go into the
-message comment (`rate_hz=3000 timeout_ms=5`): DBC's GenMsgCycleTime is whole
-milliseconds and cannot say 3 kHz. A physical plausibility range goes into the signal
-comment (`plausible=-120.0..120.0`) and comes back on import.
+min/max, the image of `[daq.<channel>] raw_min..raw_max`. Each message carries the
+standard GenMsgCycleTime (whole milliseconds, at least 1: it cannot say 3 kHz, which is
+1 ms there), the exact rate and the timeout as attributes `SewtRateHz` / `SewtTimeoutMs`
+(with their BA_DEF_), and both in the comment too (`rate_hz=3000 timeout_ms=5`). A
+physical plausibility range goes into the signal comment (`plausible=-120.0..120.0`) and
+comes back on import.
 
 Import matches signals to DAQ channels by name (case-insensitive, `_raw` suffix allowed,
 or an explicit `channel=SIGNAL` map) and returns the layout JSON plus the `[daq]` TOML
@@ -15,15 +17,23 @@ from __future__ import annotations
 
 import math
 import re
+from collections import OrderedDict
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import cantools
 from cantools.database import Database, Message, Node, Signal
+from cantools.database.can.formats.dbc import (
+    DbcAttribute,
+    DbcAttributeDefinition,
+    DbcSpecifics,
+)
 from cantools.database.conversion import BaseConversion
 
 from sewt.codegen.interfaces.can_daq import (
     CHANNEL_NAMES,
+    CHANNEL_UNITS,
     LAYOUT_FORMAT,
     CanDaq,
     Layout,
@@ -31,11 +41,31 @@ from sewt.codegen.interfaces.can_daq import (
     SignalLayout,
     layout_to_dict,
 )
+from sewt.codegen.interfaces.dbc_units import factor as unit_factor
 from sewt.errors import UserError
 
 _RATE = re.compile(r"rate_hz=([0-9.eE+-]+)")
 _TIMEOUT = re.compile(r"timeout_ms=([0-9.eE+-]+)")
 _PLAUSIBLE = re.compile(r"plausible=([0-9.eE+-]+)\.\.([0-9.eE+-]+)")
+# Message attributes beside the standard GenMsgCycleTime (whole ms: it cannot say 3 kHz):
+# the exact rate and the DAQ timeout the target enforces.
+RATE_ATTR = "SewtRateHz"
+TIMEOUT_ATTR = "SewtTimeoutMs"
+CYCLE_ATTR = "GenMsgCycleTime"
+_DEFS = {
+    CYCLE_ATTR: DbcAttributeDefinition(CYCLE_ATTR, default_value=0, kind="BO_",
+                                       type_name="INT", minimum=0, maximum=65535),
+    RATE_ATTR: DbcAttributeDefinition(RATE_ATTR, default_value=0.0, kind="BO_",
+                                      type_name="FLOAT", minimum=0.0, maximum=1.0e6),
+    TIMEOUT_ATTR: DbcAttributeDefinition(TIMEOUT_ATTR, default_value=0.0, kind="BO_",
+                                         type_name="FLOAT", minimum=0.0, maximum=1.0e9),
+}
+
+
+def cycle_time_ms(rate_hz: float) -> int:
+    """GenMsgCycleTime: the period in whole ms, at least 1 (the finest a DBC can say;
+    SewtRateHz carries the exact rate)."""
+    return max(1, round(1000.0 / rate_hz))
 
 
 def _signal_comment(s: Any) -> str:
@@ -64,14 +94,20 @@ def to_cantools(daq: CanDaq) -> Database:
             )
             for s in m.signals
         ]
+        attrs = OrderedDict([
+            (RATE_ATTR, DbcAttribute(float(m.rate_hz), _DEFS[RATE_ATTR])),
+            (TIMEOUT_ATTR, DbcAttribute(float(m.timeout_ms), _DEFS[TIMEOUT_ATTR])),
+        ])
         messages.append(Message(
             frame_id=m.frame_id, name=m.name, length=m.dlc, signals=signals,
             is_extended_frame=m.extended, senders=["DAQ"],
             comment=f"rate_hz={m.rate_hz:g} timeout_ms={m.timeout_ms:g}",
+            cycle_time=cycle_time_ms(m.rate_hz), dbc_specifics=DbcSpecifics(attributes=attrs),
         ))
     nodes = [Node("DAQ", comment="tunnel data acquisition"),
              Node("TARGET", comment="sewt-target, the 1 kHz real-time target")]
-    return Database(messages=messages, nodes=nodes)
+    return Database(messages=messages, nodes=nodes,
+                    dbc_specifics=DbcSpecifics(attribute_definitions=OrderedDict(_DEFS)))
 
 
 def export_dbc(daq: CanDaq, path: Path) -> None:
@@ -81,84 +117,195 @@ def export_dbc(daq: CanDaq, path: Path) -> None:
         raise UserError(f"{path}: cannot write DBC: {exc.strerror}") from None
 
 
+DEFAULT_RATE_HZ = 3000.0  # the paper's DAQ rate: what a message without a cycle time gets
+
+
+@dataclass
+class DbcImport:
+    """What `import_dbc` found: the layout, the `[daq]` TOML, and what it assumed or
+    converted (one line each, for the operator to read)."""
+
+    layout: dict[str, Any]
+    toml: str
+    notes: list[str] = field(default_factory=list)
+
+
 def import_dbc(
     path: Path, mapping: dict[str, str] | None = None, bitrate: int = 1_000_000
 ) -> tuple[dict[str, Any], str]:
     """Return (layout JSON dict, `[daq]` TOML text) for the DAQ channels found in `path`."""
+    got = read_lab_dbc(path, mapping, bitrate)
+    return got.layout, got.toml
+
+
+def _load(path: Path) -> Database:
     try:
         db = cantools.database.load_file(str(path), database_format="dbc", strict=True)
     except FileNotFoundError:
         raise UserError(f"{path}: DBC file not found") from None
     except Exception as exc:  # cantools raises many types for a bad file
-        raise UserError(f"{path}: cannot read DBC: {exc}") from None
+        text = " ".join(str(exc).split())
+        raise UserError(f"{path}: cannot read DBC: {text}") from None
     if not isinstance(db, Database):
         raise UserError(f"{path}: not a CAN database")
-    mapping = dict(mapping or {})
-    for ch in mapping:
-        if ch not in CHANNEL_NAMES:
-            known = ", ".join(CHANNEL_NAMES)
-            raise UserError(f"--map {ch}=...: unknown DAQ channel (known: {known})")
+    return db
+
+
+def read_lab_dbc(
+    path: Path,
+    mapping: dict[str, str] | None = None,
+    bitrate: int = 1_000_000,
+    rates: dict[str, float] | None = None,
+    assume_units: dict[str, str] | None = None,
+) -> DbcImport:
+    """Map a lab's DBC onto the DAQ channels.
+
+    `mapping`: channel -> SIGNAL or MESSAGE.SIGNAL; `rates`: message -> Hz for messages
+    (without a cycle time, or to override it); `assume_units`: channel -> the unit its
+    DBC signal is in, where the DBC's own unit is missing or unknown."""
+    if not bitrate > 0:
+        raise UserError(f"--bitrate {bitrate}: must be a positive number of bit/s")
+    db = _load(path)
+    mapping, rates, assume_units = dict(mapping or {}), dict(rates or {}), dict(assume_units or {})
+    for what, keys in (("--map", mapping), ("--assume-unit", assume_units)):
+        for ch in keys:
+            if ch not in CHANNEL_NAMES:
+                known = ", ".join(CHANNEL_NAMES)
+                raise UserError(f"{what} {ch}=...: unknown DAQ channel (known: {known})")
+    names = {m.name for m in db.messages}
+    for name, hz in rates.items():
+        if name not in names:
+            raise UserError(f"--rate {name}={hz:g}: no message {name} in {path}")
+    found = _find_channels(path, db, mapping)
+    notes: list[str] = []
+    messages: dict[str, MessageLayout] = {}
+    toml = ["[daq]", "can_layout = \"LAYOUT_PATH\"", ""]
+    for ch in CHANNEL_NAMES:
+        msg, sig = found[ch]
+        where = f"{path}: {msg.name}.{sig.name} (DAQ channel {ch})"
+        _check_signal(where, sig)
+        k = _unit_factor(where, ch, sig, assume_units, notes)
+        if msg.name not in messages:
+            rate, timeout = _rate_timeout(path, msg, rates, notes)
+            messages[msg.name] = MessageLayout(msg.name, msg.frame_id, msg.length, [], rate,
+                                               timeout, msg.is_extended_frame)
+        lo, hi = _plausible(sig)
+        messages[msg.name].signals.append(SignalLayout(
+            ch, sig.start, sig.length, sig.byte_order, sig.is_signed, sig.name,
+            None if lo is None else k * lo, None if hi is None else k * hi,
+        ))
+        raw_min, raw_max = _raw_range(sig)
+        toml += [f"[daq.{ch}]", f"scale = {k * float(sig.scale)!r}",
+                 f"offset = {k * float(sig.offset)!r}",
+                 f"raw_min = {raw_min}", f"raw_max = {raw_max}", ""]
+    layout = Layout(bitrate, list(messages.values()))
+    return DbcImport(layout_to_dict(layout), "\n".join(toml), notes)
+
+
+def _find_channels(path: Path, db: Database, mapping: dict[str, str]
+                   ) -> dict[str, tuple[Message, Signal]]:
+    """Each DAQ channel's (message, signal): by --map (SIGNAL or MESSAGE.SIGNAL), else by
+    name; a name in several messages must be chosen as MESSAGE.SIGNAL."""
     found: dict[str, tuple[Message, Signal]] = {}
+    for ch, want in mapping.items():
+        hits = [(m, s) for m in db.messages for s in m.signals
+                if want in (s.name, f"{m.name}.{s.name}")]
+        if not hits:
+            raise UserError(f"--map {ch}={want}: no signal {want} in {path}")
+        if len(hits) > 1:
+            choices = " or ".join(f"{m.name}.{s.name}" for m, s in hits)
+            raise UserError(f"--map {ch}={want}: {want} is in {len(hits)} messages of {path}; "
+                            f"choose one: --map {ch}={choices}")
+        found[ch] = hits[0]
+    claimed = {(m.name, s.name) for m, s in found.values()}
     for msg in db.messages:
         for sig in msg.signals:
-            matched = _channel_of(sig.name, mapping)
-            if matched is None:
+            ch = sig.name.lower().removesuffix("_raw")
+            if ch not in CHANNEL_NAMES or ch in mapping or (msg.name, sig.name) in claimed:
                 continue
-            ch = matched
             if ch in found:
                 first = f"{found[ch][0].name}.{found[ch][1].name}"
                 raise UserError(f"{path}: DAQ channel {ch} matches both {first} "
-                                f"and {msg.name}.{sig.name}")
+                                f"and {msg.name}.{sig.name}: choose one with "
+                                f"--map {ch}=MESSAGE.SIGNAL")
             found[ch] = (msg, sig)
     missing = [ch for ch in CHANNEL_NAMES if ch not in found]
     if missing:
         raise UserError(f"{path}: no signal for DAQ channel(s) {', '.join(missing)} "
                         "(match by name, or pass --map CHANNEL=SIGNAL)")
-    messages: dict[str, MessageLayout] = {}
-    toml = ["[daq]", "can_layout = \"LAYOUT_PATH\"", ""]
-    for ch in CHANNEL_NAMES:
-        msg, sig = found[ch]
-        if sig.is_float:
-            raise UserError(f"{path}: {msg.name}.{sig.name} is a float signal; DAQ channels "
-                            "are integer counts")
-        if sig.is_multiplexer or sig.multiplexer_ids:
-            raise UserError(f"{path}: {msg.name}.{sig.name} is multiplexed; not supported")
-        rate, timeout = _rate_timeout(msg)
-        ml = messages.setdefault(msg.name, MessageLayout(
-            msg.name, msg.frame_id, msg.length, [], rate, timeout, msg.is_extended_frame
-        ))
-        ml.signals.append(SignalLayout(
-            ch, sig.start, sig.length, sig.byte_order, sig.is_signed, sig.name, *_plausible(sig)
-        ))
-        raw_min, raw_max = _raw_range(sig)
-        toml += [f"[daq.{ch}]", f"scale = {float(sig.scale)!r}", f"offset = {float(sig.offset)!r}",
-                 f"raw_min = {raw_min}", f"raw_max = {raw_max}", ""]
-    layout = Layout(bitrate, list(messages.values()))
-    return layout_to_dict(layout), "\n".join(toml)
+    return found
 
 
-def _channel_of(name: str, mapping: dict[str, str]) -> str | None:
-    for ch, sig in mapping.items():
-        if sig == name:
-            return ch
-    low = name.lower().removesuffix("_raw")
-    if low in CHANNEL_NAMES and low not in mapping:
-        return low
-    return None
+def _check_signal(where: str, sig: Signal) -> None:
+    if sig.is_float:
+        raise UserError(f"{where} is a float signal; DAQ channels are integer counts")
+    if sig.is_multiplexer or sig.multiplexer_ids:
+        raise UserError(f"{where} is multiplexed; not supported")
+    if not (math.isfinite(sig.scale) and sig.scale != 0):
+        raise UserError(f"{where}: scale {sig.scale!r}: must be finite and non-zero "
+                        "(every raw value would read as the offset)")
+    if not math.isfinite(sig.offset):
+        raise UserError(f"{where}: offset {sig.offset!r}: must be finite")
 
 
-def _rate_timeout(msg: Message) -> tuple[float, float]:
+def _unit_factor(where: str, ch: str, sig: Signal, assume: dict[str, str],
+                 notes: list[str]) -> float:
+    """The factor from the signal's unit to the channel's (stated in `notes` unless 1)."""
+    channel_unit = CHANNEL_UNITS[ch]
+    unit = assume.get(ch, sig.unit or "")
+    k = unit_factor(unit, channel_unit, where)
+    said = f" (--assume-unit; the DBC says '{sig.unit or ''}')" if ch in assume else ""
+    if k != 1.0:
+        notes.append(f"{ch}: {sig.name} in {unit}{said} converted to {channel_unit}: "
+                     f"scale and offset x {k!r}")
+    elif said:
+        notes.append(f"{ch}: {sig.name} taken as {unit}{said}")
+    return k
+
+
+def _positive_rate(value: float, what: str) -> float:
+    if not (math.isfinite(value) and value > 0):
+        raise UserError(f"{what}: rate {value:g} Hz: must be a positive number of Hz")
+    return value
+
+
+def _rate_timeout(path: Path, msg: Message, rates: dict[str, float],
+                  notes: list[str]) -> tuple[float, float]:
+    """Rate: --rate, else the sewt comment/attribute, else GenMsgCycleTime, else 3000 Hz
+    (stated). Timeout: the sewt comment/attribute, else 5 periods (at least 5 ms)."""
     comment = msg.comment or ""
+    attrs = msg.dbc.attributes if msg.dbc is not None else {}
+    where = f"{path}: message {msg.name}"
     rate = _RATE.search(comment)
-    timeout = _TIMEOUT.search(comment)
-    if rate:
-        rate_hz = float(rate.group(1))
+    if msg.name in rates:
+        rate_hz = _positive_rate(rates[msg.name], f"--rate {msg.name}")
+    elif rate:
+        rate_hz = _positive_rate(_number(rate.group(1), where), where)
+    elif RATE_ATTR in attrs:
+        rate_hz = _positive_rate(float(attrs[RATE_ATTR].value), f"{where} {RATE_ATTR}")
     elif msg.cycle_time:
-        rate_hz = 1000.0 / msg.cycle_time
+        rate_hz = _positive_rate(1000.0 / msg.cycle_time, f"{where} GenMsgCycleTime")
     else:
-        rate_hz = 3000.0
-    timeout_ms = float(timeout.group(1)) if timeout else max(5.0, 5 * 1000.0 / rate_hz)
+        rate_hz = DEFAULT_RATE_HZ
+        notes.append(f"{msg.name}: no cycle time in the DBC: {rate_hz:g} Hz assumed "
+                     f"(--rate {msg.name}=HZ sets it)")
+    timeout = _TIMEOUT.search(comment)
+    if timeout:
+        timeout_ms = _number(timeout.group(1), where)
+    elif TIMEOUT_ATTR in attrs:
+        timeout_ms = float(attrs[TIMEOUT_ATTR].value)
+    else:
+        timeout_ms = max(5.0, 5 * 1000.0 / rate_hz)
+    if not (math.isfinite(timeout_ms) and timeout_ms > 0):
+        raise UserError(f"{where}: timeout {timeout_ms:g} ms: must be positive")
     return rate_hz, timeout_ms
+
+
+def _number(text: str, where: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise UserError(f"{where}: '{text}' is not a number") from None
 
 
 def _raw_range(sig: Signal) -> tuple[int, int]:
@@ -173,4 +320,5 @@ def _raw_range(sig: Signal) -> tuple[int, int]:
     return max(lo, rmin), min(hi, rmax)
 
 
-__all__ = ["LAYOUT_FORMAT", "export_dbc", "import_dbc", "to_cantools"]
+__all__ = ["LAYOUT_FORMAT", "DbcImport", "export_dbc", "import_dbc", "read_lab_dbc",
+           "to_cantools"]

@@ -4,7 +4,8 @@ Deploys the built target: a fresh seed & key secret (DIR/xcp.key), sewt-target s
 `--xcp` and `--key`, the definition hash it reports checked against DIR/gen/manifest.json,
 one XCP read to prove the link, the session written to DIR/target.json with the session
 A2L DIR/target.a2l (the build's A2L with the endpoint this target serves: the file a
-master opens), and the supervising agent (`sewt supervise`) started in the background unless --no-supervise.
+master opens), and the supervising agent (`sewt supervise`) started in the background
+unless --no-supervise.
 
 The key of a running target is never replaced: a target that answers on the XCP port (or,
 with --remote, whose process is alive over ssh) makes `load` refuse unless --restart, which

@@ -125,6 +125,9 @@ static void poke_cmd(const char *args)
     printf("P ok\n");
 }
 
+/* GET_ID answers these (the runtime's are the manifest hashes and "target"). */
+static const char h_epk[] = "harness-epk/0123456789abcdef";
+
 static int setup(const char *secret_hex)
 {
     static uint8_t secret[XCP_SECRET_MAX];
@@ -136,6 +139,8 @@ static int setup(const char *secret_hex)
     cfg.secret = secret;
     cfg.secret_size = n > 0 ? (size_t)n : 0u;
     cfg.link_timeout_ms = 100u;
+    cfg.epk = h_epk;
+    cfg.a2l_name = "harness";
     h_active = sewt_model_default_params;
     return n < 0 || xcp_initialize(&g_x, &cfg) ||
            xcp_add_region(&g_x, h_signals, sizeof h_signals) ||
@@ -182,6 +187,7 @@ int main(int argc, char **argv)
     printf("M counter %lu %lu\n", (unsigned long)(uintptr_t)&h_counter, (unsigned long)sizeof h_counter);
     printf("M split %lu %lu\n", (unsigned long)(uintptr_t)h_split, (unsigned long)sizeof h_split);
     printf("M active %lu %lu\n", (unsigned long)(uintptr_t)&h_active, (unsigned long)sizeof h_active);
+    printf("M epk %lu %lu\n", (unsigned long)(uintptr_t)h_epk, (unsigned long)sizeof h_epk);
     printf("M shadow %lu %lu\n.\n", (unsigned long)(uintptr_t)&h_shadow, (unsigned long)sizeof h_shadow);
     fflush(stdout);
     while (fgets(line, sizeof line, stdin) != NULL && line[0] != 'Q') {
