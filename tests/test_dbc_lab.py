@@ -1,0 +1,206 @@
+"""`sewt dbc import` on lab DBCs with what cantools' own test files have (vehicle.dbc:
+extended ids, a signal name in several messages, units 'g' and '', no cycle times;
+abs.dbc / multiplex files: multiplexed messages; padding_bit_order.dbc: big-endian
+fields): the DBCs are written here, in tmp, from text of our own. And `sewt dbc export`
+read back by canmatrix."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cantools
+import pytest
+
+from sewt.codegen.interfaces.dbc_units import G0_M_S2
+from sewt.host.cli import main
+
+# A tunnel rig's DBC: the balance big-endian in Nm on a multiplexed message (the mux
+# selects balance vs. temperature pages), accelerations in g, the same signal name
+# (AccX) in two messages, one message with a GenMsgCycleTime and others without.
+LAB_DBC = '''VERSION ""
+NS_ :
+BS_:
+BU_: RIG
+BO_ 2147484928 BALANCE_RAW: 8 RIG
+ SG_ Page M : 0|2@1+ (1,0) [0|3] "" Vector__XXX
+ SG_ Mx m0 : 15|16@0- (0.01,-2) [-300|300] "Nm" Vector__XXX
+ SG_ Temp m1 : 15|16@0- (0.1,0) [-40|120] "degC" Vector__XXX
+BO_ 2147484929 BALANCE: 8 RIG
+ SG_ BALANCE_MX_RAW : 7|16@0- (0.01,-2) [-300|300] "Nm" Vector__XXX
+BO_ 2147484930 IMU_A: 8 RIG
+ SG_ AccX : 0|16@1- (0.0005,0) [-16|16] "g" Vector__XXX
+ SG_ AccY : 16|16@1- (0.0005,0) [-16|16] "g" Vector__XXX
+BO_ 2147484931 IMU_B: 8 RIG
+ SG_ AccX : 0|16@1- (0.0005,0.25) [-16|16] "g" Vector__XXX
+ SG_ AccZ : 16|16@1- (0.004,0) [-100|100] "" Vector__XXX
+ SG_ Temp : 32|8@1- (1,0) [-40|80] "degC" Vector__XXX
+ SG_ Dead : 40|8@1- (0,1) [0|0] "g" Vector__XXX
+BA_DEF_ BO_ "GenMsgCycleTime" INT 0 65535;
+BA_DEF_DEF_ "GenMsgCycleTime" 0;
+BA_ "GenMsgCycleTime" BO_ 2147484930 1;
+BA_ "GenMsgCycleTime" BO_ 2147484931 2;
+'''
+
+GOOD = ["--map", "acc1=IMU_A.AccX", "--map", "acc2=AccY", "--map", "acc3=IMU_B.AccX",
+        "--map", "acc4=AccZ", "--assume-unit", "acc4=m/s^2"]
+
+
+def _sewt(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    code = main(list(args))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.fixture
+def lab(tmp_path: Path) -> Path:
+    path = tmp_path / "rig.dbc"
+    path.write_text(LAB_DBC)
+    db = cantools.database.load_file(str(path), strict=True)  # cantools reads it as we mean
+    assert db.get_message_by_name("BALANCE_RAW").is_multiplexed()
+    assert db.get_message_by_name("IMU_B").cycle_time == 2
+    return path
+
+
+def _imported(out: Path) -> tuple[dict, str]:
+    return json.loads((out / "can_layout.json").read_text()), (out / "daq.toml").read_text()
+
+
+def test_a_name_in_several_messages_is_chosen_as_message_signal(
+        lab: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "imp"
+    code, _, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out),
+                         *GOOD[:4], "--map", "acc3=AccX", *GOOD[6:])
+    assert code == 2 and err.count("\n") == 1
+    assert "acc3=AccX: AccX is in 2 messages" in err
+    assert "--map acc3=IMU_A.AccX or IMU_B.AccX" in err
+    assert not out.exists()
+    code, _, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *GOOD)
+    assert code == 0, err
+    layout, _ = _imported(out)
+    where = {s["channel"]: (m["name"], s["dbc_name"]) for m in layout["messages"]
+             for s in m["signals"]}
+    assert where == {"balance_mx": ("BALANCE", "BALANCE_MX_RAW"), "acc1": ("IMU_A", "AccX"),
+                     "acc2": ("IMU_A", "AccY"), "acc3": ("IMU_B", "AccX"),
+                     "acc4": ("IMU_B", "AccZ")}
+    assert {m["frame_id"] for m in layout["messages"]} == {0x501, 0x502, 0x503}
+    assert all(m["extended"] for m in layout["messages"])
+    bal = next(m for m in layout["messages"] if m["name"] == "BALANCE")
+    assert bal["signals"][0]["byte_order"] == "big_endian"
+
+
+def test_g_is_converted_with_the_stated_factor(
+        lab: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "imp"
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *GOOD)
+    assert code == 0, err
+    assert f"acc1: AccX in g converted to m/s^2: scale and offset x {G0_M_S2!r}" in stdout
+    assert "acc4: AccZ taken as m/s^2 (--assume-unit; the DBC says '')" in stdout
+    _, toml = _imported(out)
+    section = toml.split("[daq.acc3]")[1].split("[daq.")[0]
+    assert f"scale = {0.0005 * G0_M_S2!r}" in section
+    assert f"offset = {0.25 * G0_M_S2!r}" in section
+    assert "scale = 0.01\n" in toml.split("[daq.balance_mx]")[1]  # Nm is N*m: factor 1
+
+
+def test_units_of_another_quantity_or_unknown_are_refused(
+        lab: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "imp"
+    code, _, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *GOOD[:6],
+                         "--map", "acc4=IMU_B.Temp")
+    assert code == 2 and err.count("\n") == 1
+    assert "unknown unit 'degC' (the channel is in 'm/s^2')" in err
+    code, _, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *GOOD[:8])
+    assert code == 2 and err.count("\n") == 1
+    assert "IMU_B.AccZ (DAQ channel acc4): unknown unit ''" in err and "--assume-unit" in err
+    code, _, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *GOOD[:8],
+                         "--assume-unit", "acc4=Nm")
+    assert code == 2 and err.count("\n") == 1
+    assert "unit 'Nm' is not convertible to the channel's 'm/s^2'" in err
+    assert not out.exists()
+
+
+def test_messages_without_a_cycle_time_get_a_stated_rate_or_rate(
+        lab: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "imp"
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *GOOD)
+    assert code == 0, err
+    assert "note: BALANCE: no cycle time in the DBC: 3000 Hz assumed (--rate BALANCE=HZ" in stdout
+    assert "IMU_B: no cycle time" not in stdout  # it has GenMsgCycleTime 2 ms
+    layout, _ = _imported(out)
+    rates = {m["name"]: m["rate_hz"] for m in layout["messages"]}
+    assert rates == {"BALANCE": 3000.0, "IMU_A": 1000.0, "IMU_B": 500.0}
+    assert "bus load 72 % at 1000000 bit/s" in stdout  # (3000 + 1000 + 500) x 160 bits
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *GOOD,
+                              "--rate", "IMU_A=1000", "--rate", "BALANCE=2000")
+    assert code == 0, err
+    assert "no cycle time" not in stdout
+    layout, _ = _imported(out)
+    assert {m["name"]: m["rate_hz"] for m in layout["messages"]} == {
+        "BALANCE": 2000.0, "IMU_A": 1000.0, "IMU_B": 500.0}
+    # bus load from those rates: 3 extended 8-byte frames, (2000 + 1000 + 500) x 160 bits
+    assert "bus load 56 % at 1000000 bit/s" in stdout
+
+
+@pytest.mark.parametrize(("args", "says"), [
+    (["--rate", "IMU_A=0"], "--rate IMU_A=0: must be a positive number of Hz"),
+    (["--rate", "IMU_A=-5"], "--rate IMU_A=-5: must be a positive number of Hz"),
+    (["--rate", "IMU_A=fast"], "--rate IMU_A=fast: 'fast' is not a number of Hz"),
+    (["--rate", "IMU_A"], "--rate 'IMU_A': expected MESSAGE=HZ"),
+    (["--rate", "IMU_A=nan"], "--rate IMU_A=nan: must be a positive number of Hz"),
+    (["--rate", "NOPE=10"], "--rate NOPE=10: no message NOPE in"),
+    (["--bitrate", "-1"], "--bitrate -1: must be a positive number of bit/s"),
+    (["--bitrate", "0"], "--bitrate 0: must be a positive number of bit/s"),
+    (["--map", "acc2=IMU_B.Dead"], "IMU_B.Dead (DAQ channel acc2): scale 0: must be finite"),
+    (["--map", "balance_mx=Mx"], "BALANCE_RAW.Mx (DAQ channel balance_mx) is multiplexed"),
+    (["--bitrate", "100000"], "exceeds 100 %"),
+])
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(
+        lab: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        args: list[str], says: str) -> None:
+    out = tmp_path / "imp"
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *GOOD,
+                              *args)
+    assert code == 2, (stdout, err)
+    assert err.count("\n") == 1 and says in err, err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+def test_export_cycle_time_and_timeout_are_attributes_canmatrix_reads(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import canmatrix.formats
+
+    layout = tmp_path / "layout.json"
+    layout.write_text(json.dumps({"format": "sewt-can-layout/1", "bitrate": 1000000,
+                                  "messages": [
+        {"name": "DAQ_BALANCE", "frame_id": 256, "dlc": 8, "rate_hz": 500.0,
+         "timeout_ms": 20.0, "signals": [{"channel": "balance_mx", "start_bit": 0,
+                                          "length": 16, "byte_order": "little_endian",
+                                          "signed": True}]},
+        {"name": "DAQ_ACC", "frame_id": 257, "dlc": 8, "rate_hz": 3000.0, "timeout_ms": 5.0,
+         "signals": [{"channel": f"acc{i}", "start_bit": 16 * (i - 1), "length": 16,
+                      "byte_order": "little_endian", "signed": True} for i in range(1, 5)]},
+    ]}))
+    cfg = tmp_path / "cfg.toml"
+    cfg.write_text(f'[daq]\ncan_layout = "{layout}"\n')
+    dbc = tmp_path / "daq.dbc"
+    code, stdout, err = _sewt(capsys, "dbc", "export", "--config", str(cfg), str(dbc))
+    assert code == 0, err
+    assert "note: DAQ_ACC: GenMsgCycleTime 1 ms stands for 3000 Hz" in stdout
+    assert "DAQ_BALANCE: GenMsgCycleTime" not in stdout  # 2 ms is exact
+    db = canmatrix.formats.loadp_flat(str(dbc))
+    frames = {f.name: f for f in db.frames}
+    assert frames["DAQ_BALANCE"].cycle_time == 2 and frames["DAQ_ACC"].cycle_time == 1
+    assert float(frames["DAQ_BALANCE"].attributes["SewtTimeoutMs"]) == 20.0
+    assert float(frames["DAQ_ACC"].attributes["SewtRateHz"]) == 3000.0
+    text = dbc.read_text()
+    assert 'BA_DEF_ BO_  "SewtTimeoutMs" FLOAT' in text
+    # without the comment, the import takes rate and timeout from the attributes
+    dbc.write_text("\n".join(ln for ln in text.splitlines() if not ln.startswith("CM_ BO_")))
+    out = tmp_path / "back"
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(dbc), "--out", str(out))
+    assert code == 0, err
+    back, _ = _imported(out)
+    assert [(m["rate_hz"], m["timeout_ms"]) for m in back["messages"]] == [(500.0, 20.0),
+                                                                           (3000.0, 5.0)]
