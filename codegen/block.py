@@ -58,6 +58,8 @@ class Block:
     params: list[Param]
     function: ca.Function = field(repr=False)
     paper: str = ""
+    # facts about what the block was built from (e.g. the wing's sha256), not generated
+    meta: dict[str, str] = field(default_factory=dict, compare=False)
 
     @property
     def c_name(self) -> str:

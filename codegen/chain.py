@@ -27,6 +27,7 @@ from sewt.codegen.blocks import (
     reference_model,
     roll_sim,
     sim_interface,
+    wing,
 )
 from sewt.codegen.config import Config
 from sewt.codegen.design_file import Design, load_design
@@ -96,6 +97,8 @@ def build_definitions(cfg: Config) -> Definitions:
         "control_interface": control_interface.build(cfg),
         "inner_loop": inner_loop.build(cfg, design),
         "pwm_map": pwm_map.build(cfg),
+        # the tunnel's stand-in wing: not on the target, but the SIL's and the C vwt's
+        "wing": wing.build(cfg),
     }
     return Definitions(cfg, design, blocks, _chain(blocks))
 

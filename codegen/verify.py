@@ -255,7 +255,13 @@ def _plan(
         bp0 = np.array(block.param_values())
         b_runs: list[Run] = [
             (_block_inputs(block, name, cols), bx0, bp0) for name, cols in in_chain
+            if all(s.name in cols for s in block.inputs)  # the wing is outside the chain
         ]
+        if block.name == "wing":  # the tunnel's wing: the inputs the tunnel gives it
+            from sewt.codegen.blocks.wing import tunnel_profile
+
+            b_runs.append((Profile("tunnel", tunnel_profile(defs.config, per_block, rng)),
+                           bx0, bp0))
         x_rand = rng.normal(0, 0.5, len(block.states))
         b_runs.append((random_block_profile(block, per_block, rng), x_rand, bp0))
         b_runs.append(
