@@ -9,26 +9,32 @@ Per 1 ms step k (time t_k):
      560 Hz period edge (edges resolved on the plant's 3 kHz grid), and the wing sees
      the angle of the latched pulse, (pulse − neutral) / (direction · gain);
   4. the wing advances three 1/3 ms steps (its own actuator lag and delay inside).
+
+Steps 1 (quantisation), 3 (latch and angle) and 4 are the wing block
+(codegen/blocks/wing.py): the generated library's wing when the wing is the one the
+library was built for, else CasADi's own evaluation of the same definition for this wing.
+The C virtual wind tunnel (target_c/vwt/) runs the very same generated step, so the live
+processes in lockstep give this trace bit for bit (tests/test_vwt_c.py).
 """
 
 from __future__ import annotations
 
 import hashlib
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
+import casadi as ca
 import numpy as np
 
 from sewt.codegen.block import Block
+from sewt.codegen.blocks.wing import sample_time_s
 from sewt.codegen.chain import build_definitions
 from sewt.codegen.config import Config
 from sewt.errors import UserError
 from sewt.host.sil.scenarios import Scenario
 from sewt.host.wing.model import WingModel
-from sewt.host.wing.plant import WingPlant
 from sewt.paths import DEFAULT_BUILD
 
 DAQ_HZ = 3000
@@ -115,12 +121,31 @@ class CasadiInstance:
         self.reset()
 
     def reset(self) -> None:
-        self._x = np.array(self.block.initial_state(), dtype=float)
+        self._x = ca.DM(np.array(self.block.initial_state(), dtype=float))
 
     def step(self, u: Sequence[float] | np.ndarray) -> np.ndarray:
-        x_next, y = self.block.function(self._x, np.asarray(u, dtype=float), self._p)
-        self._x = np.asarray(x_next, dtype=float).reshape(-1)
+        # DM in, DM out: CasADi's evaluation without numpy round trips of the state
+        x_next, y = self.block.function.call([self._x, ca.DM(np.asarray(u, dtype=float)),
+                                              self._pdm])
+        self._x = x_next
         return np.asarray(y, dtype=float).reshape(-1)
+
+    @property
+    def _pdm(self) -> ca.DM:
+        return ca.DM(self._p) if self._p.size else ca.DM(0, 1)
+
+
+def wing_instance(cfg: Config, wing: WingModel, model: SteppingBlock) -> SteppingBlock:
+    """The wing block for `wing`: the library's (C) when `model` comes from a library built
+    for this very wing, else CasADi's evaluation of the definition built for it."""
+    from sewt.codegen.blocks import wing as wing_block
+    from sewt.codegen.library import BlockInstance
+
+    if isinstance(model, BlockInstance):
+        lib_wing = model._lib.defs.blocks.get("wing")
+        if lib_wing is not None and lib_wing.meta.get("wing_sha256") == wing.digest():
+            return model._lib.instance("wing")
+    return CasadiInstance(wing_block.build(cfg, wing))
 
 
 def casadi_instances(cfg: Config) -> Instances:
@@ -138,7 +163,8 @@ def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None 
     if substeps < 1 or abs(substeps - ts * DAQ_HZ) > 1e-9:
         raise UserError(f"timing.ts_s = {ts}: the SIL needs a whole number of {DAQ_HZ} Hz DAQ "
                         "samples per step")
-    plant = WingPlant(wing, ts / substeps)
+    plant = wing_instance(cfg, wing, model)
+    plant.reset()
     daq, pwm = _Daq(cfg), _Pwm(cfg)
     outputs: list[str] = list(model.outputs)
     y_all = np.zeros((n, len(outputs)))
@@ -146,30 +172,32 @@ def run(cfg: Config, wing: WingModel, sc: Scenario, instances: Instances | None 
     stick = np.array([sc.stick(x) for x in t])
     ctrl = np.array([sc.ctrl_enable(x) for x in t])
     gla = np.array([sc.gla_enable(x) for x in t])
-    gust_sub = np.array([[sc.gust(x + j * ts / substeps) for j in range(substeps)] for x in t])
+    gust_sub = np.array([[sc.gust(sample_time_s(k, j, ts, substeps)) for j in range(substeps)]
+                         for k in range(n)])
     applied = np.zeros((n, 4))
     m_wr = np.zeros((n, 2))
     samples = np.tile(daq.counts(np.zeros(5)), (substeps, 1))
     pending = np.asarray(pwm_map.step(np.zeros(4)))
-    latched = pending.copy()
-    next_edge = 0.0
+    held = pwm.angle(pending)  # the servo holds neutral until the first edge
     bias = np.asarray(sc.sensor_bias, dtype=float)
     u = np.zeros(8)
+    w_in = np.zeros(len(plant.inputs))
+    w_in[6:11] = bias
     for k in range(n):
         u[0], u[1], u[2] = stick[k], ctrl[k], gla[k]
         u[3:] = samples.mean(axis=0)
         y = model.step(u)
         y_all[k] = y
         pending = np.asarray(pwm_map.step(y[:4]))
-        applied[k] = pwm.angle(latched)
+        applied[k] = held
+        w_in[:4] = pending
         for j in range(substeps):
-            tj = t[k] + j * ts / substeps
-            if tj + 1e-12 >= next_edge:
-                latched = pending
-                next_edge += pwm.period_s * math.floor((tj - next_edge) / pwm.period_s + 1.0)
-            out = plant.step(pwm.angle(latched), gust_sub[k, j])
-            samples[j] = daq.counts(out.measured() + bias)
-        m_wr[k] = out.m_wr_x_nm, out.m_wr_y_nm
+            w_in[4] = gust_sub[k, j]
+            w_in[5] = sample_time_s(k, j, ts, substeps)
+            out = np.asarray(plant.step(w_in))
+            samples[j] = out[0:5]
+        held = out[12:16]
+        m_wr[k] = out[10], out[11]
     return Trace(t, stick, ctrl, gla, gust_sub[:, 0],
                  {name: y_all[:, i] for i, name in enumerate(outputs)}, applied,
                  m_wr[:, 0], m_wr[:, 1])
