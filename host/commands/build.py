@@ -12,7 +12,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "build", help="compile the generated C (generating first if needed)",
         description="Compile with pinned flags (C99 -O2 -ffp-contract=off, no fast-math, "
-        "-Wall -Wextra -Werror) into DIR/lib/libsewt.so. The compiler is $CC (default cc).",
+        "-Wall -Wextra -Werror) into DIR/lib/libsewt.so, DIR/sewt-target and DIR/sewt-vwt. The "
+        "compiler is $CC (default cc).",
     )
     add_config(p)
     add_build_dir(p)
@@ -34,4 +35,8 @@ def run(args: argparse.Namespace) -> int:
     target = build_target(layout.gen, layout.root, info["cc"])
     print(f"built: {target} (CAN bus load {100 * bus_load(idefs.can):.0f} % at "
           f"{idefs.can.bitrate} bit/s)")
+    from sewt.codegen.build_vwt import build_vwt
+
+    print(f"built: {build_vwt(layout.gen, layout.root, info['cc'])} (virtual wind tunnel, "
+          "generated wing at 3000 Hz)")
     return 0
