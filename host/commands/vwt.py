@@ -32,10 +32,56 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
     p.add_argument("--pwm-failsafe-ms", type=float, default=20.0, metavar="MS",
                    help="no PWM datagram for this long: flaps to neutral (default 20)")
+    p.add_argument("--engine", choices=["c", "python"], default="c",
+                   help="c (default): the generated wing in sewt-vwt, a real-time C process "
+                   "(built into build/vwt/<config hash>/ if missing); python: the Python "
+                   "process (any --wing)")
+    p.add_argument("--lockstep", action="store_true",
+                   help="engine c: step on the control port's 'tick' instead of the clock")
+    p.add_argument("--no-rt", action="store_true",
+                   help="engine c: do not try mlockall / SCHED_FIFO")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.engine == "c":
+        return _run_c(args)
+    return _run_python(args)
+
+
+def _c_args(args: argparse.Namespace, amplitude_m_s: float) -> list[str]:
+    argv = ["--can", args.can, "--pwm-port", str(args.pwm_port), "--control-port",
+            str(args.control_port), "--gust-hz", repr(args.gust_hz), "--gust-amp",
+            repr(amplitude_m_s), "--pwm-failsafe-ms", repr(args.pwm_failsafe_ms)]
+    if args.duration is not None:
+        argv += ["--duration", repr(args.duration)]
+    flags = [("--gust-on", args.gust_on), ("--lockstep", args.lockstep), ("--no-rt", args.no_rt)]
+    return argv + [flag for flag, on in flags if on]
+
+
+def _run_c(args: argparse.Namespace) -> int:
+    """Build sewt-vwt for the configuration if needed, then become it (exec): the process
+    that answers the control port and that a test may kill is the C tunnel itself."""
+    import os
+    import sys
+
+    from sewt.errors import UserError
+    from sewt.host.c_vwt import ensure_vwt
+    from sewt.host.wing import load_wing
+
+    if args.wing is not None:
+        raise UserError(f"--wing {args.wing}: the C tunnel runs the wing it was generated for "
+                        "(the shipped one); use --engine python for another wing")
+    if args.gust_hz <= 0 or (args.gust_amp is not None and args.gust_amp < 0):
+        raise UserError("--gust-hz must be > 0 and --gust-amp >= 0")
+    exe = ensure_vwt(config_of(args))
+    amp = load_wing().gust_amplitude_m_s if args.gust_amp is None else args.gust_amp
+    sys.stdout.flush()
+    os.execv(str(exe), [str(exe), *_c_args(args, amp)])
+    return 1  # not reached
+
+
+def _run_python(args: argparse.Namespace) -> int:
     from sewt.host.vwt import Gust, VirtualWindTunnel
     from sewt.host.wing import load_wing
 
