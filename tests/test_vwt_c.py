@@ -32,6 +32,22 @@ def built(default_layout: Layout, default_lib: ModelLibrary) -> tuple[Path, Path
     return target, build_vwt(default_layout.gen, default_layout.root, cc)
 
 
+@pytest.fixture(scope="module")
+def slow_built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """sewt-target with 500 ms DAQ timeouts (tests/slow_daq.py): a free-running test on this
+    loaded VM must fault only where it means to."""
+    from slow_daq import slow_daq_config
+
+    from sewt.codegen.pipeline import ensure_built
+
+    d = tmp_path_factory.mktemp("vwt_c_slow")
+    layout = Layout(d / "build")
+    ensure_built(slow_daq_config(d), layout)
+    cc = default_cc()
+    return (build_target(layout.gen, layout.root, cc, a2l=False),
+            build_vwt(layout.gen, layout.root, cc))
+
+
 def _bits(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
 
@@ -135,11 +151,11 @@ def test_c_vwt_answers_its_control_port(built: tuple[Path, Path]) -> None:
 
 
 def test_c_vwt_streams_can_the_target_decodes_and_goes_neutral_when_the_target_dies(
-        built: tuple[Path, Path], tmp_path: Path) -> None:
+        slow_built: tuple[Path, Path]) -> None:
     """Free run, real processes: the target (its own watchdog off) decodes the tunnel's DAQ,
     is armed and flies the flaps off neutral; kill -9 of the target: the tunnel's PWM goes
     silent and the flaps go neutral (failsafe counted, the silence measured)."""
-    target_exe, vwt_exe = built
+    target_exe, vwt_exe = slow_built
     can_port, pwm_port = free_udp_port(), free_udp_port()
     target = TargetProcess(target_exe, f"udp:127.0.0.1:{pwm_port}", lockstep=False,
                            can_port=can_port,
@@ -150,8 +166,9 @@ def test_c_vwt_streams_can_the_target_decodes_and_goes_neutral_when_the_target_d
         target.start()
         try:
             assert wait_for(lambda: target.status()["fresh"] == "1,1", 20.0)
-            assert int(target.status()["daq_frames"].split(",")[0]) > 100
-            assert target.status()["unknown_id"] == "0"
+            assert wait_for(lambda: int(target.status()["daq_frames"].split(",")[0]) > 100)
+            st = target.status()
+            assert st["unknown_id"] == "0" and st["bad_dlc"] == "0" and st["out_of_range"] == "0"
             for text in (f"stick {0.2617993877991494.hex()}", "ctrl 1", "gla 1", "arm"):
                 target.command(text)
             moved = wait_for(
