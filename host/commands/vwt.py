@@ -35,12 +35,19 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="stop after S seconds (> 0; default: until Ctrl-C or 'quit')")
     p.add_argument("--pwm-failsafe-ms", type=positive, default=20.0, metavar="MS",
                    help="no PWM datagram for this long: flaps to neutral (default 20)")
+    p.add_argument("--engine", choices=["c", "python"], default="c",
+                   help="c (default): the generated wing in sewt-vwt, a real-time C process "
+                   "(built into build/vwt/<config hash>/ if missing); python: the Python "
+                   "process (any --wing)")
+    p.add_argument("--lockstep", action="store_true",
+                   help="engine c: step on the control port's 'tick' instead of the clock")
+    p.add_argument("--no-rt", action="store_true",
+                   help="engine c: do not try mlockall / SCHED_FIFO")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from sewt.host.vwt import Gust, VirtualWindTunnel, _positive
-    from sewt.host.wing import load_wing
+    from sewt.host.vwt import _positive
 
     # the same rule as the control port's 'gust hz X' / 'gust amp X', before any work
     for flag, value, zero in (("--gust-hz", args.gust_hz, False),
@@ -50,6 +57,43 @@ def run(args: argparse.Namespace) -> int:
                 _positive(repr(value), allow_zero=zero)
         except ValueError as exc:
             raise UserError(f"{flag}: {exc}") from None
+    if args.engine == "c":
+        return _run_c(args)
+    return _run_python(args)
+
+
+def _c_args(args: argparse.Namespace, amplitude_m_s: float) -> list[str]:
+    argv = ["--can", args.can, "--pwm-port", str(args.pwm_port), "--control-port",
+            str(args.control_port), "--gust-hz", repr(args.gust_hz), "--gust-amp",
+            repr(amplitude_m_s), "--pwm-failsafe-ms", repr(args.pwm_failsafe_ms)]
+    if args.duration is not None:
+        argv += ["--duration", repr(args.duration)]
+    flags = [("--gust-on", args.gust_on), ("--lockstep", args.lockstep), ("--no-rt", args.no_rt)]
+    return argv + [flag for flag, on in flags if on]
+
+
+def _run_c(args: argparse.Namespace) -> int:
+    """Build sewt-vwt for the configuration if needed, then become it (exec): the process
+    that answers the control port and that a test may kill is the C tunnel itself."""
+    import os
+    import sys
+
+    from sewt.host.c_vwt import ensure_vwt
+    from sewt.host.wing import load_wing
+
+    if args.wing is not None:
+        raise UserError(f"--wing {args.wing}: the C tunnel runs the wing it was generated for "
+                        "(the shipped one); use --engine python for another wing")
+    exe = ensure_vwt(config_of(args))
+    amp = load_wing().gust_amplitude_m_s if args.gust_amp is None else args.gust_amp
+    sys.stdout.flush()
+    os.execv(str(exe), [str(exe), *_c_args(args, amp)])
+    return 1  # not reached
+
+
+def _run_python(args: argparse.Namespace) -> int:
+    from sewt.host.vwt import Gust, VirtualWindTunnel
+    from sewt.host.wing import load_wing
 
     wing = load_wing(args.wing)
     amp = wing.gust_amplitude_m_s if args.gust_amp is None else args.gust_amp
@@ -66,5 +110,3 @@ def run(args: argparse.Namespace) -> int:
         vwt.close()
     print(f"vwt stopped: {vwt.status()}", flush=True)
     return 0 if vwt.counters.samples else 1
-
-
