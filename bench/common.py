@@ -19,7 +19,7 @@ def compile_harness(source: Path, gen_dir: Path, exe: Path, cc: str | None = Non
     controller takes minutes to compile: do it once)."""
     cc = cc or default_cc()
     exe.parent.mkdir(parents=True, exist_ok=True)
-    objects = sorted((gen_dir.parent / "lib" / "obj").glob("sewt_*.o"))
+    objects = sorted((gen_dir.parent / "lib" / "obj").glob("*sewt_*.o"))  # <folder>_<stem>.o
     if not objects:
         raise FileNotFoundError(f"{gen_dir.parent / 'lib' / 'obj'}: run sewt build first")
     cmd = [cc, *PINNED_CFLAGS, f"-I{gen_dir}", str(source), *map(str, objects),

@@ -1,7 +1,16 @@
-"""Step cost against inner-loop controller order: how big a controller fits the 1 kHz budget."""
+"""Step cost against inner-loop controller order: how big a controller fits the 1 kHz budget.
+
+Each order is generated and built from scratch (timed), then stepped by the C harness.
+Above codegen/state_space.py's threshold the dense products are loops over constant arrays:
+the cost should grow as n² (`cost_exponent`, the log-log slope over the loop-path rows).
+`max_order_at_10pct` is measured: after the sweep, orders are probed (grown by half until
+one misses the budget, then bisected to `RESOLUTION`), each one built and stepped.
+"""
 
 from __future__ import annotations
 
+import math
+import shutil
 import time
 from typing import Any
 
@@ -9,13 +18,16 @@ import numpy as np
 
 from bench.common import BENCH_BUILD, log
 from bench.step_cost import c_step_ns
+from sewt.codegen import state_space
 from sewt.codegen.config import Config
 from sewt.codegen.design_file import Design
 from sewt.codegen.pipeline import Layout, ensure_built
 from sewt.codegen.profiles import scenario_profile
 
-ORDERS = [10, 25, 50, 100]  # order 200 compiles for minutes (SX scalarises): --orders
+ORDERS = [10, 25, 50, 100, 200, 300]
 BUDGET_FRACTION = 0.10
+RESOLUTION = 25  # the measured maximum order is exact to this many states
+MAX_PROBE_ORDER = 1600
 
 
 def random_design(order: int, seed: int = 0) -> Design:
@@ -28,31 +40,79 @@ def random_design(order: int, seed: int = 0) -> Design:
                   ts_s=0.001, description="benchmark only")
 
 
+def measure(order: int, profile: np.ndarray | None) -> tuple[dict[str, Any], np.ndarray]:
+    """Generate + build one order from an empty folder (timed), then time its step."""
+    folder = BENCH_BUILD / f"order_{order}"
+    shutil.rmtree(folder, ignore_errors=True)
+    folder.mkdir(parents=True)
+    design_path = folder / "design.json"
+    random_design(order).save(design_path)
+    cfg = Config.model_validate({"inner_loop": {"design_file": str(design_path)}})
+    t0 = time.perf_counter()
+    pipe = ensure_built(cfg, Layout(folder))
+    t_build = time.perf_counter() - t0
+    if profile is None:
+        profile = scenario_profile(pipe.defs, 1).inputs[:5000]
+    ns = c_step_ns(pipe.generated.out_dir, profile, f"order_{order}", repeats=4)
+    row = {"order": order, "step_ns": round(ns, 1), "generate_build_s": round(t_build, 1),
+           "fraction_of_period": ns * 1e-9 / cfg.timing.ts_s,
+           "path": "loops" if state_space.use_loops(order) else "sx"}
+    log(f"scale: order {order} ({row['path']}): {ns:.0f} ns/step "
+        f"(generate+build {t_build:.1f} s)")
+    return row, profile
+
+
+def cost_exponent(rows: list[dict[str, Any]]) -> float | None:
+    """Slope of log(step) against log(order) over the loop-path rows of order ≥ 50 (below,
+    the rest of the chain's fixed cost hides the products)."""
+    pts = [(r["order"], r["step_ns"]) for r in rows if r["path"] == "loops" and r["order"] >= 50]
+    if len(pts) < 2:
+        return None
+    x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+    return round(float(np.polyfit(x, y, 1)[0]), 2)
+
+
+def _fits(row: dict[str, Any]) -> bool:
+    return bool(row["fraction_of_period"] <= BUDGET_FRACTION)
+
+
+def search_max_order(rows: list[dict[str, Any]], profile: np.ndarray) -> tuple[int, list[Any]]:
+    """The largest order measured to fit, bracketed by a measured order that does not."""
+    probes: list[dict[str, Any]] = []
+    seen = {r["order"]: r for r in rows}
+    fit = max((o for o, r in seen.items() if _fits(r)), default=0)
+    miss = min((o for o, r in seen.items() if not _fits(r) and o > fit), default=None)
+    while miss is None and fit and fit < MAX_PROBE_ORDER:
+        order = int(math.ceil(fit * 1.5 / RESOLUTION) * RESOLUTION)
+        row, _ = measure(order, profile)
+        probes.append(row)
+        seen[order] = row
+        fit, miss = (order, None) if _fits(row) else (fit, order)
+    while miss is not None and miss - fit > RESOLUTION:
+        order = int(round((fit + miss) / 2 / RESOLUTION) * RESOLUTION)
+        if order in (fit, miss):
+            break
+        row, _ = measure(order, profile)
+        probes.append(row)
+        fit, miss = (order, miss) if _fits(row) else (fit, order)
+    return fit, probes
+
+
 def run(orders: list[int] = ORDERS) -> dict[str, Any]:
-    rows = []
+    rows: list[dict[str, Any]] = []
     profile = None
     for order in orders:
-        folder = BENCH_BUILD / f"order_{order}"
-        folder.mkdir(parents=True, exist_ok=True)
-        design_path = folder / "design.json"
-        random_design(order).save(design_path)
-        cfg = Config.model_validate({"inner_loop": {"design_file": str(design_path)}})
-        t0 = time.perf_counter()
-        pipe = ensure_built(cfg, Layout(folder))
-        t_build = time.perf_counter() - t0
-        if profile is None:
-            profile = scenario_profile(pipe.defs, 1).inputs[:5000]
-        ns = c_step_ns(pipe.generated.out_dir, profile, f"order_{order}", repeats=4)
-        rows.append({"order": order, "step_ns": round(ns, 1), "generate_build_s": round(t_build, 1),
-                     "fraction_of_period": ns * 1e-9 / cfg.timing.ts_s})
-        log(f"scale: order {order}: {ns:.0f} ns/step (generate+build {t_build:.1f} s)")
-    fits = [r["order"] for r in rows if r["fraction_of_period"] <= BUDGET_FRACTION]
-    # Cost grows with order^2 (dense A); extrapolate from the largest measured point.
+        row, profile = measure(order, profile)
+        rows.append(row)
+    assert profile is not None
+    best, probes = search_max_order(rows, profile)
     last = rows[-1]
     budget_ns = BUDGET_FRACTION * 1e9 * Config().timing.ts_s
     extrapolated = int(last["order"] * (budget_ns / last["step_ns"]) ** 0.5)
-    return {"scale": rows, "max_order_at_10pct": max(fits) if fits else 0,
-            "max_order_at_10pct_extrapolated": extrapolated}
+    return {"scale": rows, "scale_probes": probes, "max_order_at_10pct": best,
+            "max_order_at_10pct_extrapolated": extrapolated,
+            "scale_cost_exponent": cost_exponent(rows + probes),
+            "scale_loop_threshold_order": state_space.LOOP_ORDER_THRESHOLD}
 
 
 def main() -> None:

@@ -21,6 +21,7 @@ Engagement (docs/control_law.md), independent of the design's matrices:
 
 import casadi as ca
 
+from sewt.codegen import state_space
 from sewt.codegen.block import Block, Param, Signal, Symbols, clamp, make_function
 from sewt.codegen.blocks.fade import fade_next, smoothstep
 from sewt.codegen.config import DEG, Config
@@ -65,8 +66,11 @@ def build(cfg: Config, design: Design | None = None) -> Block:
     ]
     uc = fade * ca.vertcat(*ctrl_in)
     xc = ca.vertcat(*[x[f"k{i}"] for i in range(n)]) if n else ca.SX(0, 1)
-    x_next = ca.mtimes(ca.DM(design.a), xc) + ca.mtimes(ca.DM(design.b), uc) if n else xc
-    raw = (ca.mtimes(ca.DM(design.c), xc) if n else 0) + ca.mtimes(ca.DM(design.d), uc)
+    if n:  # loops over constant arrays above a size threshold (codegen/state_space.py)
+        x_next, raw = state_space.products("inner_loop", design.a, design.b, design.c,
+                                           design.d, xc, uc)
+    else:
+        x_next, raw = xc, ca.mtimes(ca.DM(design.d), uc)
 
     step = p["flap_rate_limit_rad_s"] * ts
     lim = p["flap_limit_rad"]
