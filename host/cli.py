@@ -16,7 +16,7 @@ from sewt.errors import UserError
 
 # Order is the order of `sewt --help`: the user's workflow.
 VERBS = ["demo", "design", "generate", "build", "verify", "sil", "dbc", "vwt", "load", "operate",
-         "monitor", "record", "scenario", "supervise", "analyze", "campaign"]
+         "monitor", "record", "scenario", "supervise", "station", "analyze", "campaign"]
 
 
 def parser() -> argparse.ArgumentParser:

@@ -255,6 +255,19 @@ class AgentServer(socketserver.ThreadingMixIn, socketserver.UnixStreamServer):
         except Exception as exc:  # every failure is an answer to the verb, not a crash
             return _error(exc)
 
+    @contextlib.contextmanager
+    def daq_stream(self, names: list[str]) -> Iterator[DaqStream]:
+        """One DAQ list on the session's link for a verb. The operator station overrides
+        this: its own live stream already holds the link's one DAQ list."""
+        session = self.session
+        with session.daq_slot():
+            client = session.client
+            stream = client.start_daq(names)
+            try:
+                yield stream
+            finally:
+                client.stop_daq(stream)
+
 
 class _Handler(socketserver.StreamRequestHandler):
     server: AgentServer
@@ -273,16 +286,10 @@ class _Handler(socketserver.StreamRequestHandler):
 
     def stream_daq(self, names: list[str]) -> None:
         """One DAQ list on the session's link, forwarded until the verb lets go."""
-        session = self.server.session
         try:
-            with session.daq_slot():
-                client = session.client
-                stream = client.start_daq(names)
-                try:
-                    self._send_json({"ok": True, "header": stream.header})
-                    self._forward(stream.policy, len(stream.header))
-                finally:
-                    client.stop_daq(stream)
+            with self.server.daq_stream(names) as stream:
+                self._send_json({"ok": True, "header": stream.header})
+                self._forward(stream.policy, len(stream.header))
         except (OSError, ValueError):
             return  # the verb went away
         except Exception as exc:
@@ -311,15 +318,24 @@ class _Handler(socketserver.StreamRequestHandler):
 
 def serve(path: Path, session: SupervisingSession) -> None:
     """Run the agent until `quit` (or SIGTERM/SIGINT via KeyboardInterrupt)."""
-    server = AgentServer(path, session)
+    with running(AgentServer(path, session)) as server:
+        while not server.stop.wait(0.2):
+            pass
+
+
+@contextlib.contextmanager
+def running(server: AgentServer) -> Iterator[AgentServer]:
+    """The agent's threads (local API, link keeper) while the body runs; afterwards the
+    session ends (an armed target is disarmed first) and the socket goes. `sewt supervise`
+    waits in the body; the operator station serves its web page there."""
+    session, path = server.session, server.path
     keeper = threading.Thread(target=session.keep_alive, args=(server.stop,), daemon=True)
     keeper.start()
     worker = threading.Thread(target=server.serve_forever, kwargs={"poll_interval": 0.1},
                               daemon=True)
     worker.start()
     try:
-        while not server.stop.wait(0.2):
-            pass
+        yield server
     finally:
         server.stop.set()
         keeper.join(timeout=5.0)

@@ -1,0 +1,183 @@
+"""The station's live stream: one DAQ list of every measurement on the supervising session's
+link, fanned out to whoever needs samples — the web page (latest values, a decimated
+history for the strip charts), the station's own recordings and scenarios, and the one-shot
+verbs' DAQ requests on the local API (`sewt record`, `sewt monitor`). pyxcp serves one DAQ
+list per link: the station takes it once and shares it, instead of refusing the verbs.
+
+A pump thread drains the DAQ collector every PUMP_S. When the session's link changes (the
+keeper re-established it, or took it back), the DAQ list is started again on the new link.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+from sewt.errors import UserError
+from sewt.host.recording import COUNTER
+from sewt.host.supervising import SupervisingSession
+from sewt.host.xcp_client import DaqStream, XcpClient
+
+PUMP_S = 0.01
+HISTORY_S = 60.0
+DECIMATE_STEPS = 10  # the charts get every 10th step: 100 Hz
+
+
+@dataclass
+class Subscription:
+    """A verb's or a recording's share of the stream: `rows`/`timestamps` grow like pyxcp's
+    collector's, only with the columns asked for (the consumer deletes what it took)."""
+
+    header: list[str]
+    cols: list[int]
+    rows: list[list[float]] = field(default_factory=list)
+    timestamps: list[int] = field(default_factory=list)
+
+    def stop(self) -> None:
+        """The DaqStream policy's stop(): the hub drops the subscription in unsubscribe()."""
+
+
+class LiveHub:
+    def __init__(self, session: SupervisingSession) -> None:
+        self.session = session
+        names = [s.name for s in session.a2l.signals.values() if s.kind == "MEASUREMENT"]
+        names.sort(key=lambda n: n != COUNTER)
+        self.names = names
+        self.header: list[str] = []  # pyxcp's column order of the running list
+        self.index: dict[str, int] = {}
+        self.latest: list[float] = []
+        self.latest_at = 0.0  # time.monotonic() of the newest sample
+        self.samples = 0
+        self.history: deque[tuple[int, list[float]]] = deque(
+            maxlen=int(HISTORY_S * 1000 / DECIMATE_STEPS))
+        self._seq = 0
+        self._last_kept = -1e18
+        self._subs: list[Subscription] = []
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._client: XcpClient | None = None
+        self._stream: DaqStream | None = None
+        self._slot = contextlib.ExitStack()
+        self._thread = threading.Thread(target=self._run, name="station-daq", daemon=True)
+        self.error = ""
+        self.ready = threading.Event()
+        self._rate_mark = (time.monotonic(), 0)
+        self._rate = 0.0
+
+    # -- lifecycle -------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=3.0)
+        self._stop_daq()
+
+    def _start_daq(self, client: XcpClient) -> None:
+        self._slot.enter_context(self.session.daq_slot())
+        try:
+            stream = client.start_daq(self.names)
+        except BaseException:
+            self._slot.close()
+            raise
+        with self._lock:
+            self._client, self._stream = client, stream
+            self.header = stream.header
+            self.index = {n: k for k, n in enumerate(stream.header)}
+            self.latest = [float("nan")] * len(stream.header)
+            for sub in self._subs:  # same names, maybe another column order
+                sub.cols = [self.index[n] for n in sub.header]
+        self.error = ""
+        self.ready.set()
+
+    def _stop_daq(self) -> None:
+        client, stream = self._client, self._stream
+        self._client = self._stream = None
+        if client is not None and stream is not None:
+            with contextlib.suppress(Exception):  # the link may be what went away
+                client.stop_daq(stream)
+        self._slot.close()
+
+    def _run(self) -> None:
+        while not self._stop.wait(PUMP_S):
+            try:
+                client = self.session.client
+            except UserError as exc:  # no link right now (hand-over, target away)
+                self.error = str(exc)
+                continue
+            if client is not self._client:
+                self._stop_daq()
+                try:
+                    self._start_daq(client)
+                except Exception as exc:  # retried at the next pump
+                    self.error = f"DAQ: {(str(exc).splitlines() or [type(exc).__name__])[0]}"
+                    time.sleep(0.5)
+                    continue
+            self._pump()
+
+    def _pump(self) -> None:
+        assert self._stream is not None
+        policy = self._stream.policy
+        n = len(policy.rows)  # the DAQ thread appends; take what is there now
+        if n == 0:
+            return
+        rows, stamps = policy.rows[:n], policy.timestamps[:n]
+        del policy.rows[:n], policy.timestamps[:n]
+        k_step = self.index[COUNTER]
+        with self._lock:
+            for sub in self._subs:
+                cols = sub.cols
+                sub.rows.extend([r[c] for c in cols] for r in rows)
+                sub.timestamps.extend(stamps)
+            for r in rows:
+                if r[k_step] >= self._last_kept + DECIMATE_STEPS or r[k_step] < self._last_kept:
+                    self._last_kept = r[k_step]
+                    self._seq += 1
+                    self.history.append((self._seq, r))
+            self.latest = max(rows, key=lambda r: r[k_step])
+            self.latest_at = time.monotonic()
+            self.samples += n
+
+    def rate_hz(self) -> float:
+        """DAQ samples a second, over the last second or so."""
+        now = time.monotonic()
+        t0, n0 = self._rate_mark
+        if now - t0 >= 1.0:
+            self._rate = (self.samples - n0) / (now - t0)
+            self._rate_mark = (now, self.samples)
+        return round(self._rate, 1)
+
+    # -- consumers -------------------------------------------------------------------------------
+
+    def subscribe(self, names: list[str]) -> DaqStream:
+        """A DaqStream of `names` (each an A2L measurement) from now on."""
+        unknown = [n for n in names if n not in self.names]
+        if unknown:
+            raise UserError(f"not an A2L measurement: {', '.join(unknown)}")
+        if not self.ready.wait(5.0):
+            raise UserError(f"the station's live stream is not running ({self.error})")
+        with self._lock:
+            sub = Subscription(list(names), [self.index[n] for n in names])
+            self._subs.append(sub)
+        return DaqStream(sub.header, sub)
+
+    def unsubscribe(self, stream: DaqStream) -> None:
+        with self._lock, contextlib.suppress(ValueError):
+            self._subs.remove(stream.policy)
+
+    def snapshot(self, names: list[str]) -> dict[str, float]:
+        with self._lock:
+            return {n: self.latest[self.index[n]] for n in names
+                    if n in self.index and self.latest}
+
+    def since(self, seq: int, names: list[str]) -> tuple[int, list[list[float]]]:
+        """The decimated rows after `seq` (the newest first-seen sequence number, rows of
+        `names`); on a first call (seq < 0) the whole history."""
+        with self._lock:
+            cols = [self.index[n] for n in names if n in self.index]
+            out = [[r[c] for c in cols] for s, r in self.history if s > seq]
+            return self._seq, out
