@@ -34,6 +34,7 @@ VERBS: dict[str, str] = {
     "vwt": "run the virtual wind tunnel (stand-in wing at 3 kHz)",
     "load": "deploy and start sewt-target with the XCP host link",
     "supervise": "hold the XCP link, serve the one-shot verbs (sewt load)",
+    "station": "the operator station in the browser (PFD, plots, arming, calibration)",
     "status": "one line: state, faults, TET, DAQ freshness, link",
     "arm": "arm the target (every arming check must hold)",
     "disarm": "disarm the target: flaps to neutral (no key needed)",
