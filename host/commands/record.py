@@ -114,17 +114,19 @@ def run_plot(args: argparse.Namespace) -> int:
     out = args.out or args.file.parent
     out.mkdir(parents=True, exist_ok=True)
     stem = args.file.stem
+    # a live recording is not a SIL run: its name and date head the figures
+    source = f"live {args.file.name} {rec.meta.get('date', '')[:10]}".rstrip()
     if number == 3:
         t_switch = float(rec.meta.get("t_switch_s", "6"))
         sc = scenarios.harmonic_gust(0.0, float(rec.meta.get("gust_hz", "8.5")), t_switch,
                                      float(tr.t_s[-1]) if tr.t_s.size else 14.0)
         p13, p14 = out / f"{stem}_fig13.png", out / f"{stem}_fig14.png"
-        plots.gla_figures(tr, sc, p13, p14)
+        plots.gla_figures(tr, sc, p13, p14, source=source)
         written = [p13, p14]
     else:
         sc = scenarios.full_stick() if number == 1 else scenarios.alternating()
         path = out / f"{stem}_fig{10 + number}.png"
-        plots.tracking_figure(tr, sc, Config(), path)
+        plots.tracking_figure(tr, sc, Config(), path, source=source)
         written = [path]
     for p in written:
         print(f"wrote {p}")

@@ -19,6 +19,9 @@ from sewt.host.sil.metrics import gla_windows
 from sewt.host.sil.runner import Trace
 from sewt.host.sil.scenarios import Scenario
 
+# A quiet flight's axis read "+1.983e1" under matplotlib's offset notation: never (issue 14).
+plt.rcParams["axes.formatter.useoffset"] = False
+
 D = 180.0 / math.pi
 FLAP_STYLE = [("flap 1 (inner)", "-"), ("flap 2 (inner)", "--"), ("flap 3 (outer)", "-"),
               ("flap 4 (outer)", "--")]
@@ -43,7 +46,14 @@ def ideal_moment(tr: Trace, cfg: Config) -> tuple[np.ndarray, str]:
     return y, f"M_x,ideal = W_ref·M_x,cmd (ω {omega:g} rad/s, ζ {zeta:g})"
 
 
-def tracking_figure(tr: Trace, sc: Scenario, cfg: Config, path: Path) -> None:
+def _label(sc: Scenario, source: str | None) -> str:
+    """The title's head: "SIL scenario N", or what the caller says the data is (a live
+    recording: "live NAME DATE, scenario N")."""
+    return f"SIL scenario {sc.number}" if source is None else f"{source}, scenario {sc.number}"
+
+
+def tracking_figure(tr: Trace, sc: Scenario, cfg: Config, path: Path,
+                    source: str | None = None) -> None:
     """Figs. 11 / 12: roll angle, roll rate, roll moment, flap commands."""
     t = tr.t_s
     fig, ax = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
@@ -65,13 +75,14 @@ def tracking_figure(tr: Trace, sc: Scenario, cfg: Config, path: Path) -> None:
         a.grid(True, alpha=0.3)
     _flaps(ax[3], t, tr)
     ax[3].set_xlabel("time [s]")
-    fig.suptitle(f"SIL scenario {sc.number}: {sc.title}")
+    fig.suptitle(f"{_label(sc, source)}: {sc.title}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def gla_figures(tr: Trace, sc: Scenario, path13: Path, path14: Path) -> None:
+def gla_figures(tr: Trace, sc: Scenario, path13: Path, path14: Path,
+                source: str | None = None) -> None:
     """Fig. 13: roll moment over time, controller switched on; Fig. 14: excerpts off/on."""
     t = tr.t_s
     fig, ax = plt.subplots(figsize=(9, 4.5))
@@ -79,7 +90,7 @@ def gla_figures(tr: Trace, sc: Scenario, path13: Path, path14: Path) -> None:
     ax.axvline(sc.t_switch_s, color="k", ls="--", label="controller on")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("roll moment [N·m]")
-    ax.set_title(f"SIL scenario 3: {sc.title}")
+    ax.set_title(f"{_label(sc, source)}: {sc.title}")
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
@@ -102,7 +113,7 @@ def gla_figures(tr: Trace, sc: Scenario, path13: Path, path14: Path) -> None:
     tt = t - b0
     _flaps(ax[1], tt, tr, on)
     ax[1].set_xlabel("time within excerpt [s]")
-    fig.suptitle("SIL scenario 3: roll moment and flap commands, GLA off vs on")
+    fig.suptitle(f"{_label(sc, source)}: roll moment and flap commands, GLA off vs on")
     fig.tight_layout()
     fig.savefig(path14, dpi=110)
     plt.close(fig)
