@@ -122,6 +122,7 @@ CLI_VALUES = [
     ["stick", "5", "--build-dir", "@/nobuild"],
     ["get", "--build-dir", "@/nobuild"],
     ["get", "phi_rad", "--build-dir", "@/nobuild"],
+    ["get", "--list", "--build-dir", "@/nobuild"],
     ["set", "k_rate_1_s", "x"],
     ["set", "k_rate_1_s", "1", "--build-dir", "@/nobuild"],
     ["monitor", "--seconds", "x"],

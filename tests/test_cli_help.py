@@ -81,3 +81,15 @@ def test_one_shot_verbs_import_no_heavy_library(argv: list[str], tmp_path: Path)
         capture_output=True, text=True, timeout=300, check=False)
     heavy = json.loads(res.stderr.strip().splitlines()[-1])
     assert heavy == [], f"sewt {' '.join(argv)} imported {heavy}"
+
+
+def test_progress_is_plain_lines_when_stderr_is_not_a_terminal(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    from sewt.host.commands._common import Progress
+
+    with Progress("sewt record", 10.0) as bar:
+        for t in range(0, 101):
+            bar.update(t / 10)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0] == "sewt record …" and lines[-1].startswith("sewt record: done after ")
+    assert lines[1:-1] == [f"sewt record: {p} % ({p // 10}/10 s)" for p in range(10, 100, 10)]

@@ -94,3 +94,66 @@ def layout_of(args: argparse.Namespace) -> Layout:
     from sewt.codegen.pipeline import Layout
 
     return Layout(args.build_dir)
+
+
+class Progress:
+    """Progress of a long verb on stderr (stdout stays the result): a rich bar, or a spinner
+    when the total is unknown, on a terminal; plain lines (start, every 10 %, end) when stderr
+    is not one — a log file gets a few lines, not thousands of redraws."""
+
+    def __init__(self, label: str, total: float | None = None, unit: str = "s") -> None:
+        import sys
+
+        self.label, self.total, self.unit = label, total, unit
+        self.stream = sys.stderr
+        self.tty = self.stream.isatty()
+        self._bar: object = None
+        self._task: object = None
+        self._shown = -1
+        self._t0 = 0.0
+
+    def __enter__(self) -> Progress:
+        import time
+
+        self._t0 = time.monotonic()
+        if self.tty:
+            try:
+                from rich.console import Console
+                from rich.progress import BarColumn, SpinnerColumn, TextColumn, TimeElapsedColumn
+                from rich.progress import Progress as Bar
+            except ImportError:
+                self.tty = False
+            else:
+                columns = [SpinnerColumn(), TextColumn("{task.description}")]
+                if self.total is not None:
+                    columns += [BarColumn(), TextColumn("{task.completed:.0f}/{task.total:.0f} "
+                                                        f"{self.unit}")]
+                bar = Bar(*columns, TimeElapsedColumn(), console=Console(file=self.stream),
+                          transient=True)
+                bar.start()
+                self._task = bar.add_task(self.label, total=self.total)
+                self._bar = bar
+                return self
+        print(f"{self.label} …", file=self.stream, flush=True)
+        return self
+
+    def update(self, done: float) -> None:
+        if self._bar is not None:
+            self._bar.update(self._task, completed=done)  # type: ignore[attr-defined]
+            return
+        if self.total:
+            tenth = int(10 * min(done / self.total, 1.0))
+            if tenth > self._shown and tenth < 10:
+                self._shown = tenth
+                if tenth:
+                    print(f"{self.label}: {10 * tenth} % ({done:.0f}/{self.total:.0f} "
+                          f"{self.unit})", file=self.stream, flush=True)
+
+    def __exit__(self, *exc: object) -> None:
+        import time
+
+        if self._bar is not None:
+            self._bar.stop()  # type: ignore[attr-defined]
+        state = "stopped" if exc[0] is not None else "done"
+        print(f"{self.label}: {state} after {time.monotonic() - self._t0:.1f} s",
+              file=self.stream, flush=True)

@@ -9,7 +9,7 @@ import sys
 from sewt import outputs
 from sewt.codegen.synthesis.run import METHOD_HINF, METHODS, synthesize
 from sewt.errors import UserError
-from sewt.host.commands._common import add_config, config_of
+from sewt.host.commands._common import Progress, add_config, config_of
 from sewt.host.wing.model import load_wing
 
 _SHOWN = [
@@ -52,8 +52,9 @@ def run(args: argparse.Namespace) -> int:
     wing = load_wing(args.wing)
     print(f"sewt design: wing {wing.source} ({wing.n_states} states, delay "
           f"{wing.delay_s * 1e3:g} ms), method {args.method}", file=sys.stderr)
-    rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=args.method, name=args.name,
-                     dk_iterations=args.iterations)
+    with Progress(f"sewt design: synthesising ({args.method})"):
+        rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=args.method, name=args.name,
+                         dk_iterations=args.iterations)
     rep.design.save(args.out)
     s = rep.summary
     if args.json:

@@ -10,7 +10,7 @@ import numpy as np
 
 from sewt import outputs
 from sewt.errors import UserError
-from sewt.host.commands._common import add_build_dir
+from sewt.host.commands._common import Progress, add_build_dir
 
 if TYPE_CHECKING:
     from sewt.host.recording import Recording
@@ -64,8 +64,12 @@ def run_record(args: argparse.Namespace) -> int:
             print(f"recording {args.seconds:g} s to {args.out} (Ctrl-C stops early and keeps "
                   "the samples)", flush=True)
 
-    with connect(session) as xcp:
-        rec = record(xcp, measurements(xcp), args.seconds, on_tick=say_started,
+    with connect(session) as xcp, Progress("sewt record", args.seconds) as bar:
+        def tick(t: float) -> None:
+            say_started(t)
+            bar.update(t)
+
+        rec = record(xcp, measurements(xcp), args.seconds, on_tick=tick,
                      on_interrupt=save_partial)
     _save(args, rec, target)
     return 0 if rec.gaps()[1] == 0 else 1

@@ -20,7 +20,7 @@ import numpy as np
 
 from sewt import outputs
 from sewt.errors import UserError
-from sewt.host.commands._common import add_build_dir
+from sewt.host.commands._common import Progress, add_build_dir
 from sewt.host.link import (
     DEG,
     Session,
@@ -170,9 +170,14 @@ def run(args: argparse.Namespace) -> int:
         _prepare(xcp, args.number)
         if args.number == 3:
             vwt_command(args.vwt, "gust on")
+        ticker = _ticker(xcp, sc, args.vwt, amplitude)
         try:
-            rec = record(xcp, measurements(xcp), sc.duration_s,
-                         on_tick=_ticker(xcp, sc, args.vwt, amplitude))
+            with Progress(f"sewt scenario run {args.number}", sc.duration_s) as bar:
+                def tick(t: float) -> None:
+                    ticker(t)
+                    bar.update(t)
+
+                rec = record(xcp, measurements(xcp), sc.duration_s, on_tick=tick)
         finally:
             vwt_command(args.vwt, "gust off")
             vwt_command(args.vwt, f"gust amp {amplitude:g}")
