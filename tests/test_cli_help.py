@@ -41,7 +41,7 @@ def _actions(p: argparse.ArgumentParser, name: str):
 
 @pytest.mark.parametrize("verb", list(cli.VERBS))
 def test_every_option_has_help_text(verb: str) -> None:
-    top, sub = cli._top()
+    _, sub = cli._top()
     importlib.import_module(cli.module_of(verb)).register(sub)
     assert verb in sub.choices, f"{cli.module_of(verb)} does not register '{verb}'"
     missing = [f"{n}: {a.option_strings or a.dest}" for n, a in _actions(sub.choices[verb], verb)
