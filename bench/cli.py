@@ -5,11 +5,15 @@ target, beside a bare `python -c pass` measured in the same run (issue 14: --ver
 The target is the bench build (bench/loop.target_exe), deployed as an operator does it with
 `sewt load` (free ports, no RT, the supervising agent started), so `status` goes through
 the agent like at the tunnel; `sewt load --stop` ends it. Each figure is the median of
-several runs (the VM is shared).
+several runs after one warm-up (the VM is shared: the load average is reported beside).
+PYTHONDONTWRITEBYTECODE is removed for the measured commands: an installed sewt is
+byte-compiled by pip, and recompiling every module on each start is not what an operator
+pays.
 """
 
 from __future__ import annotations
 
+import os
 import socket
 import statistics
 import subprocess
@@ -29,11 +33,15 @@ def _sewt() -> list[str]:
     return [str(script)] if script.is_file() else [sys.executable, "-m", "sewt.host.cli"]
 
 
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def _median_s(argv: list[str], runs: int = RUNS) -> float:
+    subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, timeout=120, env=ENV)
     times = []
     for _ in range(runs):
         t0 = time.perf_counter()
-        subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, timeout=120)
+        subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, timeout=120, env=ENV)
         times.append(time.perf_counter() - t0)
     return statistics.median(times)
 
@@ -65,4 +73,6 @@ def run() -> dict[str, Any]:
     log(f"cli: sewt status (running target, through the agent) {status:.3f} s")
     return {"python_start_s": round(python_start, 4), "cli_version_s": round(version, 4),
             "cli_help_s": round(helps, 4), "cli_status_s": round(status, 4),
-            "cli_version_over_python": round(version / python_start, 2)}
+            "cli_version_over_python": round(version / python_start, 2),
+            "cli_status_over_python": round(status / python_start, 2),
+            "cli_load_average": round(os.getloadavg()[0], 1)}

@@ -57,9 +57,13 @@ CONFIGS: dict[str, str] = {
     "fade": "[engagement]\nfade_s = 0\n",
     "gains": "[error_controller]\nk_int_1_s3 = 1e6\n",
     "damping": "[roll_sim]\nroll_damping_nms_rad = 5\n",
+    "layout_missing": "[daq]\ncan_layout = \"@/nonexistent_layout.json\"\n",
+    "design_dir": "[inner_loop]\ndesign_file = \"@/D\"\n",
+    "design_int": "[inner_loop]\ndesign_file = 5\n",
+    "ts_mismatch": "timing = { ts_s = 0.002 }\n",
 }
 for _name in ("invalid_json", "format", "ts", "shape", "nan", "unstable_a", "unstable_loop",
-              "matrix", "gla_inputs", "inputs"):
+              "matrix", "gla_inputs", "inputs", "list", "ragged"):
     CONFIGS[f"design_{_name}"] = f"[inner_loop]\ndesign_file = \"@/d_{_name}.json\"\n"
 
 GENERATE = [["generate", "--config", f"@/c_{n}.toml", "--out", "@/gen"] for n in CONFIGS]
@@ -152,6 +156,21 @@ CLI_VALUES = [
     [],
     ["--bogus"],
 ]
+FILES = [  # wing models, campaign specs, DBCs and other input files that are not what they say
+    ["design", "--wing", "@/F.toml", "--out", "@/design.json"],
+    ["design", "--wing", "@/F.npz", "--out", "@/design.json"],
+    ["sil", "1", "--wing", "@/F.mat", "--build-dir", "@/bd"],
+    ["analyze", "--wing", "@/F.npz"],
+    ["campaign", "@/F.toml"],
+    ["campaign", "@/spec_unknown.toml"],
+    ["verify", "--cc", "no-such-cc-x", "--build-dir", "@/bd", "--steps", "1"],
+    ["dbc", "import", "@/F.toml", "--bitrate", "-5", "--out", "@/dbcout"],
+    ["dbc", "export", "--config", "@/c_layout_missing.toml", "@/out.dbc"],
+    ["vwt", "--config", "@/c_layout_missing.toml", "--duration", "0.1"],
+    ["sil", "1", "--gust-hz", "nan", "--build-dir", "@/bd"],
+    ["generate", "--config", "@/bom.toml", "--out", "@/gen"],
+    ["generate", "--out", "@/nonempty"],  # neither new, nor empty, nor a generation
+]
 UNWRITABLE = [
     ["generate", "--out", "@/F/x"],  # issue
     ["generate", "--out", "@/F"],
@@ -178,7 +197,7 @@ UNWRITABLE = [
     ["demo", "--plots", "@/F/x"],
     ["load", "--build-dir", "@/F/x"],
 ]
-CASES = GENERATE + VERIFY + OTHER_CONFIG_VERBS + CLI_VALUES + UNWRITABLE
+CASES = GENERATE + VERIFY + OTHER_CONFIG_VERBS + CLI_VALUES + FILES + UNWRITABLE
 
 
 def _design_files(folder: Path) -> None:
@@ -200,6 +219,8 @@ def _design_files(folder: Path) -> None:
     write("matrix", {**good, "a": "identity"})
     write("gla_inputs", {**good, "gla_inputs": ["mx_wt_nm"]})
     write("inputs", {**good, "inputs": ["a", "b"]})
+    write("list", [])
+    write("ragged", {**good, "a": [good["a"][0][:3], *good["a"][1:]]})
 
 
 @pytest.fixture(scope="module")
@@ -213,6 +234,12 @@ def battery(tmp_path_factory: pytest.TempPathFactory) -> Path:
     _design_files(folder)
     (folder / "b_garbage.dbc").write_text("this is not a DBC file\n{{{\n")
     (folder / "b_empty.dbc").write_text("")
+    for suffix in ("toml", "npz", "mat"):
+        (folder / f"F.{suffix}").write_text("garbage\n")
+    (folder / "spec_unknown.toml").write_text("[bogus]\nx = 1\n")
+    (folder / "bom.toml").write_bytes(b"\xef\xbb\xbf[pilot]\n")
+    (folder / "nonempty").mkdir()
+    (folder / "nonempty" / "notes.txt").write_text("mine\n")
     return folder
 
 

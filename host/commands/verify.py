@@ -62,6 +62,9 @@ def _library(args: argparse.Namespace) -> ModelLibrary | RunnerLibrary:
     runner = shlex.split(args.runner) if args.runner else []
     if runner and shutil.which(runner[0]) is None:
         raise UserError(f"runner '{runner[0]}' not found (install it, e.g. qemu-user)")
+    if shutil.which(args.cc) is None:  # before generating anything
+        raise UserError(f"compiler '{args.cc}' not found (install it, e.g. "
+                        "gcc-aarch64-linux-gnu)")
     defs = build_definitions(cfg)
     generated, _ = ensure_generated(defs, layout.gen)
     tag = re.sub(r"[^A-Za-z0-9_.-]", "_", args.cc)
