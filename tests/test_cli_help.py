@@ -93,3 +93,11 @@ def test_progress_is_plain_lines_when_stderr_is_not_a_terminal(
     lines = capsys.readouterr().err.splitlines()
     assert lines[0] == "sewt record …" and lines[-1].startswith("sewt record: done after ")
     assert lines[1:-1] == [f"sewt record: {p} % ({p // 10}/10 s)" for p in range(10, 100, 10)]
+
+
+def test_every_command_module_is_reachable_from_the_verb_list() -> None:
+    """A verb module added under host/commands/ but not to VERBS would never be imported."""
+    folder = Path(cli.__file__).parent / "commands"
+    modules = {p.stem for p in folder.glob("*.py") if not p.stem.startswith("_")}
+    reachable = {cli.MODULES.get(v, v) for v in cli.VERBS}
+    assert modules <= reachable, modules - reachable
