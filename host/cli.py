@@ -21,6 +21,7 @@ from typing import NoReturn
 
 from sewt import __version__
 from sewt.errors import UserError
+from sewt.outputs import PLAIN
 
 # Order is the order of `sewt --help`: the user's workflow.
 VERBS: dict[str, str] = {
@@ -68,6 +69,9 @@ class Parser(argparse.ArgumentParser):
     """argparse whose errors are one line (the usage is one `--help` away)."""
 
     def error(self, message: str) -> NoReturn:
+        _, plain, text = message.partition(PLAIN)
+        if plain:  # an output path refused while parsing: the same line as a UserError
+            self.exit(2, f"{self.prog}: {text}\n")
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 

@@ -60,12 +60,17 @@ def check_dir(path: str | Path, what: str = "output folder") -> Path:
     return p
 
 
+# Marks an argparse type error whose text is already the whole one-line message
+# ("FILE: cannot write the ...": as a UserError reads); sewt.host.cli.Parser prints it as is.
+PLAIN = "\x00"
+
+
 def _argparse_type(check: Callable[[str], Path], name: str) -> Callable[[str], Path]:
     def convert(text: str) -> Path:
         try:
             return check(text)
         except UserError as exc:
-            raise argparse.ArgumentTypeError(str(exc)) from None
+            raise argparse.ArgumentTypeError(PLAIN + str(exc)) from None
 
     convert.__name__ = name  # argparse names the type in its messages
     return convert

@@ -99,7 +99,7 @@ def test_a_recording_stopped_early_keeps_what_it_took(rig: Rig, tmp_path: Path) 
             proc.communicate()
     assert proc.returncode == 130, stderr
     assert f"wrote {out}: " in stdout and "(stopped early)" in stdout, stdout
-    assert stderr.strip() == "sewt record: interrupted"
+    assert stderr.strip().splitlines()[-1] == "sewt record: interrupted"  # after the progress
     rec = read_mf4(out)
     assert rec.samples > 0 and rec.meta["stopped_early"] == "1"
     assert rec.gaps() == (0, 0)
