@@ -72,7 +72,8 @@ def run() -> dict[str, Any]:
                        stdout=subprocess.DEVNULL, timeout=60)
     log(f"cli: sewt status (running target, through the agent) {status:.3f} s")
     return {"python_start_s": round(python_start, 4), "cli_version_s": round(version, 4),
-            "cli_help_s": round(helps, 4), "cli_status_s": round(status, 4),
+            "cli_startup_s": round(version, 4), "cli_help_s": round(helps, 4),
+            "cli_status_s": round(status, 4),
             "cli_version_over_python": round(version / python_start, 2),
             "cli_status_over_python": round(status / python_start, 2),
             "cli_load_average": round(os.getloadavg()[0], 1)}

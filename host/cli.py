@@ -14,6 +14,7 @@ error (no usage block); nothing else is caught, so real bugs keep their tracebac
 from __future__ import annotations
 
 import argparse
+import difflib
 import importlib
 import os
 import sys
@@ -88,10 +89,10 @@ def _top() -> tuple[Parser, argparse._SubParsersAction]:
 
 
 def _selected(argv: list[str]) -> str | None:
-    """The verb the command line selects, if it names one (the first non-option word)."""
+    """The first non-option word of the command line (the verb, if the user gave one)."""
     for word in argv:
         if not word.startswith("-"):
-            return word if word in VERBS else None
+            return word
         if word in ("-h", "--help", "--version"):
             return None
     return None
@@ -102,6 +103,10 @@ def parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     as its name and help only (without importing its module)."""
     top, sub = _top()
     verb = _selected(sys.argv[1:] if argv is None else argv)
+    if verb is not None and verb not in VERBS:
+        close = difflib.get_close_matches(verb, VERBS, n=2)
+        hint = f": did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+        top.error(f"unknown verb '{verb}'{hint}")
     if verb is None:
         for name, what in VERBS.items():
             sub.add_parser(name, help=what, add_help=False)
