@@ -101,3 +101,24 @@ def test_every_command_module_is_reachable_from_the_verb_list() -> None:
     modules = {p.stem for p in folder.glob("*.py") if not p.stem.startswith("_")}
     reachable = {cli.MODULES.get(v, v) for v in cli.VERBS}
     assert modules <= reachable, modules - reachable
+
+
+def test_get_list_names_unit_bounds_and_writable(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """`sewt get --list` without a loaded target reads DIR/sewt-target.a2l."""
+    from sewt.host.commands import operate
+    from sewt.host.xcp_client import A2l, Signal
+
+    a2l = A2l(signals={
+        "k_rate_1_s": Signal("k_rate_1_s", "CHARACTERISTIC", 0, "FLOAT64_IEEE", "1/s", 0.0, 1e3),
+        "cmd_stick_roll_rate_rad_s": Signal("cmd_stick_roll_rate_rad_s", "CHARACTERISTIC", 8,
+                                            "FLOAT64_IEEE", "rad/s", -0.26, 0.26),
+        "phi_rad": Signal("phi_rad", "MEASUREMENT", 16, "FLOAT64_IEEE", "rad", -1.8e308,
+                          1.8e308)})
+    (tmp_path / "sewt-target.a2l").write_text("/* stand-in */\n")
+    monkeypatch.setattr(operate.XcpA2l, "load", staticmethod(lambda _path: a2l))
+    assert cli.main(["get", "--list", "--build-dir", str(tmp_path)]) == 0
+    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()[2:]}
+    assert rows["k_rate_1_s"] == ["k_rate_1_s", "parameter", "1/s", "0", "1000", "sewt", "set"]
+    assert rows["cmd_stick_roll_rate_rad_s"][-2:] == ["by", "verb"]
+    assert rows["phi_rad"] == ["phi_rad", "measurement", "rad", "-", "-", "no"]
