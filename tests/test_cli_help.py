@@ -41,7 +41,7 @@ def _actions(p: argparse.ArgumentParser, name: str):
 
 @pytest.mark.parametrize("verb", list(cli.VERBS))
 def test_every_option_has_help_text(verb: str) -> None:
-    top, sub = cli._top()
+    _, sub = cli._top()
     importlib.import_module(cli.module_of(verb)).register(sub)
     assert verb in sub.choices, f"{cli.module_of(verb)} does not register '{verb}'"
     missing = [f"{n}: {a.option_strings or a.dest}" for n, a in _actions(sub.choices[verb], verb)
@@ -81,3 +81,44 @@ def test_one_shot_verbs_import_no_heavy_library(argv: list[str], tmp_path: Path)
         capture_output=True, text=True, timeout=300, check=False)
     heavy = json.loads(res.stderr.strip().splitlines()[-1])
     assert heavy == [], f"sewt {' '.join(argv)} imported {heavy}"
+
+
+def test_progress_is_plain_lines_when_stderr_is_not_a_terminal(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    from sewt.host.commands._common import Progress
+
+    with Progress("sewt record", 10.0) as bar:
+        for t in range(0, 101):
+            bar.update(t / 10)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0] == "sewt record …" and lines[-1].startswith("sewt record: done after ")
+    assert lines[1:-1] == [f"sewt record: {p} % ({p // 10}/10 s)" for p in range(10, 100, 10)]
+
+
+def test_every_command_module_is_reachable_from_the_verb_list() -> None:
+    """A verb module added under host/commands/ but not to VERBS would never be imported."""
+    folder = Path(cli.__file__).parent / "commands"
+    modules = {p.stem for p in folder.glob("*.py") if not p.stem.startswith("_")}
+    reachable = {cli.MODULES.get(v, v) for v in cli.VERBS}
+    assert modules <= reachable, modules - reachable
+
+
+def test_get_list_names_unit_bounds_and_writable(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """`sewt get --list` without a loaded target reads DIR/sewt-target.a2l."""
+    from sewt.host.commands import operate
+    from sewt.host.xcp_client import A2l, Signal
+
+    a2l = A2l(signals={
+        "k_rate_1_s": Signal("k_rate_1_s", "CHARACTERISTIC", 0, "FLOAT64_IEEE", "1/s", 0.0, 1e3),
+        "cmd_stick_roll_rate_rad_s": Signal("cmd_stick_roll_rate_rad_s", "CHARACTERISTIC", 8,
+                                            "FLOAT64_IEEE", "rad/s", -0.26, 0.26),
+        "phi_rad": Signal("phi_rad", "MEASUREMENT", 16, "FLOAT64_IEEE", "rad", -1.8e308,
+                          1.8e308)})
+    (tmp_path / "sewt-target.a2l").write_text("/* stand-in */\n")
+    monkeypatch.setattr(operate.XcpA2l, "load", staticmethod(lambda _path: a2l))
+    assert cli.main(["get", "--list", "--build-dir", str(tmp_path)]) == 0
+    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()[2:]}
+    assert rows["k_rate_1_s"] == ["k_rate_1_s", "parameter", "1/s", "0", "1000", "sewt", "set"]
+    assert rows["cmd_stick_roll_rate_rad_s"][-2:] == ["by", "verb"]
+    assert rows["phi_rad"] == ["phi_rad", "measurement", "rad", "-", "-", "no"]
