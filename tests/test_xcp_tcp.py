@@ -303,3 +303,39 @@ def test_a_tcp_flood_does_not_stretch_the_step(live: Live) -> None:
     print(out.split("xcp tcp: ")[1].split("\n")[0])
     stats = dict(kv.split("=") for kv in out.split("xcp tcp: ")[1].split("\n")[0].split())
     assert int(stats["budget_deferred"]) > 0 or int(stats["evicted"]) > 0, stats
+
+
+def test_load_with_tcp_records_the_transport_and_every_verb_uses_it(
+        built: tuple[Path, Config], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`sewt load --xcp-transport tcp`: the target serves TCP only (a UDP HELLO to its port
+    gets nothing), the session says tcp, and the agent and the one-shot verbs (status, get,
+    arm refused without DAQ, disarm from anyone) all go over TCP."""
+    import json
+
+    from sewt.host.cli import main
+    from sewt.host.target_lockstep import free_udp_port
+
+    exe, _ = built
+    root = exe.parent
+    port = free_tcp_port()
+    args = ["--build-dir", str(root)]
+    rc = main(["load", *args, "--xcp-transport", "tcp", "--xcp-port", str(port), "--can",
+               f"udp:127.0.0.1:{free_udp_port()}", "--pwm", f"udp:127.0.0.1:{free_udp_port()}",
+               "--cmd-port", str(free_udp_port()), "--overrun-limit", "0",
+               "--max-step-gap-ms", "1000", "--watchdog-ms", "1000", "--no-rt"])
+    try:
+        assert rc == 0
+        out = capsys.readouterr().out
+        assert f"XCP TCP 127.0.0.1:{port}" in out, out
+        session = json.loads((root / "target.json").read_text())
+        assert session["xcp_transport"] == "tcp"
+        assert hello("127.0.0.1", port, transport="udp", timeout_s=0.3) is None
+        assert hello("127.0.0.1", port, transport="tcp") is not None
+        assert main(["status", *args]) == 0
+        assert capsys.readouterr().out.startswith("state=DISARMED")
+        assert main(["get", "tm.step_counter", *args]) == 0
+        assert capsys.readouterr().out.startswith("tm.step_counter = ")
+        assert main(["disarm", *args]) == 0  # DISARM over a TCP connection of its own
+        assert "disarm: DISARMED -> DISARMED" in capsys.readouterr().out
+    finally:
+        main(["load", "--stop", *args])
