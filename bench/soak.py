@@ -444,6 +444,16 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
     t = launch()
     host = Host(xcp) if xcp is not None else None
     host_starts, host_failures = int(host is not None), 0
+    host_why: dict[str, int] = {}
+
+    def new_host() -> Host:
+        nonlocal host_starts, host_failures
+        h = Host(xcp)  # type: ignore[arg-type]
+        host_starts += 1
+        if not h.ok:
+            host_failures += 1
+            host_why[h.line] = host_why.get(h.line, 0) + 1
+        return h
     restarts = 0  # after a kill the dead target's frame count is unknown
     injected: dict[str, int] = {k: 0 for k in kinds}
     detected: dict[str, int] = {k: 0 for k in kinds}
@@ -459,9 +469,7 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
         while time.monotonic() - start < seconds:
             if xcp is not None and host is not None and not host.alive():
                 host.kill()
-                host = Host(xcp)  # pre-empts whatever holds the link
-                host_starts += 1
-                host_failures += 0 if host.ok else 1
+                host = new_host()  # pre-empts whatever holds the link
             why = _rearm(t)
             if why:
                 rearm_failures += 1
@@ -532,9 +540,7 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
                 relay.neutral_after = None
             _clear(t, relay, kind)
             if kind == "squatter" and xcp is not None:  # the keyed host comes back: PREEMPT
-                host = Host(xcp)
-                host_starts += 1
-                host_failures += 0 if host.ok else 1
+                host = new_host()
             if squatter is not None:
                 squatter.close()
             time.sleep(0.02)
@@ -560,7 +566,13 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
         th.join(timeout=2)
         th_pwm.join(timeout=2)
     vwt_kv = dict(p.split("=", 1) for p in vwt_status.split() if "=" in p)
-    target_frames = int(final.get("can_frames", "0"))
+    summary_line = next((ln for ln in out.splitlines() if "CAN frames" in ln), "")
+    if "can_frames" in final:
+        target_frames: int | None = int(final["can_frames"])
+    elif " CAN frames" in summary_line:  # the status did not answer: its exit statistics
+        target_frames = int(summary_line.split(" CAN frames")[0].rsplit(" ", 1)[-1])
+    else:
+        target_frames = None
 
     def summary(v: list[float]) -> dict[str, float] | None:
         if not v:
@@ -585,8 +597,9 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
         "soak_daq_frames_relay_in": relay.daq_frames_in,
         "soak_daq_frames_forwarded": relay.daq_frames_out,
         "soak_daq_frames_target_received": target_frames,
-        "soak_daq_frames_lost_relay_to_target": (relay.daq_frames_out - target_frames
-                                                 if restarts == 0 else None),
+        "soak_daq_frames_lost_relay_to_target": (
+            relay.daq_frames_out - target_frames
+            if restarts == 0 and target_frames is not None else None),
         "soak_target_restarts": restarts,
         "soak_vwt_samples_skipped": int(vwt_kv.get("skipped", "0")),
         "soak_pwm_datagrams": relay.pwm_datagrams,
@@ -598,7 +611,8 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
         "soak_xcp_transport": transport or "none",
         "soak_host_starts": host_starts,
         "soak_host_failures": host_failures,
-        "soak_target_summary": next((ln for ln in out.splitlines() if "CAN frames" in ln), ""),
+        "soak_host_failure_reasons": host_why,
+        "soak_target_summary": summary_line,
     }
 
 
