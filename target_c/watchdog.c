@@ -37,6 +37,8 @@ static void report(const char *what, int64_t silence_ns)
 static void drive_neutral(pwm_hal_t *pwm, const uint32_t *neutral_ns, int64_t silence_ns,
                           const char *what)
 {
+    pwm->step = WATCHDOG_UDP_STEP; /* every trip's datagram, not only the first (the HAL
+                                    * counts it up): a receiver must not take it for a step */
     (void)pwm_hal_rewrite(pwm, neutral_ns);
     const int64_t us = silence_ns / 1000;
     __atomic_store_n(&shared->last_silence_us, (uint32_t)(us < 0xffffffffLL ? us : 0xffffffffLL),

@@ -4,11 +4,18 @@ the real sewt-target in lockstep with a temporary sysfs PWM tree:
 - item 17: `quit` on the local command port is unauthenticated on purpose (docs/target.md):
   it must be what the documentation says, a clean stop with every flap written neutral,
   even while ACTIVE, and under `--xcp` it is the one command besides status/tick that the
-  text port still takes (arm is refused there)."""
+  text port still takes (arm is refused there);
+- item 5 and the soak's "PWM steps lost": the watchdog's neutral datagrams carry step
+  0xFFFFFFFF every time it trips (the first trip only did: the HAL counted the field up, so
+  the second trip sent step 0, which a receiver takes for a new target and a gap)."""
 
 from __future__ import annotations
 
+import os
 import secrets
+import signal
+import socket
+import time
 from pathlib import Path
 
 import can
@@ -25,6 +32,7 @@ from sewt.host.target_lockstep import (
     daq_frames,
     free_udp_port,
     make_sysfs_tree,
+    parse_pwm_datagram,
 )
 
 NEUTRAL_NS = 760000
@@ -91,3 +99,35 @@ def test_under_xcp_the_text_port_quits_but_does_not_arm(target_exe: Path,
         assert _duties(root) == [NEUTRAL_NS] * 4
     finally:
         t.stop()
+
+
+def test_every_watchdog_trip_sends_the_watchdog_step(target_exe: Path) -> None:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as pwm:
+        pwm.bind(("127.0.0.1", 0))
+        pwm.settimeout(5.0)
+        t = TargetProcess(target_exe, f"udp:127.0.0.1:{pwm.getsockname()[1]}", lockstep=False,
+                          extra_args=["--no-rt", "--watchdog-ms", "20", "--overrun-limit", "0",
+                                      "--max-step-gap-ms", "5000"])
+        t.start()
+        try:
+            assert t.proc is not None
+            watchdog_steps: list[int] = []
+            for _ in range(3):  # three freezes: three trips
+                pwm.recv(64)  # the loop runs
+                trips = int(t.status()["watchdog_trips"])  # (a slow start may trip once)
+                os.kill(t.proc.pid, signal.SIGSTOP)
+                time.sleep(0.3)  # well past the 20 ms
+                pwm.setblocking(False)
+                seen = []
+                try:
+                    while True:
+                        seen.append(parse_pwm_datagram(pwm.recv(64)).step)
+                except BlockingIOError:
+                    pass
+                pwm.settimeout(5.0)
+                os.kill(t.proc.pid, signal.SIGCONT)
+                assert int(t.status()["watchdog_trips"]) == trips + 1  # it tripped, once
+                watchdog_steps.append(seen[-1])  # while frozen only the watchdog sends
+            assert watchdog_steps == [0xFFFFFFFF] * 3, watchdog_steps
+        finally:
+            t.stop()
