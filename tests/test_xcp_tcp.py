@@ -224,13 +224,15 @@ def test_a_plain_write_over_tcp_is_refused_after_unlock(live: Live) -> None:
 
 
 def test_a_squatter_on_tcp_is_preempted_and_cannot_block_disarm(live: Live) -> None:
-    """An unkeyed master holds the TCP link and idle connections fill the rest: a keyed
-    client still gets in (eviction), pre-empts the squatter and flies; DISARM from yet
-    another connection works meanwhile."""
+    """An unkeyed master holds the TCP link and idle connections fill the rest (two of them
+    stalled halfway through a message): a keyed client still gets in (eviction), pre-empts
+    the squatter and flies; DISARM from yet another connection works meanwhile."""
     squatter = socket.create_connection(("127.0.0.1", live.port), timeout=5.0)
     _send(squatter, b"\xff\x00")  # CONNECT, never unlocks
     assert _response(squatter)[0] == 0xFF
     idle = [socket.create_connection(("127.0.0.1", live.port)) for _ in range(4)]
+    idle[0].sendall(b"\x20\x00\x00")  # a stalled sender: half a header, then nothing
+    idle[1].sendall(struct.pack("<HH", 32, 0) + b"\xf8")  # a message never completed
     try:
         info = hello("127.0.0.1", live.port, transport="tcp")
         assert info is not None and info.connected and not info.keyed
