@@ -21,12 +21,12 @@ udp|tcp`, the default udp; `--no-xcp` for the text port alone) a keyed supervisi
 as a process of its own (`bench/soak.py --host ...`, authenticated heartbeat) and three more:
 `xcp_flood` (0.5 s of datagrams packed with GET_SEED, or on TCP packed GET_SEED/UNLOCK on
 more connections than the target keeps, none reading → the schedule is kept and the
-supervising session survives: still ACTIVE), `squatter` (the host is killed -9, a master
-without the key CONNECTs at once and holds the link if it can → HOST_LINK, neutral within
-the link timeout (UDP: the dead host's heartbeat ages out) or the next step (TCP: its
-connection closes); then a new keyed host pre-empts the squatter and the next cycle arms
-again), `disarm_any` (a source that is not the master sends CONNECT, then DISARM without
-the key → DISARMED).
+supervising session survives: no OVERRUN, STEP_GAP or HOST_LINK), `squatter` (the host is
+killed -9, a master without the key CONNECTs at once and holds the link if it can →
+HOST_LINK, neutral within the link timeout (UDP: the dead host's heartbeat ages out) or the
+next step (TCP: its connection closes); then a new keyed host pre-empts the squatter and the
+next cycle arms again), `disarm_any` (a source that is not the master sends CONNECT, then
+DISARM without the key → DISARMED).
 Reports faults injected, detected (the expected cause in the target's status within 1 s;
 otherwise the state and causes it showed instead),
 time to neutral (injection → first neutral PWM datagram; a 50 ms DAQ stop includes the
@@ -355,13 +355,13 @@ def _clear(t: RunningTarget, relay: Relay, kind: str) -> None:
 def _outcome(kind: str, st: dict[str, str], killed: bool) -> bool:
     """Did the target (or, for a kill, its watchdog) handle the injected fault as stated?"""
     causes = (st.get("faults", "") + "|" + st.get("last_faults", "")).split("|")
+    now = st.get("faults", "").split("|")  # last_faults may be an earlier injection's
     if kind == "kill":
         return killed
-    if kind == "flood":
-        return "OVERRUN" not in causes and "STEP_GAP" not in causes
+    if kind == "flood":  # (the crowded-out DAQ may end, safely, in DAQ_TIMEOUT)
+        return "OVERRUN" not in now and "STEP_GAP" not in now
     if kind == "xcp_flood":  # and the supervising session's heartbeats got through
-        return ("OVERRUN" not in causes and "STEP_GAP" not in causes
-                and st.get("state") == "ACTIVE")
+        return "OVERRUN" not in now and "STEP_GAP" not in now and "HOST_LINK" not in now
     if kind == "disarm_any":
         return st.get("state") == "DISARMED"
     return st.get("state") == "FAULT" and (EXPECTED | XCP_EXPECTED)[kind] in causes
