@@ -19,13 +19,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "record", help="record every signal of the live target at 1 kHz into MDF4",
         description="XCP DAQ of every measurement in the A2L on the 1 kHz step event, "
-        "written with asammdf (units; definition hash, design, date in the header). Lost "
+        "written with asammdf (units, descriptions, integer counters, the DAQ timestamps, "
+        "the parameter writes; definition hash, design, date in the header). Lost "
         "samples are found from the target's step counter and reported; exit 1 if any.",
     )
     add_build_dir(p)
-    p.add_argument("--seconds", type=float, required=True, metavar="S")
-    p.add_argument("--out", type=Path, required=True, metavar="FILE.mf4")
-    p.add_argument("--csv", type=Path, metavar="FILE", help="also write CSV")
+    p.add_argument("--seconds", type=float, required=True, metavar="S",
+                   help="how long to record (Ctrl-C stops early and keeps the samples)")
+    p.add_argument("--out", type=Path, required=True, metavar="FILE.mf4",
+                   help="the MDF4 recording (checked before recording starts; written "
+                   "beside it and renamed; `sewt replay FILE.mf4` proves it bit-exact)")
+    p.add_argument("--csv", type=Path, metavar="FILE",
+                   help="also write CSV (one header row: 'name [unit]')")
     p.set_defaults(func=run_record)
     p = sub.add_parser("plot", help="PNG figures (like the paper's Figs. 11-14) of a recording")
     p.add_argument("file", type=Path, metavar="FILE.mf4")
