@@ -253,12 +253,22 @@ def _header_comment(meta: dict[str, str]) -> str:
 
 
 def check_writable(path: Path) -> None:
-    """UserError unless a file can be created at `path` (missing folders are made): asked
-    before a recording starts, not after it."""
+    """UserError unless a file can be created at `path`: asked before a recording starts,
+    not after it. Missing folders are made when the file is written, not now (nothing is
+    left behind when the recording then fails for another reason): the nearest existing
+    folder must be one, and writable."""
     if path.is_dir():
         raise UserError(f"{path}: is a directory (give a file name)")
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise UserError(f"{path}: cannot write there ({folder} is not a directory)")
+    if folder != path.parent:
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise UserError(f"{path}: cannot write there ({folder} is not writable)")
+        return
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
         probe = atomic.temporary_beside(path)
         probe.touch(exist_ok=False)
         probe.unlink()

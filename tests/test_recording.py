@@ -76,6 +76,17 @@ def test_record_checks_its_output_before_recording(tmp_path: Path) -> None:
         assert res.stderr.count("\n") == 1 and res.stderr.startswith(f"sewt record: {out}: ")
 
 
+def test_record_makes_no_folder_when_it_fails_before_recording(tmp_path: Path) -> None:
+    """`--out nodir/sub/x.mf4` is writable (the folders are made with the file), but with no
+    target to record from nothing may be left behind: the check itself makes no folder."""
+    res = subprocess.run([sys.executable, "-m", "sewt.host.cli", "record", "--seconds", "60",
+                          "--out", "nodir/sub/x.mf4", "--build-dir", str(tmp_path / "b")],
+                         capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
+    assert "nodir" not in res.stderr  # the reason is the missing session, not the path
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
 def test_a_recording_stopped_early_keeps_what_it_took(rig: Rig, tmp_path: Path) -> None:  # noqa: F811
     """^C in the middle of a 10-minute `sewt record`: the samples taken are on disk."""
     import signal

@@ -194,3 +194,14 @@ def test_plan_restarts_at_resets_and_gaps_and_splits_at_parameter_writes() -> No
     assert got == [(1, 3, 0.0, 1.0), (3, 5, -1.0, 1.0), (6, 7, 500.0, 1.0),
                    (7, 9, None, 2.0)]
     assert (gaps, missing, resets) == (1, 2, 1)
+
+
+def test_sil_checks_its_record_path_before_the_run(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    out = afile / "sub" / "x.mf4"
+    assert main(["sil", "1", "--record", str(out), "--build-dir", str(tmp_path / "b")]) == 2
+    _, err = capsys.readouterr()
+    assert err.count("\n") == 1 and err.startswith(f"sewt sil: {out}: cannot write there")
+    assert not (tmp_path / "b").exists()  # refused before anything was built
