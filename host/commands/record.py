@@ -24,13 +24,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "samples are found from the target's step counter and reported; exit 1 if any.",
     )
     add_build_dir(p)
-    p.add_argument("--seconds", type=float, required=True, metavar="S",
-                   help="how long to record (Ctrl-C stops early and keeps the samples)")
-    p.add_argument("--out", type=Path, required=True, metavar="FILE.mf4",
-                   help="the MDF4 recording (checked before recording starts; written "
-                   "beside it and renamed; `sewt replay FILE.mf4` proves it bit-exact)")
-    p.add_argument("--csv", type=Path, metavar="FILE",
-                   help="also write CSV (one header row: 'name [unit]')")
+    p.add_argument("--seconds", type=float, required=True, metavar="S")
+    p.add_argument("--out", type=Path, required=True, metavar="FILE.mf4")
+    p.add_argument("--csv", type=Path, metavar="FILE", help="also write CSV")
     p.set_defaults(func=run_record)
     p = sub.add_parser("plot", help="PNG figures (like the paper's Figs. 11-14) of a recording")
     p.add_argument("file", type=Path, metavar="FILE.mf4")

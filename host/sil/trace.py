@@ -69,7 +69,7 @@ def recording(tr: Trace, cfg: Config, scenario: int, meta: dict[str, str]) -> Re
     defs = build_definitions(cfg)
     model = defs.model
     n = tr.t_s.size
-    rec = Recording([COUNTER], {COUNTER: "step"},
+    rec = Recording([COUNTER], {COUNTER: "count"},
                     {COUNTER: np.arange(1, n + 1, dtype=float)},
                     comments={COUNTER: "steps completed, this one included (as the target's "
                               "tm.step_counter)"}, dtypes={COUNTER: "uint32"})
