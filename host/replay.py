@@ -69,6 +69,8 @@ class ReplayResult:
     resets: int = 0
     param_writes: int = 0
     engines: list[str] = field(default_factory=lambda: ["casadi", "library"])
+    params_at_start_sha256: str = ""  # the target's hash of the set at the first step
+    params_at_start_default: bool = False  # ... equal to the build's default set's
 
     def line(self) -> str:
         if self.mismatch is not None:
@@ -85,6 +87,8 @@ class ReplayResult:
             "signals": self.signals, "mismatches": 0 if m is None else 1, "gaps": self.gaps,
             "steps_missing": self.steps_missing, "resets": self.resets,
             "param_writes": self.param_writes, "engines": self.engines,
+            "params_at_start_sha256": self.params_at_start_sha256,
+            "params_at_start_default": self.params_at_start_default,
             "first_mismatch": None if m is None else {
                 "step": m.step, "signal": m.signal, "engine": m.engine,
                 "recorded": _bits(m.recorded), "replayed": _bits(m.replayed)},
@@ -209,6 +213,9 @@ def replay(path: Path, rec: Recording, model: Block, library: Any | None) -> Rep
     p_steps, p_values = _params(path, rec, model)
     x_init = np.array(model.initial_state(), dtype=np.float64)
     segments, gaps, missing, resets = plan(rec, x_init, x_rec, p_steps, p_values)
+    if not segments:
+        raise UserError(f"{path}: {rec.samples} sample(s), no step to replay (a live "
+                        "recording's first sample is its start)")
     rows = np.concatenate([np.arange(s.first, s.last) for s in segments]) if segments \
         else np.zeros(0, dtype=int)
     names = [*(s.name for s in model.outputs), *(f"x.{s.name}" for s in model.states)]
@@ -227,5 +234,9 @@ def replay(path: Path, rec: Recording, model: Block, library: Any | None) -> Rep
         if first is None or steps[k] < first.step:
             first = Mismatch(int(steps[k]), names[col], engine, float(want[k, col]),
                              float(got[k, col]))
+    from sewt.codegen.target_reference import params_sha256
+
+    start_hash = params_sha256([p.name for p in model.params], p_values[0])
     return ReplayResult(int(rows.size), len(names), first, gaps, missing, resets,
-                        max(int(p_steps.size) - 1, 0), list(engines))
+                        max(int(p_steps.size) - 1, 0), list(engines), start_hash,
+                        start_hash == rec.meta.get("params_sha256"))

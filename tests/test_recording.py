@@ -168,6 +168,7 @@ def test_a_live_recording_replays_bit_exact(rig: Rig, tmp_path: Path) -> None:  
     assert doc["line"] == (f"replay bit-exact: {rec.samples - 1} steps, 60 signals, "
                            "0 mismatches")
     assert doc["param_writes"] == 2 and doc["resets"] == 1 and doc["gaps"] == 0
+    assert doc["params_at_start_default"]  # the target's own hash of the set at the start
 
 
 def test_live_channels_carry_units_comments_types_and_daq_time(

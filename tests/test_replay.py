@@ -57,6 +57,7 @@ def test_a_sil_recording_replays_bit_exact(sil_rec: tuple[Path, Path],
     doc = json.loads(out)
     assert rc == 0 and doc["bit_exact"] and doc["engines"] == ["casadi", "library"]
     assert doc["steps"] == STEPS and doc["mismatches"] == 0 and doc["gaps"] == 0
+    assert doc["params_at_start_default"] and doc["param_writes"] == 0
 
 
 def _edit(src: Path, dst: Path, name: str, sample: int, bit: int = 0) -> tuple[str, str]:
