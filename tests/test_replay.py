@@ -206,3 +206,22 @@ def test_sil_checks_its_record_path_before_the_run(tmp_path: Path,
     _, err = capsys.readouterr()
     assert err.count("\n") == 1 and err.startswith(f"sewt sil: {out}: cannot write there")
     assert not (tmp_path / "b").exists()  # refused before anything was built
+
+
+def test_a_gap_in_the_step_counter_is_not_a_proof(
+        sil_rec: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Two samples taken out (a lost DAQ sample, as the live link can lose one): the steps
+    around them still replay bit-exact from the state recorded after the gap, but the
+    replay says it is incomplete and exits 1."""
+    rec, build = sil_rec
+    back = read_mf4(rec)
+    keep = np.ones(back.samples, dtype=bool)
+    keep[[5_000, 5_001]] = False
+    back.data = {n: v[keep] for n, v in back.data.items()}
+    edited = tmp_path / "gap.mf4"
+    write_mf4(back, edited)
+    rc, out, _ = _replay(edited, build, capsys, "--casadi-only")
+    # 14,000 − 2 lost − 1 (the sample after the gap is the new start) replayed
+    assert rc == 1
+    assert out == f"replay incomplete: {STEPS - 3} steps bit-exact, 1 gaps (2 steps not in " \
+                  "the recording)\n"
