@@ -57,6 +57,7 @@ def test_a_sil_recording_replays_bit_exact(sil_rec: tuple[Path, Path],
     doc = json.loads(out)
     assert rc == 0 and doc["bit_exact"] and doc["engines"] == ["casadi", "library"]
     assert doc["steps"] == STEPS and doc["mismatches"] == 0 and doc["gaps"] == 0
+    assert doc["params_at_start_default"] and doc["param_writes"] == 0
 
 
 def _edit(src: Path, dst: Path, name: str, sample: int, bit: int = 0) -> tuple[str, str]:
@@ -194,3 +195,33 @@ def test_plan_restarts_at_resets_and_gaps_and_splits_at_parameter_writes() -> No
     assert got == [(1, 3, 0.0, 1.0), (3, 5, -1.0, 1.0), (6, 7, 500.0, 1.0),
                    (7, 9, None, 2.0)]
     assert (gaps, missing, resets) == (1, 2, 1)
+
+
+def test_sil_checks_its_record_path_before_the_run(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    out = afile / "sub" / "x.mf4"
+    assert main(["sil", "1", "--record", str(out), "--build-dir", str(tmp_path / "b")]) == 2
+    _, err = capsys.readouterr()
+    assert err.count("\n") == 1 and err.startswith(f"sewt sil: {out}: cannot write there")
+    assert not (tmp_path / "b").exists()  # refused before anything was built
+
+
+def test_a_gap_in_the_step_counter_is_not_a_proof(
+        sil_rec: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Two samples taken out (a lost DAQ sample, as the live link can lose one): the steps
+    around them still replay bit-exact from the state recorded after the gap, but the
+    replay says it is incomplete and exits 1."""
+    rec, build = sil_rec
+    back = read_mf4(rec)
+    keep = np.ones(back.samples, dtype=bool)
+    keep[[5_000, 5_001]] = False
+    back.data = {n: v[keep] for n, v in back.data.items()}
+    edited = tmp_path / "gap.mf4"
+    write_mf4(back, edited)
+    rc, out, _ = _replay(edited, build, capsys, "--casadi-only")
+    # 14,000 − 2 lost − 1 (the sample after the gap is the new start) replayed
+    assert rc == 1
+    assert out == f"replay incomplete: {STEPS - 3} steps bit-exact, 1 gaps (2 steps not in " \
+                  "the recording)\n"

@@ -20,7 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "record", help="record every signal of the live target at 1 kHz into MDF4",
         description="XCP DAQ of every measurement in the A2L on the 1 kHz step event, "
-        "written with asammdf (units; definition hash, design, date in the header). Lost "
+        "written with asammdf (units, descriptions, integer counters, the DAQ timestamps, "
+        "the parameter writes; definition hash, design, date in the header). Lost "
         "samples are found from the target's step counter and reported; exit 1 if any.",
     )
     add_build_dir(p)
