@@ -109,3 +109,17 @@ def test_a_pyxcp_master_from_the_session_a2l_alone_gets_the_epk(
         assert xcp.identifier(0) == a2l["epk"]  # ASCII text: the EPK in the response
         assert xcp.identifier(1) == "target"  # the ASAM MC2 file name: target.a2l
         xcp.disconnect()
+
+
+def test_every_runtime_member_is_described_by_name(loaded: tuple[Path, int]) -> None:
+    """codegen/a2l_docs.py lists each tm.* and xcp.* member of the built target: a member
+    added to the C structs without a unit and description of its own is caught here."""
+    from sewt.codegen.a2l_docs import RUNTIME_DOCS
+    from sewt.host.xcp_client import A2l
+
+    root, _ = loaded
+    a2l = A2l.load(root / "target.a2l")
+    runtime = {n for n in a2l.signals if n.startswith(("tm.", "xcp."))}
+    assert runtime and runtime <= set(RUNTIME_DOCS), sorted(runtime - set(RUNTIME_DOCS))
+    assert a2l["tm.tet_ns"].unit == "ns" and a2l["tm.overruns"].unit == "count"
+    assert a2l["host_cmd.arm_count"].unit == "count"
