@@ -105,6 +105,7 @@ static const op_t ops[] = {
     {"GET_ID", OP_COMMAND, 0xFA, 1, 0, TAIL_NONE},
     {"GET_CAL_PAGE", OP_COMMAND, 0xEA, 2, 0, TAIL_NONE},
     {"SET_CAL_PAGE", OP_COMMAND, 0xEB, 3, 0, TAIL_NONE},
+    {"USER", OP_COMMAND, 0xF1, 1, 0, TAIL_NONE},
     {"raw_packet", OP_RAW_PACKET, 0, 0, 0, TAIL_NONE},
     {"raw_datagram", OP_RAW_DATAGRAM, 0, 0, 0, TAIL_NONE},
     {"step", OP_STEP, 0, 0, 0, TAIL_NONE},

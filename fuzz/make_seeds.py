@@ -110,7 +110,7 @@ def every_command(measure: int, shadow: int) -> list[bytes | str]:
     return [
         CONNECT, STEP, *unlock(RES_CAL_PAG), *unlock(RES_DAQ), bytes([0xFD]), bytes([0xFC]),
         bytes([0xFB]), bytes([0xFA, 0]), bytes([0xFA, 5]), bytes([0xEA, 1, 0]),
-        bytes([0xEB, 3, 0, 0]),
+        bytes([0xEB, 3, 0, 0]), bytes([0xF1, 0x05]),
         bytes([0xF6, 0, 0, 0]) + struct.pack("<I", measure), bytes([0xF5, 8]),
         bytes([0xF4, 8, 0, 0]) + struct.pack("<I", measure),
         bytes([0xF6, 0, 0, 0]) + struct.pack("<I", shadow),

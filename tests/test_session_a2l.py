@@ -123,3 +123,25 @@ def test_every_runtime_member_is_described_by_name(loaded: tuple[Path, int]) -> 
     assert runtime and runtime <= set(RUNTIME_DOCS), sorted(runtime - set(RUNTIME_DOCS))
     assert a2l["tm.tet_ns"].unit == "ns" and a2l["tm.overruns"].unit == "count"
     assert a2l["host_cmd.arm_count"].unit == "count"
+
+
+def test_the_session_transport_block_follows_the_session() -> None:
+    """A TCP session (target.json says so) gets XCP_ON_TCP_IP; only that block changes."""
+    from sewt.codegen.a2l import XcpEndpoint, with_endpoint
+    from sewt.errors import UserError
+    from sewt.host.commands.load import _session_protocol
+    from sewt.host.link import Session
+
+    built = ('    /begin IF_DATA XCP\n      /begin XCP_ON_UDP_IP\n'
+             '        0x0100 5555 ADDRESS "127.0.0.1"\n      /end XCP_ON_UDP_IP\n'
+             '    /end IF_DATA\n')
+    tcp = with_endpoint(built, XcpEndpoint(host="10.0.0.7", port=6001, protocol="TCP"))
+    assert tcp == built.replace("UDP", "TCP").replace("5555", "6001").replace(
+        "127.0.0.1", "10.0.0.7")
+    assert with_endpoint(tcp, XcpEndpoint()) == built  # and back
+    with pytest.raises(UserError, match="exactly one XCP_ON_UDP_IP/XCP_ON_TCP_IP block"):
+        with_endpoint("/begin IF_DATA XCP\n/end IF_DATA\n", XcpEndpoint())
+    session = Session("127.0.0.1", 5555, 0, "a.a2l", "k", "exe", "0" * 64)
+    assert _session_protocol(session) == "UDP"
+    session.xcp_protocol = "tcp"  # type: ignore[attr-defined]  # what a TCP load records
+    assert _session_protocol(session) == "TCP"
