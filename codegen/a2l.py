@@ -280,9 +280,9 @@ def _owners(manifest: Mapping[str, Any]) -> dict[str, str]:
 
 def _param_doc(name: str, owner: str, active: bool) -> str:
     """A parameter without a doc in its definition: say whose it is and which copy this is."""
-    what = "as the model uses it (active copy)" if active else "(calibration shadow: XCP writes"
-    what += "" if active else " here, committed at a step boundary)"
-    return f"{owner or 'model'} parameter {name} {what}"
+    copy = ("as the model uses it (active copy)" if active
+            else "(calibration shadow: XCP writes here, committed at a step boundary)")
+    return f"{owner or 'model'} parameter {name} {copy}"
 
 
 def _struct_items(
@@ -543,6 +543,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--host", default="127.0.0.1")
     ap.add_argument("--port", type=int, default=5555)
+    ap.add_argument("--protocol", choices=["UDP", "TCP"], default="UDP")
     args = ap.parse_args(argv)
     manifest = json.loads((args.gen / "manifest.json").read_text())
     raw = json.loads(args.symbols.read_text())
@@ -551,7 +552,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     symbols = SymbolMap(**raw, extras=extras, commands=commands)
     try:
         items = generate_a2l(
-            manifest, args.elf, symbols, args.out, XcpEndpoint(host=args.host, port=args.port)
+            manifest, args.elf, symbols, args.out, XcpEndpoint(host=args.host, port=args.port,
+                                                      protocol=args.protocol)
         )
     except UserError as exc:
         print(f"error: {exc}")

@@ -97,3 +97,27 @@ def test_a2l_advertises_the_commands_the_slave_dispatches() -> None:
     assert {"GET_ID", "GET_CAL_PAGE", "SET_CAL_PAGE"} <= advertised
     for name in advertised:
         assert f"#define XCP_CMD_{name} " in protocol
+
+
+def test_the_a2l_refuses_an_image_whose_epk_is_not_the_manifests(tmp_path: Path) -> None:
+    """ADDR_EPK only for the bytes the manifest says: a stale executable is an error."""
+    import subprocess
+
+    from sewt.codegen.a2l import Image, SymbolMap, epk_address, epk_of
+    from sewt.errors import UserError
+
+    manifest = {"definition_sha256": "ab" * 32, "params_sha256": "cd" * 32}
+    src = tmp_path / "epk.c"
+    exe = tmp_path / "epk"
+    symbols = SymbolMap("x", "x", "x", "x", epk="the_epk")
+    for text, ok in ((epk_of(manifest), True), ("ab" * 32 + "/" + "ce" * 32, False)):
+        src.write_text(f'const char the_epk[] = "{text}";\n'
+                       'int main(void) { return the_epk[0]; }\n')
+        subprocess.run(["cc", "-fno-pie", "-no-pie", str(src), "-o", str(exe)], check=True)
+        image = Image(exe)
+        if ok:
+            addr = epk_address(manifest, image, symbols)
+            assert addr == image.symbols["the_epk"][0]
+        else:
+            with pytest.raises(UserError, match="the manifest's EPK is"):
+                epk_address(manifest, image, symbols)
