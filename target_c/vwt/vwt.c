@@ -179,7 +179,7 @@ void vwt_status(const vwt_t *v, char *buf, size_t size)
     snprintf(buf, size,
              "samples=%llu late=%llu skipped=%llu frames=%llu pwm=%llu pwm_rejected=%llu "
              "failsafe=%llu failsafe_silence_ms=%.1f gust=%s gust_hz=%g gust_amp_m_s=%g "
-             "flaps_deg=%.3f,%.3f,%.3f,%.3f engine=c max_late_us=%lld stalls=%llu "
+             "flaps_deg=%.3f,%.3f,%.3f,%.3f engine=c max_late_us=%lld stalls=%llu stalls_5ms=%llu "
              "send_errors=%llu last_pwm_step=%lld pulse_ns=%.0f,%.0f,%.0f,%.0f "
              "m_wr_x_nm=%.4f",
              (unsigned long long)v->c.samples, (unsigned long long)v->c.late,
@@ -189,6 +189,7 @@ void vwt_status(const vwt_t *v, char *buf, size_t size)
              v->gust.on ? "on" : "off", v->gust.frequency_hz, v->gust.amplitude_m_s,
              a[0] * deg, a[1] * deg, a[2] * deg, a[3] * deg,
              (long long)(v->c.max_late_ns / 1000), (unsigned long long)v->c.stalls,
+             (unsigned long long)v->c.stalls_5ms,
              (unsigned long long)v->c.send_errors, (long long)v->c.last_pwm_step,
              v->pulse_ns[0], v->pulse_ns[1], v->pulse_ns[2], v->pulse_ns[3],
              v->out[OUT_M_WR_X]);

@@ -39,6 +39,7 @@ typedef struct {
     double failsafe_silence_ms; /* the silence measured at the last one */
     int64_t max_late_ns; /* worst wake-up after a sample's deadline (CLOCK_MONOTONIC) */
     uint64_t stalls; /* wake-ups more than 1 ms late */
+    uint64_t stalls_5ms; /* wake-ups more than 5 ms late: longer than the target's DAQ timeout */
     uint64_t send_errors;
 } vwt_counters_t;
 

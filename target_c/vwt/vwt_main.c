@@ -350,6 +350,7 @@ static void run_free(sockets_t *s, const options_t *o)
             const int64_t missed = late_ns * VWT_RATE_HZ / RT_NS_PER_S;
             vwt.c.skipped += (uint64_t)missed;
             vwt.c.stalls++;
+            vwt.c.stalls_5ms += late_ns > 5 * CATCH_UP_NS ? 1u : 0u;
             n += missed;
         } else if (late_ns > LATE_FRACTION_NS) {
             vwt.c.late++;
