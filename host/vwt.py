@@ -1,4 +1,8 @@
-"""`sewt vwt`: the virtual wind tunnel — the stand-in wing as a process of its own.
+"""`sewt vwt --engine python`: the virtual wind tunnel — the stand-in wing as a Python process.
+
+The default engine is the C tunnel `sewt-vwt` (target_c/vwt/, host/c_vwt.py): the generated
+wing block, the same wire formats and control port, real-time at 3 kHz. This one takes any
+`--wing`, and runs the numpy plant (WingPlant), not the generated block.
 
 It plays the tunnel for end-to-end runs without one: the wing plant runs at 3 kHz, each
 sample goes out as the DAQ's CAN frames over the UDP CAN transport (`sewt-udp`, the
