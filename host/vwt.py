@@ -51,11 +51,13 @@ class Gust:
     frequency_hz: float = 8.5
     amplitude_m_s: float = 0.5
     on: bool = False
+    t_on_s: float = 0.0  # `gust on` starts the harmonic at phase zero (as the C tunnel)
 
     def value(self, t_s: float) -> float:
         if not self.on:
             return 0.0
-        return self.amplitude_m_s * math.sin(2.0 * math.pi * self.frequency_hz * t_s)
+        return self.amplitude_m_s * math.sin(2.0 * math.pi * self.frequency_hz
+                                             * (t_s - self.t_on_s))
 
 
 @dataclass
@@ -211,6 +213,8 @@ class VirtualWindTunnel:
         words = text.split()
         try:
             if words == ["gust", "on"]:
+                if not self.gust.on:
+                    self.gust.t_on_s = self.plant.t_s
                 self.gust.on = True
             elif words == ["gust", "off"]:
                 self.gust.on = False

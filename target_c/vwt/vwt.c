@@ -77,7 +77,7 @@ double vwt_gust_now(const vwt_t *v)
     if (!v->gust.on) {
         return 0.0;
     }
-    const double t_s = vwt_sample_time_s(v->wing_samples);
+    const double t_s = vwt_sample_time_s(v->wing_samples - v->gust_start_sample);
     return v->gust.amplitude_m_s * sin(2.0 * pi * v->gust.frequency_hz * t_s);
 }
 
@@ -152,6 +152,9 @@ bool vwt_command(vwt_t *v, const char *text, char *reply, size_t size)
     const int n = sscanf(text, "%63s %63s %63s %7s", word[0], word[1], word[2], extra);
     bool ok = true;
     if (n == 2 && strcmp(word[0], "gust") == 0 && strcmp(word[1], "on") == 0) {
+        if (!v->gust.on) {
+            v->gust_start_sample = v->wing_samples;
+        }
         v->gust.on = true;
     } else if (n == 2 && strcmp(word[0], "gust") == 0 && strcmp(word[1], "off") == 0) {
         v->gust.on = false;

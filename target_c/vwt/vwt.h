@@ -55,6 +55,7 @@ typedef struct {
     int64_t last_rx_ns; /* CLOCK_MONOTONIC of the last PWM datagram, 0: none yet */
     bool neutral_held;
     uint64_t wing_samples; /* samples the wing has run: its time */
+    uint64_t gust_start_sample; /* `gust on` starts the harmonic at phase zero, here */
     bool running;
 } vwt_t;
 
@@ -67,7 +68,9 @@ void vwt_check_silence(vwt_t *v, int64_t now_ns);
 double vwt_sample_time_s(uint64_t n);
 /* One 3 kHz sample with gust `gust_m_s`: wing step, then the DAQ frames of its counts. */
 void vwt_sample(vwt_t *v, double gust_m_s, can_frame_t frames[SEWT_VWT_DAQ_N_MESSAGES]);
-/* The free-running gust generator at the wing's current time. */
+/* The free-running gust generator: amplitude · sin(2π f (t − t_on)), t_on the time of the last
+ * `gust on` (or the start, with --gust-on): a gust switched on starts at phase zero, as the
+ * SIL's scenario 3 gust does, so a live run starts from the same gust as the SIL. */
 double vwt_gust_now(const vwt_t *v);
 /* The DAQ frames of a wing at rest (counts of zero), from a scratch wing instance: what the
  * SIL feeds the model before the first sample. */
