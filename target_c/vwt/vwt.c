@@ -184,7 +184,7 @@ void vwt_status(const vwt_t *v, char *buf, size_t size)
              "failsafe=%llu failsafe_silence_ms=%.1f gust=%s gust_hz=%g gust_amp_m_s=%g "
              "flaps_deg=%.3f,%.3f,%.3f,%.3f engine=c max_late_us=%lld stalls=%llu stalls_5ms=%llu "
              "send_errors=%llu last_pwm_step=%lld pulse_ns=%.0f,%.0f,%.0f,%.0f "
-             "m_wr_x_nm=%.4f",
+             "m_wr_x_nm=%.4f phase_error_us=%.1f",
              (unsigned long long)v->c.samples, (unsigned long long)v->c.late,
              (unsigned long long)v->c.skipped, (unsigned long long)v->c.frames_sent,
              (unsigned long long)v->c.pwm_received, (unsigned long long)v->c.pwm_rejected,
@@ -195,5 +195,5 @@ void vwt_status(const vwt_t *v, char *buf, size_t size)
              (unsigned long long)v->c.stalls_5ms,
              (unsigned long long)v->c.send_errors, (long long)v->c.last_pwm_step,
              v->pulse_ns[0], v->pulse_ns[1], v->pulse_ns[2], v->pulse_ns[3],
-             v->out[OUT_M_WR_X]);
+             v->out[OUT_M_WR_X], (double)v->c.phase_error_ns / 1e3);
 }

@@ -41,6 +41,7 @@ typedef struct {
     uint64_t stalls; /* wake-ups more than 1 ms late */
     uint64_t stalls_5ms; /* wake-ups more than 5 ms late: longer than the target's DAQ timeout */
     uint64_t send_errors;
+    int64_t phase_error_ns; /* the samples' phase against the target's PWM, last measured */
 } vwt_counters_t;
 
 typedef struct {

@@ -17,6 +17,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <sys/uio.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "cannelloni.h"
@@ -28,6 +30,14 @@
 #define LATE_FRACTION_NS (RT_NS_PER_S / VWT_RATE_HZ / 5) /* 0.2 periods, as the Python vwt */
 #define CATCH_UP_NS (RT_NS_PER_S / 1000) /* one 1 kHz target step */
 #define LOCKSTEP_PWM_WAIT_MS (2000)
+/* Phase lock: the target writes its PWM right after reading the DAQ at the start of its
+ * step, so samples due 1/6, 1/2 and 5/6 ms after that datagram's arrival land three in
+ * every target step, far from its edges, as the SIL's three samples per step. Each
+ * datagram moves the schedule by at most PHASE_SLEW_NS: the target's wake-up jitter moves
+ * the phase by a few µs, never by a sample. */
+#define PERIOD_NS (RT_NS_PER_S / VWT_RATE_HZ)
+#define PHASE_TARGET_NS (PERIOD_NS / 2)
+#define PHASE_SLEW_NS (2000)
 
 typedef struct {
     const char *can;
@@ -38,6 +48,7 @@ typedef struct {
     double failsafe_ms;
     bool lockstep;
     bool realtime;
+    bool phase_lock;
     int priority;
 } options_t;
 
@@ -47,6 +58,7 @@ typedef struct {
     int pwm_fd;
     int ctl_fd;
     uint8_t seq;
+    int64_t pwm_arrival_ns; /* the newest datagram's arrival, 0: none since last looked */
 } sockets_t;
 
 static vwt_t vwt; /* static: the whole tunnel lives in .bss */
@@ -76,6 +88,7 @@ static void usage(FILE *out)
         "  --lockstep             step on 'tick' commands instead of the clock\n"
         "  --priority P           SCHED_FIFO priority (default 70)\n"
         "  --no-rt                do not try mlockall / SCHED_FIFO\n"
+        "  --no-phase-lock        do not align the samples to the target's PWM (free run)\n"
         "control port: gust on | gust off | gust hz X | gust amp X | bias h,h,h,h,h | status |\n"
         "  quit; lockstep: prime | tick K g0,g1,g2\n", VWT_RATE_HZ);
 }
@@ -140,7 +153,7 @@ static int parse_value(options_t *o, const char *a, const char *v)
 static int parse_options(int argc, char **argv, options_t *o)
 {
     const options_t defaults = {"127.0.0.1:20000", 20010, 20011, {8.5, 0.5, false}, 0.0, 20.0,
-                                false, true, 70};
+                                false, true, true, 70};
     *o = defaults;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
@@ -153,6 +166,8 @@ static int parse_options(int argc, char **argv, options_t *o)
             o->lockstep = true;
         } else if (strcmp(a, "--no-rt") == 0) {
             o->realtime = false;
+        } else if (strcmp(a, "--no-phase-lock") == 0) {
+            o->phase_lock = false;
         } else if (i + 1 >= argc || parse_value(o, a, argv[i + 1]) != 0) {
             if (i + 1 >= argc) {
                 fprintf(stderr, "sewt-vwt: %s needs a value\n", a);
@@ -212,6 +227,8 @@ static int open_sockets(sockets_t *s, const options_t *o)
         || bind_local(o->control_port, "control", &s->ctl_fd) != 0) {
         return -1;
     }
+    const int on = 1;
+    (void)setsockopt(s->pwm_fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on); /* else: now */
     return 0;
 }
 
@@ -240,15 +257,48 @@ static void send_frames(sockets_t *s, const can_frame_t frames[SEWT_VWT_DAQ_N_ME
     }
 }
 
+/* The kernel's receive time of a datagram (SO_TIMESTAMPNS, CLOCK_REALTIME) on
+ * CLOCK_MONOTONIC: the loop drains the socket once per sample, so its own clock would only
+ * place the arrival within a third of a millisecond. */
+static int64_t arrival_ns(struct msghdr *msg, int64_t now_ns)
+{
+    for (struct cmsghdr *c = CMSG_FIRSTHDR(msg); c != NULL; c = CMSG_NXTHDR(msg, c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+            struct timespec at;
+            struct timespec real;
+            memcpy(&at, CMSG_DATA(c), sizeof at);
+            (void)clock_gettime(CLOCK_REALTIME, &real);
+            const int64_t real_ns = (int64_t)real.tv_sec * RT_NS_PER_S + real.tv_nsec;
+            const int64_t at_ns = (int64_t)at.tv_sec * RT_NS_PER_S + at.tv_nsec;
+            return now_ns - (real_ns - at_ns);
+        }
+    }
+    return now_ns;
+}
+
 static void drain_pwm(sockets_t *s)
 {
     uint8_t buf[64];
+    union {
+        char buf[CMSG_SPACE(sizeof(struct timespec)) + 64];
+        struct cmsghdr align;
+    } control;
     for (;;) {
-        const ssize_t n = recv(s->pwm_fd, buf, sizeof buf, 0);
+        struct iovec iov = {buf, sizeof buf};
+        struct msghdr msg;
+        memset(&msg, 0, sizeof msg);
+        msg.msg_iov = &iov;
+        msg.msg_iovlen = 1;
+        msg.msg_control = control.buf;
+        msg.msg_controllen = sizeof control.buf;
+        const ssize_t n = recvmsg(s->pwm_fd, &msg, 0);
         if (n < 0) {
             break;
         }
-        (void)vwt_feed_pwm(&vwt, buf, (size_t)n, rt_now_ns());
+        const int64_t at_ns = arrival_ns(&msg, rt_now_ns());
+        if (vwt_feed_pwm(&vwt, buf, (size_t)n, at_ns)) {
+            s->pwm_arrival_ns = at_ns;
+        }
     }
 }
 
@@ -337,9 +387,19 @@ static int64_t deadline_ns(int64_t start_ns, int64_t n)
     return start_ns + n * RT_NS_PER_S / VWT_RATE_HZ;
 }
 
+/* The schedule's correction for the newest PWM arrival: the next deadline's distance from
+ * arrival + PHASE_TARGET_NS, wrapped to a sample period, slewed by at most PHASE_SLEW_NS. */
+static int64_t phase_correction_ns(int64_t next_deadline_ns, int64_t arrival_ns)
+{
+    int64_t err = (next_deadline_ns - arrival_ns - PHASE_TARGET_NS) % PERIOD_NS;
+    err = err > PERIOD_NS / 2 ? err - PERIOD_NS : (err < -PERIOD_NS / 2 ? err + PERIOD_NS : err);
+    vwt.c.phase_error_ns = err;
+    return err > PHASE_SLEW_NS ? PHASE_SLEW_NS : (err < -PHASE_SLEW_NS ? -PHASE_SLEW_NS : err);
+}
+
 static void run_free(sockets_t *s, const options_t *o)
 {
-    const int64_t start_ns = rt_now_ns();
+    int64_t start_ns = rt_now_ns();
     const int64_t end_ns = start_ns + (int64_t)(o->duration_s * 1e9);
     int64_t n = 0;
     while (vwt.running && !stop_requested && (o->duration_s <= 0.0 || deadline_ns(start_ns, n) < end_ns)) {
@@ -362,6 +422,10 @@ static void run_free(sockets_t *s, const options_t *o)
         vwt_sample(&vwt, vwt_gust_now(&vwt), frames);
         send_frames(s, frames);
         ++n;
+        if (o->phase_lock && s->pwm_arrival_ns != 0) {
+            start_ns -= phase_correction_ns(deadline_ns(start_ns, n), s->pwm_arrival_ns);
+            s->pwm_arrival_ns = 0;
+        }
         rt_sleep_until_ns(deadline_ns(start_ns, n));
     }
 }
