@@ -65,7 +65,8 @@ def test_vwt_and_target_close_the_loop(default_lib, default_layout) -> None:
          "--cmd", f"127.0.0.1:{cmd_port}", "--no-rt", "--duration", "60"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     vwt = subprocess.Popen(
-        [sys.executable, "-m", "sewt.host.cli", "vwt", "--engine", "python", "--can", f"127.0.0.1:{can_port}",
+        [sys.executable, "-m", "sewt.host.cli", "vwt", "--engine", "python",
+         "--can", f"127.0.0.1:{can_port}",
          "--pwm-port", str(pwm_port), "--control-port", str(ctl_port), "--gust-on",
          "--duration", "60"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -115,7 +116,8 @@ def test_vwt_pwm_silence_is_neutral_like_a_servo_failsafe(tmp_path_factory) -> N
     exe = build_target(built.gen, built.root, default_cc())
     can_port, cmd_port, pwm_port, ctl_port = (free_udp_port() for _ in range(4))
     vwt = subprocess.Popen(
-        [sys.executable, "-m", "sewt.host.cli", "vwt", "--engine", "python", "--can", f"127.0.0.1:{can_port}",
+        [sys.executable, "-m", "sewt.host.cli", "vwt", "--engine", "python",
+         "--can", f"127.0.0.1:{can_port}",
          "--pwm-port", str(pwm_port), "--control-port", str(ctl_port), "--duration", "60"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     target = subprocess.Popen(

@@ -234,3 +234,14 @@ def test_sewt_vwt_uses_the_c_engine_by_default(default_layout: Layout,
         if proc.poll() is None:
             proc.kill()
         proc.communicate()
+
+
+def test_c_engine_refuses_another_wing(tmp_path: Path,
+                                      capsys: pytest.CaptureFixture[str]) -> None:
+    """The C tunnel runs the wing it was generated for: another --wing is one line, exit 2,
+    before anything is built or started (the Python engine takes any wing)."""
+    from sewt.host.cli import main
+
+    assert main(["vwt", "--wing", str(tmp_path / "mine.npz")]) == 2
+    err = capsys.readouterr().err
+    assert "--engine python" in err and len(err.strip().splitlines()) == 1
