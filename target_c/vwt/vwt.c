@@ -77,7 +77,7 @@ double vwt_gust_now(const vwt_t *v)
     if (!v->gust.on) {
         return 0.0;
     }
-    const double t_s = vwt_sample_time_s(v->wing_samples);
+    const double t_s = vwt_sample_time_s(v->wing_samples - v->gust_start_sample);
     return v->gust.amplitude_m_s * sin(2.0 * pi * v->gust.frequency_hz * t_s);
 }
 
@@ -152,6 +152,9 @@ bool vwt_command(vwt_t *v, const char *text, char *reply, size_t size)
     const int n = sscanf(text, "%63s %63s %63s %7s", word[0], word[1], word[2], extra);
     bool ok = true;
     if (n == 2 && strcmp(word[0], "gust") == 0 && strcmp(word[1], "on") == 0) {
+        if (!v->gust.on) {
+            v->gust_start_sample = v->wing_samples;
+        }
         v->gust.on = true;
     } else if (n == 2 && strcmp(word[0], "gust") == 0 && strcmp(word[1], "off") == 0) {
         v->gust.on = false;
@@ -179,9 +182,9 @@ void vwt_status(const vwt_t *v, char *buf, size_t size)
     snprintf(buf, size,
              "samples=%llu late=%llu skipped=%llu frames=%llu pwm=%llu pwm_rejected=%llu "
              "failsafe=%llu failsafe_silence_ms=%.1f gust=%s gust_hz=%g gust_amp_m_s=%g "
-             "flaps_deg=%.3f,%.3f,%.3f,%.3f engine=c max_late_us=%lld stalls=%llu "
+             "flaps_deg=%.3f,%.3f,%.3f,%.3f engine=c max_late_us=%lld stalls=%llu stalls_5ms=%llu "
              "send_errors=%llu last_pwm_step=%lld pulse_ns=%.0f,%.0f,%.0f,%.0f "
-             "m_wr_x_nm=%.4f",
+             "m_wr_x_nm=%.4f phase_error_us=%.1f",
              (unsigned long long)v->c.samples, (unsigned long long)v->c.late,
              (unsigned long long)v->c.skipped, (unsigned long long)v->c.frames_sent,
              (unsigned long long)v->c.pwm_received, (unsigned long long)v->c.pwm_rejected,
@@ -189,7 +192,8 @@ void vwt_status(const vwt_t *v, char *buf, size_t size)
              v->gust.on ? "on" : "off", v->gust.frequency_hz, v->gust.amplitude_m_s,
              a[0] * deg, a[1] * deg, a[2] * deg, a[3] * deg,
              (long long)(v->c.max_late_ns / 1000), (unsigned long long)v->c.stalls,
+             (unsigned long long)v->c.stalls_5ms,
              (unsigned long long)v->c.send_errors, (long long)v->c.last_pwm_step,
              v->pulse_ns[0], v->pulse_ns[1], v->pulse_ns[2], v->pulse_ns[3],
-             v->out[OUT_M_WR_X]);
+             v->out[OUT_M_WR_X], (double)v->c.phase_error_ns / 1e3);
 }
