@@ -67,6 +67,8 @@ _SERIES = re.compile(r"^(?P<name>TET|wake latency|period jitter) \[us\]: n=(?P<n
                      r"std=(?P<std>[\d.]+)", re.M)
 _HIST = re.compile(r"^(?P<name>TET|wake latency|period jitter) histogram \[us\]:(?P<bins>.*)$",
                    re.M)
+_PCT = re.compile(r"^(?P<name>TET|wake latency|period jitter) percentiles \[us\]: "
+                  r"p50=(?P<p50>[\d.]+) p99=(?P<p99>[\d.]+) p99\.9=(?P<p999>[\d.]+)", re.M)
 _BIN = re.compile(r"(>=)?(-?[\d.]+)(?:-(-?[\d.]+))?:(\d+)")
 _SUMMARY = re.compile(r"(\d+) steps, (\d+) overruns \(max (\d+) consecutive\), (\d+) periods "
                       r"skipped.*?(\d+) CAN frames")
@@ -80,10 +82,15 @@ class Series:
     max: float
     std: float
     bins: list[tuple[float, float | None, int]] = field(default_factory=list)  # lo, hi, count
+    # the target's own percentiles (target_c/rt_stats.c: exact to 1 us below 1.024 ms)
+    exact: dict[float, float] = field(default_factory=dict)
 
     def percentile(self, q: float) -> tuple[float, bool]:
-        """Upper edge of the histogram bin holding quantile q; (value, exact-bin?) — False
-        when q falls in the open last bin (then the value is that bin's lower edge, a bound)."""
+        """Quantile q: the target's exact figure when it printed one, else the upper edge of
+        the coarse histogram bin holding it; (value, exact-bin?) — False when q falls in the
+        open last bin (then the value is that bin's lower edge, a bound)."""
+        if q in self.exact:
+            return self.exact[q], True
         total = sum(c for _, _, c in self.bins)
         if total == 0:
             return float("nan"), False
@@ -109,6 +116,10 @@ def parse_target_stats(text: str) -> dict[str, Any]:
             bins.append((lo, None if b[1] else float(b[3]) if b[3] else None, int(b[4])))
         if m["name"] in out:
             out[m["name"]].bins = bins
+    for m in _PCT.finditer(text):
+        if m["name"] in out:
+            out[m["name"]].exact = {0.5: float(m["p50"]), 0.99: float(m["p99"]),
+                                    0.999: float(m["p999"])}
     s = _SUMMARY.search(text)
     if s:
         out.update(steps=int(s[1]), overruns=int(s[2]), max_consecutive=int(s[3]),
@@ -309,6 +320,11 @@ def _summary(p: dict[str, Any], tag: str) -> dict[str, Any]:
         f"cyclictest_p99_us{tag}": cy["p99_us"],
         f"latency_ratio{tag}": round(wl.max / cy["max_us"], 3) if cy["max_us"] else None,
         f"latency_mean_ratio{tag}": round(wl.mean / cy["mean_us"], 3) if cy["mean_us"] else None,
+        f"latency_p99_ratio{tag}": (round(p99 / cy["p99_us"], 3)
+                                    if exact and cy["p99_us"] == cy["p99_us"] and cy["p99_us"]
+                                    else None),
+        f"loop_latency_p50_us{tag}": wl.percentile(0.5)[0],
+        f"loop_latency_p999_us{tag}": wl.percentile(0.999)[0],
         f"loop_jitter_std_us{tag}": jit.std if jit else None,
         f"loop_jitter_max_us{tag}": jit.max if jit else None,
         f"loop_tet_max_us{tag}": tet.max,
@@ -320,6 +336,57 @@ def _summary(p: dict[str, Any], tag: str) -> dict[str, Any]:
         f"loop_state{tag}": p["state"],
     })
     return out
+
+
+# What each factor costs: bench/c/wake_probe.c (the target's rt_clock/rt_loop/rt_stats), one
+# factor changed at a time, each run beside its own cyclictest.
+# name: (slack_ns, fifo, mlock, work_kb, poll_before, fault)
+BREAKDOWN = {
+    "as_target": (1, 1, 1, 64, 0, 0),
+    "slack_default_fifo": (-1, 1, 1, 64, 0, 0),
+    "normal_task_slack_default": (-1, 0, 1, 64, 0, 0),
+    "normal_task_slack_1ns": (1, 0, 1, 64, 0, 0),
+    "poll_before_timestamp": (1, 1, 1, 64, 1, 0),
+    "page_fault_per_step": (1, 1, 0, 64, 0, 1),
+    "no_mlock": (1, 1, 0, 64, 0, 0),
+    "cache_footprint_1mb": (1, 1, 1, 1024, 0, 0),
+}
+
+
+def _wake_probe() -> Path:
+    exe = BENCH_BUILD / "wake_probe"
+    srcs = [ROOT / "bench" / "c" / "wake_probe.c",
+            *(ROOT / "target_c" / f"{n}.c" for n in ("rt_clock", "rt_loop", "rt_stats"))]
+    exe.parent.mkdir(parents=True, exist_ok=True)
+    if not exe.is_file() or exe.stat().st_mtime < max(s.stat().st_mtime for s in srcs):
+        subprocess.run(["cc", *C_FLAGS, f"-I{ROOT / 'target_c'}", *map(str, srcs), "-o",
+                        str(exe), "-lm"], check=True)
+    return exe
+
+
+def latency_breakdown(seconds: float = 5.0) -> dict[str, Any]:
+    """Each variant's mean / p99 wake-up latency and its ratio to cyclictest's in the same
+    window."""
+    exe = _wake_probe()
+    rows: dict[str, Any] = {}
+    for name, args in BREAKDOWN.items():
+        probe = subprocess.Popen([str(exe), f"{seconds:g}", *map(str, args)],
+                                 stdout=subprocess.PIPE, text=True)
+        cyc = subprocess.run(["cyclictest", "-m", "-p80", "-i1000", f"-D{int(seconds)}", "-q",
+                              "-h", "2000"], capture_output=True, text=True,
+                             timeout=seconds + 30)
+        out = probe.communicate(timeout=seconds + 30)[0]
+        kv = {k: v for k, v in (p.split("=", 1) for p in out.split() if "=" in p)}
+        cy = parse_cyclictest(cyc.stdout)
+        mean, p99 = float(kv.get("mean_us", "nan")), float(kv.get("p99_us", "nan"))
+        rows[name] = {"mean_us": mean, "p99_us": p99, "max_us": float(kv.get("max_us", "nan")),
+                      "slack_ns": int(kv.get("slack_ns", "-1")),
+                      "cyclictest_mean_us": cy["mean_us"], "cyclictest_p99_us": cy["p99_us"],
+                      "mean_ratio": round(mean / cy["mean_us"], 3) if cy["mean_us"] else None,
+                      "p99_ratio": round(p99 / cy["p99_us"], 3) if cy["p99_us"] else None}
+        log(f"latency breakdown: {name}: mean {mean:.1f} us (cyclictest {cy['mean_us']:.0f}), "
+            f"p99 {p99:.0f} us (cyclictest {cy['p99_us']:.0f})")
+    return rows
 
 
 def run(seconds: float = 20.0) -> dict[str, Any]:
@@ -345,8 +412,13 @@ def run(seconds: float = 20.0) -> dict[str, Any]:
         result["loop_tet_mean_fraction"] = round(tet.mean / PERIOD_US, 5)
         result["loop_tet_conditions"] = ("ACTIVE, DAQ 6000 frames/s" +
                                          (", XCP DAQ of every measurement" if xcp else ""))
+    result["latency_breakdown"] = latency_breakdown()
     result["loop_method"] = (f"{seconds:.0f} s per phase, SCHED_FIFO 80 + mlockall for both; "
-                             "cyclictest -m -p80 -i1000 runs at the same time as the target")
+                             "cyclictest -m -p80 -i1000 runs at the same time as the target; "
+                             "target percentiles exact to 1 us (target_c/rt_stats.c), "
+                             "cyclictest's from its 1 us histogram; latency_breakdown: "
+                             "bench/c/wake_probe.c, one factor at a time, 5 s each beside "
+                             "its own cyclictest")
     return result
 
 

@@ -67,7 +67,7 @@ def build_library(
         raise UserError(f"{out_dir}: cannot write the build there ({exc.strerror})") from None
     p = library_plan(gen_dir, out_dir, cc, extra_cflags)
     record = toolchain.build_record(p)  # asks cc --version first: a clear error if missing
-    toolchain.execute(p)
+    _, reused = toolchain.execute_counted(p)
     manifest = json.loads(manifest_path.read_text())
     info = {
         "library": LIBRARY,
@@ -76,6 +76,7 @@ def build_library(
         "casadi_cflags": CASADI_EXTRA,
         "extra_cflags": list(extra_cflags or []),
         "definition_sha256": manifest["definition_sha256"],
+        "objects_reused": reused,  # by content hash (codegen/object_cache.py)
     }
     atomic.write_json(out_dir / BUILD_INFO, info)
     return Built(p.output, info)

@@ -100,13 +100,14 @@ def build_target(gen_dir: Path, out_dir: Path, cc: str, a2l: bool = True) -> Pat
             write_a2l(gen_dir, p.output, out_dir / A2L)
         return p.output
     record = toolchain.build_record(p)
-    exe = toolchain.execute(p)
+    exe, reused = toolchain.execute_counted(p)
     atomic.write_json(out_dir / INFO, {
         "executable": EXECUTABLE,
         **record,
         "cflags": [*PINNED_CFLAGS, *POSIX_DEFINES, *ADDRESS_FLAGS],
         "ldflags": LINK_FLAGS,
         "casadi_cflags": CASADI_EXTRA,
+        "objects_reused": reused,  # by content hash (codegen/object_cache.py)
     })
     if a2l:
         write_a2l(gen_dir, exe, out_dir / A2L)
@@ -130,6 +131,11 @@ def symbol_map(gen_dir: Path) -> SymbolMap:
         Extra("tm", "target.tm", "", "target telemetry: step counter, supervisor, TET, DAQ"),
         Extra("host_cmd", "target.host_cmd", "", "operator commands as committed"),
         Extra("xcp", "sewt_xcp.stats", "", "XCP slave counters"),
+        # exact to 1 us below 1.024 ms, refreshed every 1024 steps (target_c/rt_stats.h)
+        Extra("wake_latency_pct", "target.wake_latency.pct", "ns",
+              "wake-up latency p50/p99/p99.9/max and sample count since start"),
+        Extra("tet_pct", "target.tet.pct", "ns",
+              "task execution time p50/p99/p99.9/max and sample count since start"),
     ]
     return SymbolMap(inputs="target.in", outputs="target.out", states="target.model.x",
                      params="target.params_shadow", params_active="target.model.p",

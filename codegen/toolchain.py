@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from sewt.codegen import object_cache
 from sewt.errors import UserError
 
 PINNED_CFLAGS = [
@@ -148,11 +149,25 @@ def plan(
 def execute(p: Plan) -> Path:
     """Compile in parallel, link beside the output, rename: a process that has the old
     file loaded or running keeps its mapping intact."""
+    return execute_counted(p)[0]
+
+
+def execute_counted(p: Plan) -> tuple[Path, int]:
+    """`execute`, and how many objects came from the object cache instead of the compiler."""
     for unit in p.units:
         unit.obj.parent.mkdir(parents=True, exist_ok=True)
+    cache = object_cache.directory()
+    identity = compiler_identity(p.cc) if cache is not None else ""
+    reused: list[Path] = []  # list.append is atomic across the pool's threads
 
     def one(unit: Unit) -> None:
+        key = object_cache.key(identity, unit.argv(p.cc), unit.source, _include_dirs(unit))
+        if cache is not None and object_cache.fetch(cache, key, unit.obj):
+            reused.append(unit.obj)
+            return
         run_tool(unit.argv(p.cc), f"{unit.source}: compilation", COMPILE_TIMEOUT_S)
+        if cache is not None:
+            object_cache.store(cache, key, unit.obj)
 
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
         jobs = [pool.submit(one, unit) for unit in p.units]
@@ -169,14 +184,20 @@ def execute(p: Plan) -> Path:
         os.replace(partial, p.output)
     finally:
         partial.unlink(missing_ok=True)
-    return p.output
+    if cache is not None:
+        object_cache.prune(cache)
+    return p.output, len(reused)
+
+
+def _include_dirs(unit: Unit) -> list[Path]:
+    """Where the unit's quoted includes can come from: its own folder and its -I folders."""
+    return [unit.source.parent, *(Path(f[2:]) for f in unit.flags if f.startswith("-I"))]
 
 
 def inputs_sha256(p: Plan) -> str:
     """Hash of every file the plan reads: its sources and the headers beside them and in
     its -I folders."""
-    dirs = {u.source.parent for u in p.units}
-    dirs |= {Path(f[2:]) for u in p.units for f in u.flags if f.startswith("-I")}
+    dirs = {d for u in p.units for d in _include_dirs(u)}
     headers = sorted({h for d in dirs for h in d.glob("*.h")})
     h = hashlib.sha256()
     for path in [*(u.source for u in p.units), *headers]:
