@@ -16,12 +16,13 @@ command lines and `cc --version`: anything else is stale and rebuilt.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sewt import atomic
-from sewt.codegen import toolchain
+from sewt.codegen import object_cache, toolchain
 from sewt.codegen.toolchain import CASADI_EXTRA, PINNED_CFLAGS
 from sewt.errors import UserError
 from sewt.paths import TARGET_C
@@ -147,6 +148,23 @@ def write_a2l(gen_dir: Path, exe: Path, out: Path, host: str = "127.0.0.1",
     """The A2L of `exe`, its addresses verified against the ELF symbols and DWARF."""
     from sewt.codegen.a2l import XcpEndpoint, generate_a2l
 
+    cache = object_cache.directory()
+    key = _a2l_key(gen_dir, exe, host, port) if cache is not None else ""
+    if cache is not None and object_cache.fetch(cache, key, out, ".a2l"):
+        return out  # the same executable and definitions: the same A2L, not parsed again
     manifest = json.loads((gen_dir / "manifest.json").read_text())
     generate_a2l(manifest, exe, symbol_map(gen_dir), out, XcpEndpoint(host=host, port=port))
+    if cache is not None:
+        object_cache.store(cache, key, out, ".a2l")
     return out
+
+
+def _a2l_key(gen_dir: Path, exe: Path, host: str, port: int) -> str:
+    """Everything the A2L is made from: the executable (symbols, DWARF), the manifest, the
+    generator's own sources (codegen/a2l.py, this file) and the endpoint."""
+    from sewt.codegen.generate import generator_sha256
+
+    h = hashlib.sha256(f"{generator_sha256()}\0{host}\0{port}\0".encode())
+    h.update(exe.read_bytes())
+    h.update((gen_dir / "manifest.json").read_bytes())
+    return h.hexdigest()

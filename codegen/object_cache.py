@@ -12,6 +12,8 @@ The cache is a folder of `<key>.o` files: `$SEWT_OBJECT_CACHE`, else build/objec
 (beside the default build root; `SEWT_OBJECT_CACHE=off` turns it off). Entries are written
 beside and renamed in, so concurrent builds never see half an object; the oldest beyond
 `MAX_ENTRIES` are removed after each build. Any failure of the cache is a cache miss.
+The A2L of an executable is kept the same way (`<key>.a2l`, codegen/build_target.py): its
+key is the executable's bytes, the manifest, sewt's generator sources and the endpoint.
 """
 
 from __future__ import annotations
@@ -50,9 +52,9 @@ def key(identity: str, argv: Sequence[str], source: Path, include_dirs: Sequence
     return h.hexdigest()
 
 
-def fetch(cache: Path, key_: str, obj: Path) -> bool:
+def fetch(cache: Path, key_: str, obj: Path, suffix: str = ".o") -> bool:
     """Copy the cached object to `obj`; False (nothing changed) when there is none."""
-    entry = cache / f"{key_}.o"
+    entry = cache / f"{key_}{suffix}"
     partial = obj.with_name(f".{obj.name}.{os.getpid()}")
     try:
         shutil.copyfile(entry, partial)
@@ -65,12 +67,12 @@ def fetch(cache: Path, key_: str, obj: Path) -> bool:
         return False
 
 
-def store(cache: Path, key_: str, obj: Path) -> None:
+def store(cache: Path, key_: str, obj: Path, suffix: str = ".o") -> None:
     partial = cache / f".{key_}.{os.getpid()}"
     try:
         cache.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(obj, partial)
-        os.replace(partial, cache / f"{key_}.o")
+        os.replace(partial, cache / f"{key_}{suffix}")
     except OSError:
         with contextlib.suppress(OSError):
             partial.unlink()
@@ -79,7 +81,8 @@ def store(cache: Path, key_: str, obj: Path) -> None:
 def prune(cache: Path, keep: int = MAX_ENTRIES) -> None:
     """Remove the least recently used entries beyond `keep`."""
     try:
-        entries = sorted(cache.glob("*.o"), key=lambda e: e.stat().st_mtime, reverse=True)
+        entries = sorted([*cache.glob("*.o"), *cache.glob("*.a2l")],
+                         key=lambda e: e.stat().st_mtime, reverse=True)
     except OSError:
         return
     for entry in entries[keep:]:
