@@ -93,3 +93,27 @@ def test_loop_path_is_bit_exact_with_casadi(big_lib: ModelLibrary, name: str) ->
         assert bad is None, bad.describe()
     y, _ = inst.run_with_states(profile.inputs)
     assert np.count_nonzero(y[:, :4]) > 1000  # the flaps moved: the test compares something
+
+
+def _left_to_right(m: np.ndarray, v: np.ndarray) -> list[float]:
+    """Each row as +0.0, then one rounded product and one rounded add per column, in
+    column order: the operation sequence docs/proof.md claims for both sides."""
+    out = []
+    for row in m:
+        acc = 0.0
+        for a, b in zip(row.tolist(), v.tolist(), strict=True):
+            acc = acc + a * b
+        out.append(acc)
+    return out
+
+
+def test_casadi_evaluates_the_loops_as_a_left_to_right_sum() -> None:
+    design = random_design(state_space.LOOP_ORDER_THRESHOLD + 6, seed=5)
+    f = state_space.loop_function("t", design.a, design.b, design.c, design.d)
+    rng = np.random.default_rng(9)
+    x, u = rng.normal(size=design.order), rng.normal(size=6)
+    x_next, y = (np.asarray(v).ravel() for v in f(x, u))
+    want_x = np.add(_left_to_right(design.a, x), _left_to_right(design.b, u))
+    want_y = np.add(_left_to_right(design.c, x), _left_to_right(design.d, u))
+    assert np.array_equal(x_next.view(np.uint64), want_x.view(np.uint64))
+    assert np.array_equal(y.view(np.uint64), want_y.view(np.uint64))
