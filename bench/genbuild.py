@@ -4,7 +4,8 @@ from an empty build root, cold and warm.
 cold: an empty object cache (codegen/object_cache.py) — every object compiled, the A2L
 parsed from DWARF; warm: a fresh build root again, with the cache the cold run filled (what
 every later generate + build of unchanged definitions costs; a change recompiles the
-objects that can read a changed file: the generated ones and the runtime that includes them). Best of 3 each. Wall time on a loaded
+objects that can read a changed file: the generated ones and the runtime that includes
+them). Best of 3 each. Wall time on a loaded
 machine mostly measures the load: the CPU seconds of the two processes and their children
 (user + system) are given beside it.
 """
