@@ -35,14 +35,16 @@ def cpu_peak_flops() -> tuple[float, str]:
     return mhz * 1e6 * FLOPS_PER_CYCLE, (model.group(1) if model else "?")
 
 
-def c_step_ns(gen_dir: Path, profile: np.ndarray, tag: str, repeats: int = 20) -> float:
+def c_step_ns(gen_dir: Path, profile: np.ndarray, tag: str, repeats: int = 20,
+              runs: int = 5) -> float:
+    """Mean ns per step of the harness, the best of `runs` runs."""
     exe = compile_harness(ROOT / "bench" / "c" / "step_bench.c", gen_dir,
                           BENCH_BUILD / f"step_bench_{tag}")
     data = BENCH_BUILD / f"profile_{tag}.bin"
     np.ascontiguousarray(profile, dtype="<f8").tofile(data)
     runs = [float(subprocess.run([str(exe), str(data), str(repeats)], check=True,
                                  capture_output=True, text=True).stdout.split()[0])
-            for _ in range(5)]
+            for _ in range(runs)]
     return min(runs)
 
 
