@@ -161,13 +161,15 @@ def execute_counted(p: Plan) -> tuple[Path, int]:
     reused: list[Path] = []  # list.append is atomic across the pool's threads
 
     def one(unit: Unit) -> None:
+        if cache is None:
+            run_tool(unit.argv(p.cc), f"{unit.source}: compilation", COMPILE_TIMEOUT_S)
+            return
         key = object_cache.key(identity, unit.argv(p.cc), unit.source, _include_dirs(unit))
-        if cache is not None and object_cache.fetch(cache, key, unit.obj):
+        if object_cache.fetch(cache, key, unit.obj):
             reused.append(unit.obj)
             return
         run_tool(unit.argv(p.cc), f"{unit.source}: compilation", COMPILE_TIMEOUT_S)
-        if cache is not None:
-            object_cache.store(cache, key, unit.obj)
+        object_cache.store(cache, key, unit.obj)
 
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
         jobs = [pool.submit(one, unit) for unit in p.units]
