@@ -45,9 +45,10 @@ def random_design(order: int, seed: int = 0) -> Design:
                   ts_s=0.001, description="benchmark only")
 
 
-def measure(order: int, profile: np.ndarray | None) -> tuple[dict[str, Any], np.ndarray]:
+def measure(order: int, profile: np.ndarray | None,
+            tag: str = "") -> tuple[dict[str, Any], np.ndarray]:
     """Generate + build one order from an empty folder (timed), then time its step."""
-    folder = BENCH_BUILD / f"order_{order}"
+    folder = BENCH_BUILD / f"order_{order}{tag}"
     shutil.rmtree(folder, ignore_errors=True)
     folder.mkdir(parents=True)
     design_path = folder / "design.json"
@@ -58,13 +59,32 @@ def measure(order: int, profile: np.ndarray | None) -> tuple[dict[str, Any], np.
     t_build = time.perf_counter() - t0
     if profile is None:
         profile = scenario_profile(pipe.defs, 1).inputs[:PROFILE_STEPS]
-    ns = c_step_ns(pipe.generated.out_dir, profile, f"order_{order}", repeats=1, runs=RUNS)
+    ns = c_step_ns(pipe.generated.out_dir, profile, f"order_{order}{tag}", repeats=1, runs=RUNS)
     row = {"order": order, "step_ns": round(ns, 1), "generate_build_s": round(t_build, 1),
            "fraction_of_period": ns * 1e-9 / cfg.timing.ts_s,
            "path": "loops" if state_space.use_loops(order) else "sx"}
     log(f"scale: order {order} ({row['path']}): {ns:.0f} ns/step "
         f"(generate+build {t_build:.1f} s)")
     return row, profile
+
+
+THRESHOLD_ORDERS = [32, 64, 96]
+
+
+def threshold_sweep(profile: np.ndarray, orders: list[int] = THRESHOLD_ORDERS) -> list[Any]:
+    """Both paths at each order (the threshold forced either way): generate + build time and
+    step cost, the figures the automatic choice rests on."""
+    rows = []
+    saved = state_space.LOOP_ORDER_THRESHOLD
+    try:
+        for order in orders:
+            for path, threshold in (("sx", order), ("loops", order - 1)):
+                state_space.LOOP_ORDER_THRESHOLD = threshold
+                row, _ = measure(order, profile, f"_{path}")
+                rows.append(row)
+    finally:
+        state_space.LOOP_ORDER_THRESHOLD = saved
+    return rows
 
 
 def cost_exponent(rows: list[dict[str, Any]]) -> float | None:
@@ -111,6 +131,7 @@ def run(orders: list[int] = ORDERS) -> dict[str, Any]:
         rows.append(row)
     assert profile is not None
     best, probes = search_max_order(rows, profile)
+    threshold = threshold_sweep(profile)
     last = rows[-1]
     budget_ns = BUDGET_FRACTION * 1e9 * Config().timing.ts_s
     extrapolated = int(last["order"] * (budget_ns / last["step_ns"]) ** 0.5)
@@ -122,7 +143,8 @@ def run(orders: list[int] = ORDERS) -> dict[str, Any]:
                              "states, every probe built and measured"),
             "max_order_at_10pct_extrapolated": extrapolated,
             "scale_cost_exponent": cost_exponent(rows + probes),
-            "scale_loop_threshold_order": state_space.LOOP_ORDER_THRESHOLD}
+            "scale_loop_threshold_order": state_space.LOOP_ORDER_THRESHOLD,
+            "scale_threshold_sweep": threshold}
 
 
 def main() -> None:
