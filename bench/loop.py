@@ -213,7 +213,9 @@ def start_target(extra: list[str] | None = None, xcp_key: Path | None = None,
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     assert proc.stdout is not None
     first = proc.stdout.readline()
-    while first.startswith("sewt-target: warning"):
+    for _ in range(20):  # warnings, and the watchdog's lines on a loaded machine, come first
+        if "ready" in first or not first:
+            break
         log(first.strip())
         first = proc.stdout.readline()
     if "ready" not in first:

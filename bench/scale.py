@@ -28,11 +28,11 @@ ORDERS = [10, 25, 50, 100, 200, 300]
 BUDGET_FRACTION = 0.10
 RESOLUTION = 25  # the measured maximum order is exact to this many states
 MAX_PROBE_ORDER = 1600
-# Step cost: mean over PROFILE_STEPS steps of scenario 1, the best of RUNS runs — short runs,
-# so that on a loaded machine one of them is not shared with other work (the figure is the
-# code's cost, not the machine's load).
-PROFILE_STEPS = 1000
-RUNS = 15
+# Step cost: the median of PROFILE_STEPS single timed steps of scenario 1, the best of RUNS
+# runs: on a loaded machine a step interrupted by other work is one slow sample, so the
+# figure stays the code's cost, not the machine's load.
+PROFILE_STEPS = 2000
+RUNS = 5
 
 
 def random_design(order: int, seed: int = 0) -> Design:
@@ -59,7 +59,8 @@ def measure(order: int, profile: np.ndarray | None,
     t_build = time.perf_counter() - t0
     if profile is None:
         profile = scenario_profile(pipe.defs, 1).inputs[:PROFILE_STEPS]
-    ns = c_step_ns(pipe.generated.out_dir, profile, f"order_{order}{tag}", repeats=1, runs=RUNS)
+    ns = c_step_ns(pipe.generated.out_dir, profile, f"order_{order}{tag}", repeats=1, runs=RUNS,
+                   median=True)
     row = {"order": order, "step_ns": round(ns, 1), "generate_build_s": round(t_build, 1),
            "fraction_of_period": ns * 1e-9 / cfg.timing.ts_s,
            "path": "loops" if state_space.use_loops(order) else "sx"}
@@ -137,8 +138,9 @@ def run(orders: list[int] = ORDERS) -> dict[str, Any]:
     extrapolated = int(last["order"] * (budget_ns / last["step_ns"]) ** 0.5)
     return {"scale": rows, "scale_probes": probes, "max_order_at_10pct": best,
             "scale_method": (f"each order generated + built from an empty folder (timed), "
-                             f"then the chained model stepped by bench/c/step_bench.c: mean "
-                             f"over {PROFILE_STEPS} steps of scenario 1, best of {RUNS} runs; "
+                             f"then the chained model stepped by bench/c/step_bench.c: median "
+                             f"of {PROFILE_STEPS} single timed steps of scenario 1, best of "
+                             f"{RUNS} runs; "
                              f"max_order_at_10pct: probed and bisected to {RESOLUTION} "
                              "states, every probe built and measured"),
             "max_order_at_10pct_extrapolated": extrapolated,

@@ -36,16 +36,18 @@ def cpu_peak_flops() -> tuple[float, str]:
 
 
 def c_step_ns(gen_dir: Path, profile: np.ndarray, tag: str, repeats: int = 20,
-              runs: int = 5) -> float:
-    """Mean ns per step of the harness, the best of `runs` runs."""
+              runs: int = 5, median: bool = False) -> float:
+    """Mean ns per step of the harness (or, `median`, the median of single timed steps),
+    the best of `runs` runs."""
     exe = compile_harness(ROOT / "bench" / "c" / "step_bench.c", gen_dir,
                           BENCH_BUILD / f"step_bench_{tag}")
     data = BENCH_BUILD / f"profile_{tag}.bin"
     np.ascontiguousarray(profile, dtype="<f8").tofile(data)
-    runs = [float(subprocess.run([str(exe), str(data), str(repeats)], check=True,
-                                 capture_output=True, text=True).stdout.split()[0])
-            for _ in range(runs)]
-    return min(runs)
+    field = 2 if median else 0
+    figures = [float(subprocess.run([str(exe), str(data), str(repeats)], check=True,
+                                    capture_output=True, text=True).stdout.split()[field])
+               for _ in range(runs)]
+    return min(figures)
 
 
 def casadi_step_ns(fn: ca.Function, profile: np.ndarray, x0, p) -> float:

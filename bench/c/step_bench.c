@@ -1,8 +1,9 @@
 /*
  * Step-cost benchmark: the chained 1 kHz model step, as the target calls it.
  * Reads a profile of model inputs (raw little-endian doubles, n_steps x N_IN), replays it
- * `repeats` times through sewt_model_step and prints the mean ns per step. The checksum
- * of the outputs is printed so the compiler cannot drop the work.
+ * `repeats` times through sewt_model_step and prints the mean ns per step, then the
+ * checksum of the outputs (so the compiler cannot drop the work), then the median of the
+ * steps timed one by one (one more pass).
  *
  * usage: step_bench PROFILE REPEATS
  */
@@ -38,6 +39,35 @@ static long load_profile(const char *path, sewt_model_in_t **out)
     return n;
 }
 
+static int by_value(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The median of single steps timed one by one: a step interrupted by other work on a loaded
+ * machine is one slow sample, not a slower mean. */
+static double median_step_ns(sewt_model_t *model, const sewt_model_in_t *profile, long n,
+                             double *checksum)
+{
+    sewt_model_out_t out;
+    double *dt = malloc((size_t)n * sizeof *dt), median;
+    if (dt == NULL) {
+        return -1.0;
+    }
+    sewt_model_initialize(model);
+    for (long k = 0; k < n; ++k) {
+        const double t0 = now_ns();
+        sewt_model_step(model, &profile[k], &out);
+        dt[k] = now_ns() - t0;
+        *checksum += out.flap1_cmd_rad;
+    }
+    qsort(dt, (size_t)n, sizeof *dt, by_value);
+    median = dt[n / 2];
+    free(dt);
+    return median;
+}
+
 int main(int argc, char **argv)
 {
     static sewt_model_t model;
@@ -59,7 +89,9 @@ int main(int argc, char **argv)
         }
     }
     t1 = now_ns();
-    printf("%.3f %.17g\n", (t1 - t0) / (double)(n * repeats), checksum);
+    const double median = median_step_ns(&model, profile, n, &checksum);
+    /* mean, checksum, median of single steps */
+    printf("%.3f %.17g %.3f\n", (t1 - t0) / (double)(n * repeats), checksum, median);
     free(profile);
     return 0;
 }
