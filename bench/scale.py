@@ -1,6 +1,7 @@
 """Step cost against inner-loop controller order: how big a controller fits the 1 kHz budget.
 
-Each order is generated and built from scratch (timed), then stepped by the C harness.
+Each order is generated and built from scratch (timed, object cache off), then stepped by
+the C harness.
 Above codegen/state_space.py's threshold the dense products are loops over constant arrays:
 the cost should grow as n² (`cost_exponent`, the log-log slope over the loop-path rows).
 `max_order_at_10pct` is measured: after the sweep, orders are probed (grown by half until
@@ -10,6 +11,7 @@ one misses the budget, then bisected to `RESOLUTION`), each one built and steppe
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import time
 from typing import Any
@@ -18,7 +20,7 @@ import numpy as np
 
 from bench.common import BENCH_BUILD, log
 from bench.step_cost import c_step_ns
-from sewt.codegen import state_space
+from sewt.codegen import object_cache, state_space
 from sewt.codegen.config import Config
 from sewt.codegen.design_file import Design
 from sewt.codegen.pipeline import Layout, ensure_built
@@ -54,9 +56,17 @@ def measure(order: int, profile: np.ndarray | None,
     design_path = folder / "design.json"
     random_design(order).save(design_path)
     cfg = Config.model_validate({"inner_loop": {"design_file": str(design_path)}})
-    t0 = time.perf_counter()
-    pipe = ensure_built(cfg, Layout(folder))
-    t_build = time.perf_counter() - t0
+    saved = os.environ.get(object_cache.ENV)
+    os.environ[object_cache.ENV] = "off"  # every object compiled: the cold figure
+    try:
+        t0 = time.perf_counter()
+        pipe = ensure_built(cfg, Layout(folder))
+        t_build = time.perf_counter() - t0
+    finally:
+        if saved is None:
+            os.environ.pop(object_cache.ENV)
+        else:
+            os.environ[object_cache.ENV] = saved
     if profile is None:
         profile = scenario_profile(pipe.defs, 1).inputs[:PROFILE_STEPS]
     ns = c_step_ns(pipe.generated.out_dir, profile, f"order_{order}{tag}", repeats=1, runs=RUNS,
