@@ -59,9 +59,11 @@ def measure(order: int, profile: np.ndarray | None,
     saved = os.environ.get(object_cache.ENV)
     os.environ[object_cache.ENV] = "off"  # every object compiled: the cold figure
     try:
-        t0 = time.perf_counter()
+        c0, t0 = os.times(), time.perf_counter()
         pipe = ensure_built(cfg, Layout(folder))
-        t_build = time.perf_counter() - t0
+        t_build, c1 = time.perf_counter() - t0, os.times()
+        cpu = sum(getattr(c1, f) - getattr(c0, f)
+                  for f in ("user", "system", "children_user", "children_system"))
     finally:
         if saved is None:
             os.environ.pop(object_cache.ENV)
@@ -72,6 +74,7 @@ def measure(order: int, profile: np.ndarray | None,
     ns = c_step_ns(pipe.generated.out_dir, profile, f"order_{order}{tag}", repeats=1, runs=RUNS,
                    median=True)
     row = {"order": order, "step_ns": round(ns, 1), "generate_build_s": round(t_build, 1),
+           "generate_build_cpu_s": round(cpu, 1),
            "fraction_of_period": ns * 1e-9 / cfg.timing.ts_s,
            "path": "loops" if state_space.use_loops(order) else "sx"}
     log(f"scale: order {order} ({row['path']}): {ns:.0f} ns/step "
