@@ -248,8 +248,10 @@ def has_xcp() -> bool:
 
 # ---------------------------------------------------------------------------- benchmark
 
-def _xcp_stream(port: int, seconds: float, result: dict[str, Any]) -> None:
-    """An XCP DAQ list of every measurement on the 1 kHz event, counted and dropped."""
+def _xcp_stream(port: int, seconds: float, result: dict[str, Any],
+                secret: bytes | None = None) -> None:
+    """An XCP DAQ list of every measurement on the 1 kHz event, counted and dropped (the
+    DAQ resource is behind seed & key: `secret` unlocks it)."""
     try:
         from sewt.host.link import quiet_pyxcp
         from sewt.host.recording import measurements, record
@@ -258,7 +260,7 @@ def _xcp_stream(port: int, seconds: float, result: dict[str, Any]) -> None:
         quiet_pyxcp()
         a2l = A2l.load(A2L)
         a2l.port, a2l.host = port, "127.0.0.1"
-        with XcpClient(a2l) as client:
+        with XcpClient(a2l, secret) as client:
             names = measurements(client)
             rec = record(client, names, seconds, keep=False)
         result.update(signals=len(names), samples=int(rec.meta["samples"]),
@@ -283,8 +285,9 @@ def phase(seconds: float, xcp: bool) -> dict[str, Any]:
                                      str(seconds + 3), "2"], stdout=subprocess.PIPE, text=True)
             thread = None
             if xcp and t.xcp_port is not None:  # master first: the link is supervised once armed
+                secret = bytes.fromhex(key.read_text().strip()) if key is not None else None
                 thread = threading.Thread(target=_xcp_stream,
-                                          args=(t.xcp_port, seconds, xcp_result))
+                                          args=(t.xcp_port, seconds, xcp_result, secret))
                 thread.start()
                 time.sleep(0.5)
             state = arm(t)
