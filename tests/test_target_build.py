@@ -26,6 +26,10 @@ def test_sewt_build_produces_the_target(tmp_path: Path, capsys: pytest.CaptureFi
     help_text = subprocess.run([str(exe), "--help"], capture_output=True, text=True,
                                check=True).stdout
     assert help_text.startswith("usage: sewt-target")
+    # the loop's exact percentiles are A2L measurements (target_c/rt_stats.h)
+    a2l = (tmp_path / "sewt-target.a2l").read_text()
+    for name in ("wake_latency_pct.p99_ns", "wake_latency_pct.p999_ns", "tet_pct.max_ns"):
+        assert f"/begin MEASUREMENT {name} " in a2l
     # unchanged inputs: not relinked; a changed runtime source: rebuilt
     stamp = exe.stat().st_mtime_ns
     assert build_target(tmp_path / "gen", tmp_path, "cc") == exe
