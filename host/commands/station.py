@@ -14,9 +14,7 @@ from __future__ import annotations
 import argparse
 import ipaddress
 import secrets
-import signal
 from pathlib import Path
-from types import FrameType
 
 from sewt.errors import UserError
 from sewt.paths import DEFAULT_BUILD
@@ -43,11 +41,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _interrupt(signum: int, frame: FrameType | None) -> None:
-    del signum, frame
-    raise KeyboardInterrupt
-
-
 def _check_bind(address: str) -> str:
     try:
         ipaddress.ip_address(address)
@@ -67,11 +60,7 @@ def run(args: argparse.Namespace) -> int:
                         "'sewt load'")
     address = _check_bind(args.bind) if args.bind else "127.0.0.1"
     token = secrets.token_urlsafe(18)
-    signal.signal(signal.SIGTERM, _interrupt)
-    try:
-        serve_station(args.session.parent, address, args.port, token,
-                      embed_token=args.bind is None, key_file=args.key, vwt=args.vwt)
-    except KeyboardInterrupt:
-        pass
+    serve_station(args.session.parent, address, args.port, token,
+                  embed_token=args.bind is None, key_file=args.key, vwt=args.vwt)
     print("station: session ended", flush=True)
     return 0

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import signal
 import threading
 import time
 from pathlib import Path
@@ -17,7 +18,7 @@ from sewt.host.link import Session, key_of
 from sewt.host.station.control import Operator, StationAgent
 from sewt.host.station.hub import LiveHub
 from sewt.host.station.jobs import Jobs
-from sewt.host.station.server import Station
+from sewt.host.station.server import PANEL, Station
 from sewt.host.supervising import (
     AGENT_SOCKET,
     ARMED_STATES,
@@ -57,13 +58,15 @@ def serve_station(root: Path, address: str, port: int, token: str, embed_token: 
     take_over(path)
     session = SupervisingSession(target.a2l_model(), key_of(target, key_file))
     session.open()
-    hub = LiveHub(session)
+    hub = LiveHub(session, PANEL)
     operator = Operator(target, session, hub)
     jobs = Jobs(root, operator, vwt)
     station = Station(operator, hub, token, embed_token, jobs)
     agent = StationAgent(path, session, hub)
     target.agent_socket = str(path)
     target.save(root)
+    for sig in (signal.SIGTERM, signal.SIGINT):  # the loop below ends, then the session
+        signal.signal(sig, lambda signum, frame: agent.stop.set())
     with running(agent):
         hub.start()
         operator.start()
@@ -71,6 +74,7 @@ def serve_station(root: Path, address: str, port: int, token: str, embed_token: 
             asyncio.run(_http(station, address, port, agent.stop, f"{target.host}:"
                               f"{target.xcp_port}", path))
         finally:
+            station.pool.shutdown(wait=False, cancel_futures=True)
             jobs.close()
             operator.close()
             hub.close()  # the DAQ list ends before the session does

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import contextlib
 import math
+import socket
+import struct
 import threading
 import time
 from collections.abc import Iterator
@@ -31,7 +33,7 @@ from sewt.host.link import (
 )
 from sewt.host.station.hub import LiveHub
 from sewt.host.supervising import AgentServer, SupervisingSession
-from sewt.host.xcp_client import A2l, DaqStream, send_disarm
+from sewt.host.xcp_client import CMD_USER, USER_DISARM, A2l, DaqStream, send_disarm
 
 STICK = "cmd_stick_roll_rate_rad_s"
 STICK_HOLD_S = 0.6  # a page that stops refreshing a deflected stick lost it: back to zero
@@ -124,6 +126,15 @@ class Operator:
                 self.text_status = parse_status(line) if line else {}
 
     # -- actions -----------------------------------------------------------------------------------
+
+    def fire_disarm(self) -> None:
+        """One DISARM datagram now, unacknowledged: called on the event loop the moment a
+        request arrives (disarm() then sends the acknowledged one)."""
+        packet = bytes([CMD_USER, USER_DISARM])
+        with contextlib.suppress(OSError), socket.socket(socket.AF_INET,
+                                                         socket.SOCK_DGRAM) as sock:
+            sock.sendto(struct.pack("<HH", len(packet), 0) + packet,
+                        (self.target.host, self.target.xcp_port))
 
     def disarm(self) -> str:
         """DISARM from any source first (the fastest way, no MAC to compute, no lock to

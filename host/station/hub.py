@@ -32,7 +32,7 @@ class Subscription:
     collector's, only with the columns asked for (the consumer deletes what it took)."""
 
     header: list[str]
-    cols: list[int]
+    cols: list[int] | None = None  # in the running list; None until a list holds them
     rows: list[list[float]] = field(default_factory=list)
     timestamps: list[int] = field(default_factory=list)
 
@@ -41,17 +41,22 @@ class Subscription:
 
 
 class LiveHub:
-    def __init__(self, session: SupervisingSession) -> None:
+    """`base`: the signals always streamed (the page's panel and default charts); names the
+    page adds and every subscription's names join the list, which is restarted with the new
+    set (a list of all 158 measurements at 1 kHz is ~6 DTO packets a step: a Python master on
+    a loaded machine falls behind it and its answers queue behind the DTOs — so the full list
+    runs only while a recording needs it)."""
+
+    def __init__(self, session: SupervisingSession, base: list[str]) -> None:
         self.session = session
-        names = [s.name for s in session.a2l.signals.values() if s.kind == "MEASUREMENT"]
-        names.sort(key=lambda n: n != COUNTER)
-        self.names = names
+        self.names = [s.name for s in session.a2l.signals.values() if s.kind == "MEASUREMENT"]
+        self.base = [n for n in dict.fromkeys([COUNTER, *base]) if n in self.names]
+        self.extra: list[str] = []  # added by name on a page
         self.header: list[str] = []  # pyxcp's column order of the running list
-        self.index: dict[str, int] = {}
-        self.latest: list[float] = []
+        self.latest: dict[str, float] = {}
         self.latest_at = 0.0  # time.monotonic() of the newest sample
         self.samples = 0
-        self.history: deque[tuple[int, list[float]]] = deque(
+        self.history: deque[tuple[int, dict[str, float]]] = deque(
             maxlen=int(HISTORY_S * 1000 / DECIMATE_STEPS))
         self._seq = 0
         self._last_kept = -1e18
@@ -63,7 +68,7 @@ class LiveHub:
         self._slot = contextlib.ExitStack()
         self._thread = threading.Thread(target=self._run, name="station-daq", daemon=True)
         self.error = ""
-        self.ready = threading.Event()
+        self.restarts = 0
         self._rate_mark = (time.monotonic(), 0)
         self._rate = 0.0
 
@@ -77,22 +82,33 @@ class LiveHub:
         self._thread.join(timeout=3.0)
         self._stop_daq()
 
-    def _start_daq(self, client: XcpClient) -> None:
+    def wanted(self) -> list[str]:
+        with self._lock:
+            names = [*self.base, *self.extra, *(n for s in self._subs for n in s.header)]
+        return list(dict.fromkeys(names))
+
+    def add(self, names: list[str]) -> None:
+        """Signals a page charts beyond the base set (kept while the station runs)."""
+        with self._lock:
+            self.extra += [n for n in names if n in self.names and n not in self.extra
+                           and n not in self.base]
+
+    def _start_daq(self, client: XcpClient, names: list[str]) -> None:
         self._slot.enter_context(self.session.daq_slot())
         try:
-            stream = client.start_daq(self.names)
+            stream = client.start_daq(names)
         except BaseException:
             self._slot.close()
             raise
         with self._lock:
             self._client, self._stream = client, stream
             self.header = stream.header
-            self.index = {n: k for k, n in enumerate(stream.header)}
-            self.latest = [float("nan")] * len(stream.header)
-            for sub in self._subs:  # same names, maybe another column order
-                sub.cols = [self.index[n] for n in sub.header]
+            index = {n: k for k, n in enumerate(stream.header)}
+            for sub in self._subs:
+                if all(n in index for n in sub.header):
+                    sub.cols = [index[n] for n in sub.header]
+        self.restarts += 1
         self.error = ""
-        self.ready.set()
 
     def _stop_daq(self) -> None:
         client, stream = self._client, self._stream
@@ -100,6 +116,7 @@ class LiveHub:
         if client is not None and stream is not None:
             with contextlib.suppress(Exception):  # the link may be what went away
                 client.stop_daq(stream)
+            self._pump_rows(stream)  # what arrived before the stop
         self._slot.close()
 
     def _run(self) -> None:
@@ -109,36 +126,40 @@ class LiveHub:
             except UserError as exc:  # no link right now (hand-over, target away)
                 self.error = str(exc)
                 continue
-            if client is not self._client:
+            names = self.wanted()
+            if client is not self._client or set(names) != set(self.header):
                 self._stop_daq()
                 try:
-                    self._start_daq(client)
+                    self._start_daq(client, names)
                 except Exception as exc:  # retried at the next pump
                     self.error = f"DAQ: {(str(exc).splitlines() or [type(exc).__name__])[0]}"
                     time.sleep(0.5)
                     continue
-            self._pump()
+            assert self._stream is not None
+            self._pump_rows(self._stream)
 
-    def _pump(self) -> None:
-        assert self._stream is not None
-        policy = self._stream.policy
+    def _pump_rows(self, stream: DaqStream) -> None:
+        policy = stream.policy
         n = len(policy.rows)  # the DAQ thread appends; take what is there now
         if n == 0:
             return
         rows, stamps = policy.rows[:n], policy.timestamps[:n]
         del policy.rows[:n], policy.timestamps[:n]
-        k_step = self.index[COUNTER]
+        header = stream.header
+        k_step = header.index(COUNTER)
         with self._lock:
             for sub in self._subs:
-                cols = sub.cols
-                sub.rows.extend([r[c] for c in cols] for r in rows)
-                sub.timestamps.extend(stamps)
+                if sub.cols is not None:
+                    cols = sub.cols
+                    sub.rows.extend([r[c] for c in cols] for r in rows)
+                    sub.timestamps.extend(stamps)
             for r in rows:
                 if r[k_step] >= self._last_kept + DECIMATE_STEPS or r[k_step] < self._last_kept:
                     self._last_kept = r[k_step]
                     self._seq += 1
-                    self.history.append((self._seq, r))
-            self.latest = max(rows, key=lambda r: r[k_step])
+                    self.history.append((self._seq, dict(zip(header, r, strict=True))))
+            newest = max(rows, key=lambda r: r[k_step])
+            self.latest = dict(zip(header, newest, strict=True))
             self.latest_at = time.monotonic()
             self.samples += n
 
@@ -153,16 +174,23 @@ class LiveHub:
 
     # -- consumers -------------------------------------------------------------------------------
 
-    def subscribe(self, names: list[str]) -> DaqStream:
-        """A DaqStream of `names` (each an A2L measurement) from now on."""
+    def subscribe(self, names: list[str], timeout_s: float = 10.0) -> DaqStream:
+        """A DaqStream of `names` (each an A2L measurement) from the first sample of a list
+        that holds them all (the list is restarted with them if it does not)."""
         unknown = [n for n in names if n not in self.names]
         if unknown:
             raise UserError(f"not an A2L measurement: {', '.join(unknown)}")
-        if not self.ready.wait(5.0):
-            raise UserError(f"the station's live stream is not running ({self.error})")
+        sub = Subscription(list(names))
         with self._lock:
-            sub = Subscription(list(names), [self.index[n] for n in names])
+            if self._stream is not None and all(n in self.header for n in names):
+                sub.cols = [self.header.index(n) for n in names]
             self._subs.append(sub)
+        end = time.monotonic() + timeout_s
+        while sub.cols is None:
+            if time.monotonic() > end:
+                self.unsubscribe(DaqStream(sub.header, sub))
+                raise UserError(f"the station's live stream did not start ({self.error})")
+            time.sleep(0.01)
         return DaqStream(sub.header, sub)
 
     def unsubscribe(self, stream: DaqStream) -> None:
@@ -171,13 +199,11 @@ class LiveHub:
 
     def snapshot(self, names: list[str]) -> dict[str, float]:
         with self._lock:
-            return {n: self.latest[self.index[n]] for n in names
-                    if n in self.index and self.latest}
+            return {n: self.latest[n] for n in names if n in self.latest}
 
-    def since(self, seq: int, names: list[str]) -> tuple[int, list[list[float]]]:
-        """The decimated rows after `seq` (the newest first-seen sequence number, rows of
-        `names`); on a first call (seq < 0) the whole history."""
+    def since(self, seq: int, names: list[str]) -> tuple[int, list[list[float | None]]]:
+        """The decimated rows after `seq` (rows of `names`, None where a signal was not
+        streamed yet); with seq < 0 the whole history."""
         with self._lock:
-            cols = [self.index[n] for n in names if n in self.index]
-            out = [[r[c] for c in cols] for s, r in self.history if s > seq]
+            out = [[d.get(n) for n in names] for s, d in self.history if s > seq]
             return self._seq, out

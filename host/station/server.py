@@ -16,6 +16,7 @@ import hmac
 import json
 import math
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -48,6 +49,9 @@ class Station:
         self.embed_token = embed_token
         self.jobs = jobs
         self.last_action = ""
+        # XCP exchanges block: they run here, not on the event loop; not asyncio's default
+        # executor, which asyncio.run would wait for at exit (a read to a dead target)
+        self.pool = ThreadPoolExecutor(max_workers=4, thread_name_prefix="station-xcp")
 
     # -- access ------------------------------------------------------------------------------------
 
@@ -89,7 +93,7 @@ class Station:
 
     async def params(self, request: web.Request) -> web.Response:
         del request
-        rows = await asyncio.get_running_loop().run_in_executor(None, self.op.params)
+        rows = await asyncio.get_running_loop().run_in_executor(self.pool, self.op.params)
         return web.json_response({"params": rows})
 
     async def status(self, request: web.Request) -> web.Response:
@@ -137,8 +141,11 @@ class Station:
                     doc = json.loads(msg.data)
                 except json.JSONDecodeError:
                     continue
+                if doc.get("disarm"):  # the page sends it here too: no new connection
+                    self.op.fire_disarm()
                 if isinstance(doc.get("charts"), list):
-                    charts[:] = [str(n) for n in doc["charts"] if n in self.hub.index]
+                    charts[:] = [str(n) for n in doc["charts"] if n in self.hub.names]
+                    self.hub.add(charts)
                     await ws.send_json({"t": "history", **self._history(charts, -1)})
         finally:
             sender.cancel()
@@ -177,9 +184,11 @@ class Station:
     # -- control -----------------------------------------------------------------------------------
 
     async def action(self, request: web.Request) -> web.Response:
-        if not self._authorized(request):
-            return web.json_response({"ok": False, "error": "token required"}, status=403)
         name = request.match_info["name"]
+        if name == "disarm":  # from anyone, at once: as the target takes DISARM (docs/xcp.md)
+            self.op.fire_disarm()
+        elif not self._authorized(request):
+            return web.json_response({"ok": False, "error": "token required"}, status=403)
         try:
             body = await request.json()
         except (json.JSONDecodeError, UnicodeDecodeError):
@@ -191,7 +200,7 @@ class Station:
             return web.json_response({"ok": False, "error": f"no action {name!r}"}, status=404)
         loop = asyncio.get_running_loop()
         try:
-            text = await loop.run_in_executor(None, fn, body)
+            text = await loop.run_in_executor(self.pool, fn, body)
         except UserError as exc:
             self.last_action = f"{name}: {exc}"
             return web.json_response({"ok": False, "error": str(exc)}, status=409)

@@ -26,6 +26,7 @@ async function act(name, body) {
 
 function disarm() {
   disarmMark = {step: lastStep, t: performance.now()};
+  if (socket && socket.readyState === 1) socket.send('{"disarm": true}');
   stick.keys = 0; stick.slider = 0; $("stick").value = 0;
   act("disarm");
 }
