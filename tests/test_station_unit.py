@@ -1,0 +1,126 @@
+"""The station without a target: the vendored uPlot as pinned, the page self-contained (no
+CDN), the token rule of every control action and the loopback Host check (aiohttp's test
+client against a stand-in operator), `sewt station --help`."""
+
+from __future__ import annotations
+
+import asyncio
+import re
+from typing import Any
+
+import pytest
+
+pytest.importorskip("aiohttp")
+
+from aiohttp.test_utils import TestClient, TestServer
+
+from sewt.host.cli import main
+from sewt.host.station import vendor
+from sewt.host.station.server import STATIC, Station
+
+
+def test_vendored_uplot_is_the_pinned_file_with_its_licence() -> None:
+    assert vendor.check() == []
+    js = STATIC / "uPlot.iife.min.js"
+    assert vendor.sha256(js) == vendor.FILES["package/dist/uPlot.iife.min.js"][1]
+    assert "MIT License" in (STATIC / "uPlot.LICENSE").read_text()
+
+
+def test_the_page_loads_nothing_from_outside() -> None:
+    html = (STATIC / "index.html").read_text()
+    refs = re.findall(r'(?:src|href)="([^"]+)"', html)
+    assert refs and all(r.startswith("/static/") for r in refs), refs
+    assert "__SEWT_TOKEN__" in html
+
+
+def test_station_help(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["station", "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "--port" in out and "--bind ADDRESS" in out and "--session FILE" in out
+
+
+class _Op:
+    """The actions the server may call, recorded instead of sent."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, Any]] = []
+        self.fired = 0
+
+    def fire_disarm(self) -> None:
+        self.fired += 1
+
+    def disarm(self) -> str:
+        self.calls.append(("disarm", None))
+        return "disarm sent"
+
+    def arm(self) -> str:
+        self.calls.append(("arm", None))
+        return "arm: DISARMED -> ARMED"
+
+    def switch(self, which: str, on: bool) -> str:
+        self.calls.append((which, on))
+        return f"{which} {on}"
+
+    def stick(self, rad_s: float) -> str:
+        self.calls.append(("stick", rad_s))
+        return "stick"
+
+    def set_param(self, name: str, value: float) -> str:
+        self.calls.append((name, value))
+        return name
+
+    ack = reset = arm
+
+
+def _station(embed: bool) -> tuple[Station, _Op]:
+    op = _Op()
+    return Station(op, None, "s3cret", embed_token=embed), op  # type: ignore[arg-type]
+
+
+async def _requests(station: Station, requests: list[tuple[str, str, dict[str, str]]]
+                    ) -> list[tuple[int, str]]:
+    out = []
+    async with TestClient(TestServer(station.app())) as client:
+        for method, path, headers in requests:
+            res = await client.request(method, path, json={"on": True, "rad_s": 0.1},
+                                       headers=headers)
+            out.append((res.status, await res.text()))
+    return out
+
+
+def test_control_needs_the_token_and_nothing_is_called_without() -> None:
+    station, op = _station(embed=False)
+    reqs = [("POST", f"/api/action/{a}", h) for a in ("arm", "ctrl", "stick", "ack")
+            for h in ({}, {"X-Sewt-Token": "wrong"}, {"X-Sewt-Token": ""})]
+    got = asyncio.run(_requests(station, reqs))
+    assert [s for s, _ in got] == [403] * len(reqs)
+    assert op.calls == []
+    got = asyncio.run(_requests(station, [("POST", "/api/action/arm",
+                                           {"X-Sewt-Token": "s3cret"})]))
+    assert got[0][0] == 200 and op.calls == [("arm", None)]
+
+
+def test_disarm_is_taken_from_anyone() -> None:
+    station, op = _station(embed=False)
+    got = asyncio.run(_requests(station, [("POST", "/api/action/disarm", {})]))
+    assert got[0][0] == 200 and op.fired == 1 and op.calls == [("disarm", None)]
+
+
+def test_the_token_is_in_the_page_on_loopback_only() -> None:
+    bound, _ = _station(embed=False)
+    local, _ = _station(embed=True)
+    (_, page_bound), = asyncio.run(_requests(bound, [("GET", "/", {})]))
+    (_, page_local), = asyncio.run(_requests(local, [("GET", "/", {})]))
+    assert "s3cret" not in page_bound and 'SEWT_TOKEN = ""' in page_bound
+    assert 'SEWT_TOKEN = "s3cret"' in page_local
+
+
+def test_loopback_station_refuses_other_host_names() -> None:
+    """A DNS-rebinding page (evil.example resolving to 127.0.0.1) must not read the page."""
+    station, _ = _station(embed=True)
+    got = asyncio.run(_requests(station, [("GET", "/", {"Host": "evil.example:8080"}),
+                                          ("GET", "/", {"Host": "127.0.0.1:8080"}),
+                                          ("GET", "/", {"Host": "localhost:8080"})]))
+    assert [s for s, _ in got] == [403, 200, 200]
