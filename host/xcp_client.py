@@ -516,8 +516,10 @@ class XcpClient:
 
     # -- DAQ ---------------------------------------------------------------------------------
 
-    def start_daq(self, names: Sequence[str], event: str | None = None) -> DaqStream:
-        """Start one DAQ list of `names` on the event (default: the A2L's first)."""
+    def start_daq(self, names: Sequence[str], event: str | None = None,
+                  prescaler: int = 1) -> DaqStream:
+        """Start one DAQ list of `names` on the event (default: the A2L's first), sampled
+        every `prescaler`-th event."""
         from pyxcp.daq_stim import DaqList
 
         event_name = event or next(iter(self.a2l.events))
@@ -529,7 +531,7 @@ class XcpClient:
             enable_timestamps=True,
             measurements=[(s.name, s.address, 0, _TYPES[s.datatype][0]) for s in sigs],
             priority=0,
-            prescaler=1,
+            prescaler=prescaler,
         )
         policy = _collector([daq_list])
         if self._can_unlock:  # the target locks DAQ until seed & key (as it locks writes)

@@ -121,7 +121,7 @@ class RunningStation:
 def station(r: Rig, *extra: str) -> Iterator[RunningStation]:
     """`sewt station --port 0 [extra]`; yields once it prints its URL (and token)."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "sewt.host.cli", "station", "--session",
+        [sys.executable, "-m", "sewt.host.commands.station", "--session",
          str(r.root / "target.json"), "--port", "0", "--vwt", f"127.0.0.1:{r.vwt_port}",
          *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     assert proc.stdout is not None

@@ -63,7 +63,7 @@ def test_fly_from_the_page_and_disarm_with_escape(live: Rig,
         page.goto(st.url)
         assert wait_for(lambda: _state(page) == "DISARMED", 30.0), _state(page)
         # one-shot verbs keep working while the station holds the link
-        assert main(["status", *live.args()]) == 0
+        assert _verb(["status", *live.args()]) == 0
         assert "state=DISARMED" in capsys.readouterr().out
         agent = live.agent()
         assert agent.read("phi_rad") == 0.0
@@ -118,6 +118,20 @@ def test_fly_from_the_page_and_disarm_with_escape(live: Rig,
         assert errors == [], errors
 
 
+def _verb(argv: list[str]) -> int:
+    """A one-shot verb through the station's local API. A request the loaded machine did
+    not answer within the API's 5 s is asked again (twice): slowness is not under test."""
+    from sewt.host.supervising import AgentError
+
+    for attempt in range(3):
+        try:
+            return main(argv)
+        except AgentError:
+            if attempt == 2:
+                raise
+    raise AssertionError("unreachable")
+
+
 def _settled(agent: object) -> bool:
     """Φ moves less than 0.02° in 0.2 s (the reference model has settled)."""
     a = agent.read("phi_rad")  # type: ignore[attr-defined]
@@ -168,3 +182,30 @@ def test_bind_needs_the_token_for_every_control_action(live: Rig) -> None:
         # target takes it from any source
         assert _post(f"{st.url}api/action/ctrl", st.token, {"on": False}) == 200
         assert _post(f"{st.url}api/action/disarm", None, {}) == 200
+
+
+def test_recordings_from_the_page_and_from_a_terminal_share_the_stream(
+        live: Rig, tmp_path: Path) -> None:
+    """The station's own MDF4 recording (start/stop with a name), and `sewt record` in a
+    terminal meanwhile: its DAQ comes from the station's stream through the local API."""
+    from sewt.host.link import Session
+    from sewt.host.recording import read_mf4
+
+    a2l = Session.load(live.root).a2l_model()
+    every = sum(1 for sig in a2l.signals.values() if sig.kind == "MEASUREMENT")
+    with station(live, "--bind", "127.0.0.1") as st:
+        assert _post(f"{st.url}api/action/record_start", st.token, {"name": "../x"}) == 409
+        assert _post(f"{st.url}api/action/record_start", st.token, {"name": "run1"}) == 200
+        out = tmp_path / "verb.mf4"
+        assert _verb(["record", "--seconds", "1", "--out", str(out), *live.args()]) in (0, 1)
+        time.sleep(0.5)
+        assert _post(f"{st.url}api/action/record_stop", st.token, {}) == 200
+        station_rec = read_mf4(live.root / "recordings" / "run1.mf4")
+        verb_rec = read_mf4(out)
+    assert station_rec.meta.get("station") == "1" and station_rec.meta.get("name") == "run1"
+    for rec in (station_rec, verb_rec):
+        steps = rec.data["tm.step_counter"]
+        assert len(rec.names) == every and steps[-1] - steps[0] >= 900, (len(rec.names), steps)
+    # the verb's samples are the station's (one DAQ list): the same steps, the same values
+    common = set(verb_rec.data["tm.step_counter"]) & set(station_rec.data["tm.step_counter"])
+    assert len(common) >= 0.9 * verb_rec.samples

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import ipaddress
 import secrets
+import sys
 from pathlib import Path
 
 from sewt.errors import UserError
@@ -64,3 +65,21 @@ def run(args: argparse.Namespace) -> int:
                   embed_token=args.bind is None, key_file=args.key, vwt=args.vwt)
     print("station: session ended", flush=True)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m sewt.host.commands.station`: the verb without importing every other verb
+    (seconds on a loaded machine)."""
+    p = argparse.ArgumentParser(prog="sewt station")
+    sub = p.add_subparsers(dest="verb", required=True)
+    register(sub)
+    args = p.parse_args(["station", *(argv if argv is not None else sys.argv[1:])])
+    try:
+        return int(args.func(args) or 0)
+    except UserError as exc:
+        print(f"sewt station: {exc}", flush=True)
+        return exc.exit_code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

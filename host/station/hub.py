@@ -24,6 +24,7 @@ from sewt.host.xcp_client import DaqStream, XcpClient
 PUMP_S = 0.01
 HISTORY_S = 60.0
 DECIMATE_STEPS = 10  # the charts get every 10th step: 100 Hz
+VIEW_PRESCALER = 5  # pages only: every 5th step (200 Hz) is plenty, at a fifth of the cost
 
 
 @dataclass
@@ -68,6 +69,7 @@ class LiveHub:
         self._slot = contextlib.ExitStack()
         self._thread = threading.Thread(target=self._run, name="station-daq", daemon=True)
         self.error = ""
+        self.prescaler = 0
         self.restarts = 0
         self._rate_mark = (time.monotonic(), 0)
         self._rate = 0.0
@@ -93,19 +95,25 @@ class LiveHub:
             self.extra += [n for n in names if n in self.names and n not in self.extra
                            and n not in self.base]
 
-    def _start_daq(self, client: XcpClient, names: list[str]) -> None:
+    def _prescaler(self) -> int:
+        """1 kHz while anyone takes the samples (recordings, verbs); else the view rate."""
+        with self._lock:
+            return 1 if self._subs else VIEW_PRESCALER
+
+    def _start_daq(self, client: XcpClient, names: list[str], prescaler: int) -> None:
         self._slot.enter_context(self.session.daq_slot())
         try:
-            stream = client.start_daq(names)
+            stream = client.start_daq(names, prescaler=prescaler)
         except BaseException:
             self._slot.close()
             raise
         with self._lock:
             self._client, self._stream = client, stream
             self.header = stream.header
+            self.prescaler = prescaler
             index = {n: k for k, n in enumerate(stream.header)}
             for sub in self._subs:
-                if all(n in index for n in sub.header):
+                if prescaler == 1 and all(n in index for n in sub.header):
                     sub.cols = [index[n] for n in sub.header]
         self.restarts += 1
         self.error = ""
@@ -126,11 +134,12 @@ class LiveHub:
             except UserError as exc:  # no link right now (hand-over, target away)
                 self.error = str(exc)
                 continue
-            names = self.wanted()
-            if client is not self._client or set(names) != set(self.header):
+            names, prescaler = self.wanted(), self._prescaler()
+            if (client is not self._client or set(names) != set(self.header)
+                    or prescaler != self.prescaler):
                 self._stop_daq()
                 try:
-                    self._start_daq(client, names)
+                    self._start_daq(client, names, prescaler)
                 except Exception as exc:  # retried at the next pump
                     self.error = f"DAQ: {(str(exc).splitlines() or [type(exc).__name__])[0]}"
                     time.sleep(0.5)
@@ -182,7 +191,8 @@ class LiveHub:
             raise UserError(f"not an A2L measurement: {', '.join(unknown)}")
         sub = Subscription(list(names))
         with self._lock:
-            if self._stream is not None and all(n in self.header for n in names):
+            if (self._stream is not None and self.prescaler == 1
+                    and all(n in self.header for n in names)):
                 sub.cols = [self.header.index(n) for n in names]
             self._subs.append(sub)
         end = time.monotonic() + timeout_s
