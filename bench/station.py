@@ -35,13 +35,21 @@ GOAL_HZ, GOAL_MS = 30.0, 100.0
 
 
 def run(seconds: float = 10.0, probes: int = 100) -> dict[str, Any]:
-    from station_rig import browser, rig, station, wait_for
+    from station_rig import rig, station
 
     log("station: vwt + target + sewt station + headless Chromium")
     with tempfile.TemporaryDirectory(prefix="sewt-bench-station-") as tmp, \
-            rig(Path(tmp)) as r, station(r) as st, browser() as ctx:
+            rig(Path(tmp)) as r, station(r) as st:
+        return measure(r, st.url, seconds, probes)
+
+
+def measure(r: Any, url: str, seconds: float, probes: int) -> dict[str, Any]:
+    """On a running station (`r`: its rig, for the local API and the text port)."""
+    from station_rig import browser, wait_for
+
+    with browser() as ctx:
         page = ctx.new_page()
-        page.goto(st.url)
+        page.goto(url)
         assert wait_for(lambda: page.get_attribute("#state", "data-state") == "DISARMED", 60)
         agent = r.agent()
         skipped0 = int(r.target()["skipped"] if "skipped" in r.target() else 0)
@@ -76,8 +84,17 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--probes", type=int, default=100)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--url", help="a station already running (with --build-dir)")
+    ap.add_argument("--build-dir", type=Path, help="its build folder (target.json)")
     args = ap.parse_args()
-    res = run(args.seconds, args.probes)
+    if args.url:
+        from station_rig import Rig
+
+        session = json.loads((args.build_dir / "target.json").read_text())
+        rig_ = Rig(args.build_dir, int(session["cmd_port"]), 0, None)  # type: ignore[arg-type]
+        res = measure(rig_, args.url, args.seconds, args.probes)
+    else:
+        res = run(args.seconds, args.probes)
     print(json.dumps(res) if args.json else "\n".join(f"{k:30s} {v}" for k, v in res.items()))
     return 0
 

@@ -5,7 +5,10 @@ tests/test_station_browser.py and bench/station.py.
 
 As in tests/test_e2e_host.py, the build uses a DAQ timeout of 1 s and the target runs with
 --overrun-limit 0 and 1 s step-gap/watchdog limits: the virtual wind tunnel is a Python
-process that this shared VM stalls, which with the real 5 ms would (correctly) fault.
+process that this shared VM stalls, which with the real 5 ms would (correctly) fault. For
+the same reason the host-link timeout is 3 s instead of 500 ms: at load average 15-25 the
+station's heartbeat thread was seen starved for over 500 ms (HOST_LINK, correctly, on the
+target); the link supervision itself is tested in tests/test_host_target_xcp.py and tests/test_xcp.py.
 """
 
 from __future__ import annotations
@@ -95,7 +98,7 @@ def rig(root: Path) -> Iterator[Rig]:
         assert main(["load", *r.args(), "--can", f"udp:127.0.0.1:{can}", "--pwm",
                      f"udp:127.0.0.1:{pwm}", "--cmd-port", str(cmd), "--xcp-port", str(xcp),
                      "--overrun-limit", "0", "--max-step-gap-ms", "1000", "--watchdog-ms",
-                     "1000", "--no-rt", "--no-supervise"]) == 0
+                     "1000", "--link-timeout-ms", "3000", "--no-rt", "--no-supervise"]) == 0
         assert wait_for(lambda: r.target()["fresh"] == "1,1")
         yield r
     finally:
