@@ -8,7 +8,8 @@ As in tests/test_e2e_host.py, the build uses a DAQ timeout of 1 s and the target
 process that this shared VM stalls, which with the real 5 ms would (correctly) fault. For
 the same reason the host-link timeout is 3 s instead of 500 ms: at load average 15-25 the
 station's heartbeat thread was seen starved for over 500 ms (HOST_LINK, correctly, on the
-target); the link supervision itself is tested in tests/test_host_target_xcp.py and tests/test_xcp.py.
+target); the link supervision itself is tested in tests/test_host_target_xcp.py and
+tests/test_xcp.py.
 """
 
 from __future__ import annotations
