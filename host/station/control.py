@@ -36,7 +36,7 @@ from sewt.host.supervising import AgentServer, SupervisingSession
 from sewt.host.xcp_client import CMD_USER, USER_DISARM, A2l, DaqStream, send_disarm
 
 STICK = "cmd_stick_roll_rate_rad_s"
-STICK_HOLD_S = 0.6  # a page that stops refreshing a deflected stick lost it: back to zero
+STICK_HOLD_S = 1.0  # a page that stops refreshing a deflected stick lost it: back to zero
 TEXT_STATUS_S = 0.25
 
 
@@ -98,6 +98,7 @@ class Operator:
         self.client = StationClient(session, hub)
         self.session, self.hub = session, hub
         self.stick_sent = 0.0  # rad/s, what the station last wrote
+        self._stick_seq: dict[str, int] = {}  # newest request number by page
         self._stick_at = 0.0
         self._lock = threading.Lock()
         self.text_status: dict[str, str] = {}
@@ -189,11 +190,17 @@ class Operator:
         write(self.client, name, 1.0 if on else 0.0)
         return f"{which} {'on' if on else 'off'}"
 
-    def stick(self, rad_s: float) -> str:
+    def stick(self, rad_s: float, page: str = "", seq: int = 0) -> str:
+        """`seq` numbers a page's stick requests: HTTP requests can overtake each other (and
+        run in parallel here), so an older one arriving late is dropped, not written."""
         sig = self.client.a2l[STICK]
         if not (math.isfinite(rad_s) and sig.lo <= rad_s <= sig.hi):
             raise UserError(f"stick {rad_s / DEG:g} °/s outside ±{sig.hi / DEG:.4g} °/s")
         with self._lock:
+            if page:
+                if seq <= self._stick_seq.get(page, -1):
+                    return "stick: an older request, dropped"
+                self._stick_seq[page] = seq
             self._stick_at = time.monotonic()
             if rad_s == self.stick_sent and rad_s != 0.0:
                 return "stick held"  # a refresh from the page: the dead-man timer only

@@ -218,7 +218,8 @@ class Station:
             "reset": lambda b: op.reset(),
             "ctrl": lambda b: op.switch("ctrl", bool(b["on"])),
             "gla": lambda b: op.switch("gla", bool(b["on"])),
-            "stick": lambda b: op.stick(float(b["rad_s"])),
+            "stick": lambda b: op.stick(float(b["rad_s"]), str(b.get("page", "")),
+                                        int(b.get("seq", 0))),
             "set": lambda b: op.set_param(str(b["name"]), float(b["value"])),
         }
         if self.jobs is not None:

@@ -146,7 +146,8 @@ function showMetrics(r) {
 const num = (v) => (typeof v === "number" ? v.toPrecision(5) : v ?? "—");
 
 // ---- stick: keys, slider, gamepad; the station zeroes a stick that stops refreshing ----
-const stick = {keys: 0, slider: 0, pad: 0, sent: null, sentAt: 0};
+const stick = {keys: 0, slider: 0, pad: 0, sent: null, sentAt: 0, seq: 0,
+  page: Math.random().toString(36).slice(2)};
 function stickValue() { return stick.keys || stick.slider || stick.pad; }
 function stickTick() {
   pollPad();
@@ -154,7 +155,8 @@ function stickTick() {
   if (v !== stick.sent || (v !== 0 && now - stick.sentAt > 200)) {
     stick.sent = v; stick.sentAt = now;
     $("stick-sent").textContent = fmt(v * DEG, 2);
-    act("stick", {rad_s: v});
+    stick.seq += 1;
+    act("stick", {rad_s: v, page: stick.page, seq: stick.seq});
   }
 }
 const held = new Set();
