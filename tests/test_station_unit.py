@@ -124,3 +124,38 @@ def test_loopback_station_refuses_other_host_names() -> None:
                                           ("GET", "/", {"Host": "127.0.0.1:8080"}),
                                           ("GET", "/", {"Host": "localhost:8080"})]))
     assert [s for s, _ in got] == [403, 200, 200]
+
+
+class _Session:
+    """A supervising session that records the writes (no target)."""
+
+    def __init__(self) -> None:
+        from sewt.host.xcp_client import A2l, Signal
+
+        self.a2l = A2l()
+        self.a2l.signals["cmd_stick_roll_rate_rad_s"] = Signal(
+            "cmd_stick_roll_rate_rad_s", "CHARACTERISTIC", 0, "FLOAT64_IEEE", "rad/s",
+            -0.2617993877991494, 0.2617993877991494)
+        self.writes: list[tuple[str, float]] = []
+
+    def write(self, name: str, value: float, checked: bool = True) -> None:
+        self.writes.append((name, value))
+
+
+def test_a_late_older_stick_request_is_dropped() -> None:
+    """HTTP requests overtake each other: the release (0) must not be undone by a refresh
+    of the deflected stick that arrives after it."""
+    from sewt.host.link import Session
+    from sewt.host.station.control import Operator
+
+    session = _Session()
+    target = Session("127.0.0.1", 1, 1, "", "", "", "")
+    op = Operator(target, session, None)  # type: ignore[arg-type]
+    op.stick(0.1, "page", 1)
+    op.stick(0.0, "page", 3)  # the release
+    assert op.stick(0.1, "page", 2).endswith("dropped")  # the refresh sent before it
+    assert session.writes == [("cmd_stick_roll_rate_rad_s", 0.1),
+                              ("cmd_stick_roll_rate_rad_s", 0.0)]
+    assert op.stick_sent == 0.0
+    with pytest.raises(Exception, match="outside"):
+        op.stick(1.0, "page", 4)  # bounds checked in the station too
