@@ -14,9 +14,8 @@ from __future__ import annotations
 import argparse
 import ipaddress
 import secrets
-import signal
+import sys
 from pathlib import Path
-from types import FrameType
 
 from sewt.errors import UserError
 from sewt.paths import DEFAULT_BUILD
@@ -43,11 +42,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _interrupt(signum: int, frame: FrameType | None) -> None:
-    del signum, frame
-    raise KeyboardInterrupt
-
-
 def _check_bind(address: str) -> str:
     try:
         ipaddress.ip_address(address)
@@ -67,11 +61,25 @@ def run(args: argparse.Namespace) -> int:
                         "'sewt load'")
     address = _check_bind(args.bind) if args.bind else "127.0.0.1"
     token = secrets.token_urlsafe(18)
-    signal.signal(signal.SIGTERM, _interrupt)
-    try:
-        serve_station(args.session.parent, address, args.port, token,
-                      embed_token=args.bind is None, key_file=args.key, vwt=args.vwt)
-    except KeyboardInterrupt:
-        pass
+    serve_station(args.session.parent, address, args.port, token,
+                  embed_token=args.bind is None, key_file=args.key, vwt=args.vwt)
     print("station: session ended", flush=True)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m sewt.host.commands.station`: the verb without importing every other verb
+    (seconds on a loaded machine)."""
+    p = argparse.ArgumentParser(prog="sewt station")
+    sub = p.add_subparsers(dest="verb", required=True)
+    register(sub)
+    args = p.parse_args(["station", *(argv if argv is not None else sys.argv[1:])])
+    try:
+        return int(args.func(args) or 0)
+    except UserError as exc:
+        print(f"sewt station: {exc}", flush=True)
+        return exc.exit_code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
