@@ -35,6 +35,7 @@ _TM: dict[str, tuple[str, str]] = {
     "arm_rejects": (COUNT, "arm requests refused by the supervisor"),
     "params_match": (ONE, "1: the live parameters hash to the expected params_sha256"),
     "commits": (COUNT, "calibration commits that took effect at a step boundary"),
+    "resets": (COUNT, "model-state resets done (DISARMED only): a replay restarts there"),
     "flap1_rad": ("rad", "flap 1 angle after the target's limits (neutral unless ACTIVE)"),
     "flap2_rad": ("rad", "flap 2 angle after the target's limits (neutral unless ACTIVE)"),
     "flap3_rad": ("rad", "flap 3 angle after the target's limits (neutral unless ACTIVE)"),
