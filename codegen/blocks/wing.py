@@ -16,6 +16,8 @@ and C. The matrices are constants of the definition: a wing of its own is a bloc
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 
@@ -100,8 +102,9 @@ def build(cfg: Config, wing: object | None = None) -> Block:
              *latched, edge_next]
     outs = [*counts, *[y[i] for i in range(7)], *angle]
     f = make_function("wing", x, u, p, x_all, outs)
-    doc = (__doc__ or "") + (f"\nWing: {model.source} ({n} states, delay {delay} samples, "
-                             f"sha256 {model.digest()[:12]}).")
+    # the file's name only: generated text must not depend on where the checkout lives
+    doc = (__doc__ or "") + (f"\nWing: {Path(model.source).name} ({n} states, delay {delay} "
+                             f"samples, sha256 {model.digest()[:12]}).")
     blk = Block("wing", doc, INPUTS, OUTPUTS, states, [], f, "Eq. 7, §6")
     blk.meta["wing_sha256"] = model.digest()
     blk.meta["delay_samples"] = str(delay)
