@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_error_controller: Error controller (paper §5.1, Fig. 9): PID on the roll angle through one common integrator, (paper §5.1 Fig. 9).
- * Definition: c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb. CasADi step function sewt_error_controller_f: 59 operations.
+ * Definition: dbc404dbfab716cde521f97c9fa6b8603692e4618a7a9cce07f8aaa38eedd2e8. CasADi step function sewt_error_controller_f: 59 operations.
  *
  * against the response the inner loop is designed to give (implicit model following).
  *

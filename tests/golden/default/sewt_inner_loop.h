@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_inner_loop: Inner-loop integrated controller (paper §5.2): K = [K_r K_y] from a design file. (paper §5.2 Fig. 10).
- * Definition: c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb. CasADi step function sewt_inner_loop_f: 2301 operations.
+ * Definition: dbc404dbfab716cde521f97c9fa6b8603692e4618a7a9cce07f8aaa38eedd2e8. CasADi step function sewt_inner_loop_f: 2301 operations.
  *
  *
  *     x_k+1 = A x_k + B u_k,   δ_raw = C x_k + D u_k,   u = c · [M_x,cmd, M_x, g · acc1..4]

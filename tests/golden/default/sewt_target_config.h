@@ -15,6 +15,6 @@
 /* manifest params_sha256: sha256 of "name=<float.hex()>;..." over the parameters in order */
 #define SEWT_TARGET_N_PARAMS (37u)
 #define SEWT_TARGET_PARAMS_SHA256 "65c8a638abf923eabe95e9ed36321365c3e8cd80dfb29bf6e593865f2cc406ae"
-#define SEWT_TARGET_DEFINITION_SHA256 "c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb"
+#define SEWT_TARGET_DEFINITION_SHA256 "dbc404dbfab716cde521f97c9fa6b8603692e4618a7a9cce07f8aaa38eedd2e8"
 
 #endif /* SEWT_TARGET_CONFIG_H */

@@ -11,7 +11,7 @@
 typedef double sewt_real_t;
 #define SEWT_REAL_SIZE 8
 #define SEWT_TS_S 0.001
-#define SEWT_DEFINITION_SHA256 "c173eed2380d54b08a258821e8d3d77275d005bb5fdda53a7a5ad95f7ad04cfb"
+#define SEWT_DEFINITION_SHA256 "dbc404dbfab716cde521f97c9fa6b8603692e4618a7a9cce07f8aaa38eedd2e8"
 #define SEWT_PARAMS_SHA256 "65c8a638abf923eabe95e9ed36321365c3e8cd80dfb29bf6e593865f2cc406ae"
 
 #endif /* SEWT_TYPES_H */

@@ -777,3 +777,169 @@ void sewt_pwm_map_run(sewt_pwm_map_t *m, long n_steps, const double *u, double *
     }
 }
 
+/* ---- sewt_wing ---- */
+size_t sewt_wing_sizeof(void) { return sizeof(sewt_wing_t); }
+
+void sewt_wing_get_state(const sewt_wing_t *m, double *x)
+{
+    x[0] = m->x.wing_x0;
+    x[1] = m->x.wing_x1;
+    x[2] = m->x.wing_x2;
+    x[3] = m->x.wing_x3;
+    x[4] = m->x.wing_x4;
+    x[5] = m->x.wing_x5;
+    x[6] = m->x.wing_x6;
+    x[7] = m->x.wing_x7;
+    x[8] = m->x.wing_x8;
+    x[9] = m->x.wing_x9;
+    x[10] = m->x.wing_x10;
+    x[11] = m->x.wing_x11;
+    x[12] = m->x.wing_x12;
+    x[13] = m->x.wing_x13;
+    x[14] = m->x.wing_x14;
+    x[15] = m->x.wing_x15;
+    x[16] = m->x.wing_x16;
+    x[17] = m->x.wing_x17;
+    x[18] = m->x.wing_x18;
+    x[19] = m->x.wing_x19;
+    x[20] = m->x.wing_x20;
+    x[21] = m->x.wing_x21;
+    x[22] = m->x.fifo0_flap1_rad;
+    x[23] = m->x.fifo0_flap2_rad;
+    x[24] = m->x.fifo0_flap3_rad;
+    x[25] = m->x.fifo0_flap4_rad;
+    x[26] = m->x.fifo1_flap1_rad;
+    x[27] = m->x.fifo1_flap2_rad;
+    x[28] = m->x.fifo1_flap3_rad;
+    x[29] = m->x.fifo1_flap4_rad;
+    x[30] = m->x.fifo2_flap1_rad;
+    x[31] = m->x.fifo2_flap2_rad;
+    x[32] = m->x.fifo2_flap3_rad;
+    x[33] = m->x.fifo2_flap4_rad;
+    x[34] = m->x.fifo3_flap1_rad;
+    x[35] = m->x.fifo3_flap2_rad;
+    x[36] = m->x.fifo3_flap3_rad;
+    x[37] = m->x.fifo3_flap4_rad;
+    x[38] = m->x.fifo4_flap1_rad;
+    x[39] = m->x.fifo4_flap2_rad;
+    x[40] = m->x.fifo4_flap3_rad;
+    x[41] = m->x.fifo4_flap4_rad;
+    x[42] = m->x.fifo5_flap1_rad;
+    x[43] = m->x.fifo5_flap2_rad;
+    x[44] = m->x.fifo5_flap3_rad;
+    x[45] = m->x.fifo5_flap4_rad;
+    x[46] = m->x.flap1_latched_ns;
+    x[47] = m->x.flap2_latched_ns;
+    x[48] = m->x.flap3_latched_ns;
+    x[49] = m->x.flap4_latched_ns;
+    x[50] = m->x.next_edge_s;
+}
+
+void sewt_wing_set_state(sewt_wing_t *m, const double *x)
+{
+    m->x.wing_x0 = x[0];
+    m->x.wing_x1 = x[1];
+    m->x.wing_x2 = x[2];
+    m->x.wing_x3 = x[3];
+    m->x.wing_x4 = x[4];
+    m->x.wing_x5 = x[5];
+    m->x.wing_x6 = x[6];
+    m->x.wing_x7 = x[7];
+    m->x.wing_x8 = x[8];
+    m->x.wing_x9 = x[9];
+    m->x.wing_x10 = x[10];
+    m->x.wing_x11 = x[11];
+    m->x.wing_x12 = x[12];
+    m->x.wing_x13 = x[13];
+    m->x.wing_x14 = x[14];
+    m->x.wing_x15 = x[15];
+    m->x.wing_x16 = x[16];
+    m->x.wing_x17 = x[17];
+    m->x.wing_x18 = x[18];
+    m->x.wing_x19 = x[19];
+    m->x.wing_x20 = x[20];
+    m->x.wing_x21 = x[21];
+    m->x.fifo0_flap1_rad = x[22];
+    m->x.fifo0_flap2_rad = x[23];
+    m->x.fifo0_flap3_rad = x[24];
+    m->x.fifo0_flap4_rad = x[25];
+    m->x.fifo1_flap1_rad = x[26];
+    m->x.fifo1_flap2_rad = x[27];
+    m->x.fifo1_flap3_rad = x[28];
+    m->x.fifo1_flap4_rad = x[29];
+    m->x.fifo2_flap1_rad = x[30];
+    m->x.fifo2_flap2_rad = x[31];
+    m->x.fifo2_flap3_rad = x[32];
+    m->x.fifo2_flap4_rad = x[33];
+    m->x.fifo3_flap1_rad = x[34];
+    m->x.fifo3_flap2_rad = x[35];
+    m->x.fifo3_flap3_rad = x[36];
+    m->x.fifo3_flap4_rad = x[37];
+    m->x.fifo4_flap1_rad = x[38];
+    m->x.fifo4_flap2_rad = x[39];
+    m->x.fifo4_flap3_rad = x[40];
+    m->x.fifo4_flap4_rad = x[41];
+    m->x.fifo5_flap1_rad = x[42];
+    m->x.fifo5_flap2_rad = x[43];
+    m->x.fifo5_flap3_rad = x[44];
+    m->x.fifo5_flap4_rad = x[45];
+    m->x.flap1_latched_ns = x[46];
+    m->x.flap2_latched_ns = x[47];
+    m->x.flap3_latched_ns = x[48];
+    m->x.flap4_latched_ns = x[49];
+    m->x.next_edge_s = x[50];
+}
+
+void sewt_wing_get_params(const sewt_wing_t *m, double *p)
+{
+    (void)m;
+    (void)p;
+}
+
+void sewt_wing_set_params(sewt_wing_t *m, const double *p)
+{
+    (void)m;
+    (void)p;
+}
+
+/* n_steps steps; u is n_steps x N_IN, y is n_steps x N_OUT and x is n_steps x N_STATE
+ * (the state after each step), all row-major. */
+void sewt_wing_run(sewt_wing_t *m, long n_steps, const double *u, double *y, double *x)
+{
+    sewt_wing_in_t in;
+    sewt_wing_out_t out;
+    long k;
+    for (k = 0; k < n_steps; ++k) {
+        const double *uk = u + k * 11;
+        in.flap1_pulse_ns = uk[0];
+        in.flap2_pulse_ns = uk[1];
+        in.flap3_pulse_ns = uk[2];
+        in.flap4_pulse_ns = uk[3];
+        in.gust_m_s = uk[4];
+        in.t_s = uk[5];
+        in.bias_mx_nm = uk[6];
+        in.bias_acc1_m_s2 = uk[7];
+        in.bias_acc2_m_s2 = uk[8];
+        in.bias_acc3_m_s2 = uk[9];
+        in.bias_acc4_m_s2 = uk[10];
+        sewt_wing_step(m, &in, &out);
+        y[k * 16 + 0] = out.balance_mx_raw;
+        y[k * 16 + 1] = out.acc1_raw;
+        y[k * 16 + 2] = out.acc2_raw;
+        y[k * 16 + 3] = out.acc3_raw;
+        y[k * 16 + 4] = out.acc4_raw;
+        y[k * 16 + 5] = out.mx_wt_nm;
+        y[k * 16 + 6] = out.acc1_m_s2;
+        y[k * 16 + 7] = out.acc2_m_s2;
+        y[k * 16 + 8] = out.acc3_m_s2;
+        y[k * 16 + 9] = out.acc4_m_s2;
+        y[k * 16 + 10] = out.m_wr_x_nm;
+        y[k * 16 + 11] = out.m_wr_y_nm;
+        y[k * 16 + 12] = out.flap1_applied_rad;
+        y[k * 16 + 13] = out.flap2_applied_rad;
+        y[k * 16 + 14] = out.flap3_applied_rad;
+        y[k * 16 + 15] = out.flap4_applied_rad;
+        sewt_wing_get_state(m, x + k * 51);
+    }
+}
+

@@ -15,6 +15,7 @@
 #include "sewt_control_interface.h"
 #include "sewt_inner_loop.h"
 #include "sewt_pwm_map.h"
+#include "sewt_wing.h"
 
 size_t sewt_model_sizeof(void);
 void sewt_model_get_state(const sewt_model_t *m, double *x);
@@ -76,5 +77,11 @@ void sewt_pwm_map_set_state(sewt_pwm_map_t *m, const double *x);
 void sewt_pwm_map_get_params(const sewt_pwm_map_t *m, double *p);
 void sewt_pwm_map_set_params(sewt_pwm_map_t *m, const double *p);
 void sewt_pwm_map_run(sewt_pwm_map_t *m, long n_steps, const double *u, double *y, double *x);
+size_t sewt_wing_sizeof(void);
+void sewt_wing_get_state(const sewt_wing_t *m, double *x);
+void sewt_wing_set_state(sewt_wing_t *m, const double *x);
+void sewt_wing_get_params(const sewt_wing_t *m, double *p);
+void sewt_wing_set_params(sewt_wing_t *m, const double *p);
+void sewt_wing_run(sewt_wing_t *m, long n_steps, const double *u, double *y, double *x);
 
 #endif /* SEWT_VERIFY_H */

@@ -35,6 +35,7 @@ static const dims_t block_dims[] = {
     { 1, 1, 0, 2 }, /* sewt_control_interface */
     { 8, 4, 28, 4 }, /* sewt_inner_loop */
     { 4, 4, 0, 16 }, /* sewt_pwm_map */
+    { 11, 16, 51, 0 }, /* sewt_wing */
 };
 
 static int read_exact(FILE *f, void *buf, size_t n_bytes)
@@ -349,6 +350,34 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
         }
         break;
     }
+    case 10: {
+        sewt_wing_t m;
+        if (sewt_wing_initialize(&m) != 0) {
+            goto done;
+        }
+        if (mode == 1) {
+            sewt_wing_get_params(&m, defaults);
+            sewt_wing_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
+        sewt_wing_set_state(&m, x0);
+        sewt_wing_set_params(&m, p);
+        sewt_wing_run(&m, n, u, y, x);
+        if (mode == 2) { /* a used instance initialized again: the defaults once more */
+            /* the state set anew after the run: a block that parks its state while not
+             * engaged would otherwise hand initialize() its initial state already */
+            sewt_wing_set_state(&m, x0);
+            if (sewt_wing_initialize(&m) != 0) {
+                goto done;
+            }
+            sewt_wing_get_params(&m, defaults);
+            sewt_wing_get_state(&m, defaults + d.n_param);
+            rc = write_doubles(out, defaults, (size_t)(d.n_param + d.n_state));
+            goto done;
+        }
+        break;
+    }
     default:
         goto done;
     }
@@ -375,7 +404,7 @@ int main(int argc, char **argv)
     }
     in = fopen(argv[1], "rb");
     if (in == NULL || read_exact(in, head, sizeof head) != 0 || read_exact(in, &n, sizeof n) != 0
-        || head[0] < 0 || head[0] >= 10 || n < 0) {
+        || head[0] < 0 || head[0] >= 11 || n < 0) {
         fprintf(stderr, "%s: bad request\n", argv[1]);
         return 2;
     }
