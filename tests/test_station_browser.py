@@ -219,9 +219,10 @@ def test_recordings_from_the_page_and_from_a_terminal_share_the_stream(
         station_rec = read_mf4(live.root / "recordings" / "run1.mf4")
         verb_rec = read_mf4(out)
     assert station_rec.meta.get("station") == "1" and station_rec.meta.get("name") == "run1"
-    for rec in (station_rec, verb_rec):
-        steps = rec.data["tm.step_counter"]
-        assert len(rec.names) == every and steps[-1] - steps[0] >= 900, (len(rec.names), steps)
+    for rec in (station_rec, verb_rec):  # (1 s is fewer steps when the VM skips periods)
+        assert len(rec.names) == every and rec.samples >= 100, (len(rec.names), rec.samples)
+    assert station_rec.samples > verb_rec.samples
+    assert verb_rec.gaps() == (0, 0)  # the terminal's recording lost nothing on the way
     # the verb's samples are the station's (one DAQ list): the same steps, the same values
     common = set(verb_rec.data["tm.step_counter"]) & set(station_rec.data["tm.step_counter"])
     assert len(common) >= 0.9 * verb_rec.samples
