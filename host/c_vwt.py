@@ -47,11 +47,15 @@ def ensure_vwt(cfg: Config, build_root: Path | None = None, cc: str | None = Non
     from sewt.codegen.build import default_cc
     from sewt.codegen.build_vwt import build_vwt
     from sewt.codegen.chain import build_definitions
+    from sewt.codegen.interfaces.can_daq import build_can_daq
     from sewt.codegen.pipeline import Layout, ensure_generated
 
+    # definitions and CAN layout first: a configuration they refuse leaves no build folder
+    definitions = build_definitions(cfg)
+    build_can_daq(cfg)
     key = hashlib.sha256(cfg.model_dump_json().encode()).hexdigest()[:12]
     layout = Layout((build_root or DEFAULT_BUILD) / "vwt" / key)
-    ensure_generated(build_definitions(cfg), layout.gen)
+    ensure_generated(definitions, layout.gen)
     return build_vwt(layout.gen, layout.root, cc or default_cc())
 
 

@@ -50,7 +50,7 @@ def test_cli_cross_verify_prints_the_contract_line(default_layout) -> None:
         capture_output=True, text=True, check=False,
     )
     assert res.returncode == 0, res.stderr
-    assert re.fullmatch(r"bit-exact: 10 blocks, \d+ steps, \d+ signals, 0 mismatches\n",
+    assert re.fullmatch(r"bit-exact: 11 blocks, \d+ steps, \d+ signals, 0 mismatches\n",
                         res.stdout)
 
 

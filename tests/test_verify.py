@@ -30,7 +30,7 @@ def test_pinned_build_is_bit_exact(default_lib) -> None:
     assert report.mismatch is None, report.line()
     assert report.blocks == 1 + len(default_lib.defs.blocks)
     assert report.model_steps > 4000  # scenarios on top of the random steps
-    assert re.fullmatch(r"bit-exact: 10 blocks, \d+ steps, \d+ signals, 0 mismatches",
+    assert re.fullmatch(r"bit-exact: 11 blocks, \d+ steps, \d+ signals, 0 mismatches",
                         report.line())
 
 
@@ -77,7 +77,7 @@ def test_cli_verify_prints_the_contract_line(default_layout) -> None:
         capture_output=True, text=True, check=False,
     )
     assert res.returncode == 0, res.stderr
-    assert re.fullmatch(r"bit-exact: 10 blocks, \d+ steps, \d+ signals, 0 mismatches\n",
+    assert re.fullmatch(r"bit-exact: 11 blocks, \d+ steps, \d+ signals, 0 mismatches\n",
                         res.stdout)
 
 
