@@ -227,7 +227,11 @@ def retry(fn: Callable[..., T], *args: Any, attempts: int = 3) -> T:
 
 
 def read(client: XcpClient, name: str) -> float:
-    return retry(client.read, name)
+    """A measurement or characteristic read with a one-line error for the user."""
+    try:
+        return retry(client.read, name)
+    except XcpTargetError as exc:
+        raise UserError(f"the target refused to read {name}: {exc}") from None
 
 
 def write(client: XcpClient, name: str, value: float) -> None:

@@ -99,6 +99,8 @@ def test_a_recording_stopped_early_keeps_what_it_took(rig: Rig, tmp_path: Path) 
     try:
         assert proc.stdout is not None
         first = proc.stdout.readline()  # printed once the DAQ runs
+        if not first:  # it ended before recording: say why
+            pytest.fail(f"sewt record ended early: {proc.communicate(timeout=60)[1]}")
         assert first.startswith("recording 600 s to "), first
         time.sleep(2.0)  # DAQ running for a while
         proc.send_signal(signal.SIGINT)
@@ -222,8 +224,9 @@ def test_a_failed_final_write_keeps_the_recording(
     out = tmp_path / "x.mf4"
     rc = main(["record", "--seconds", "1", "--out", str(out), *rig.args()])
     _, err = capsys.readouterr()
-    assert rc == 2 and err.count("\n") == 1, err
-    kept = Path(re.search(r"it is kept in (\S+)$", err.strip()).group(1))  # type: ignore[union-attr]
+    last = err.strip().splitlines()[-1]  # the lines before it are the progress
+    assert rc == 2 and "cannot write the recording" in last, err
+    kept = Path(re.search(r"it is kept in (\S+)$", last).group(1))  # type: ignore[union-attr]
     assert not out.exists() and kept.parent == tmp_path
     back = read_mf4(kept)
     assert back.samples > 0 and back.gaps() == (0, 0)

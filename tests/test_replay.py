@@ -202,9 +202,11 @@ def test_sil_checks_its_record_path_before_the_run(tmp_path: Path,
     afile = tmp_path / "afile"
     afile.write_text("x")
     out = afile / "sub" / "x.mf4"
-    assert main(["sil", "1", "--record", str(out), "--build-dir", str(tmp_path / "b")]) == 2
+    with pytest.raises(SystemExit) as stop:  # refused while the arguments are parsed
+        main(["sil", "1", "--record", str(out), "--build-dir", str(tmp_path / "b")])
+    assert stop.value.code == 2
     _, err = capsys.readouterr()
-    assert err.count("\n") == 1 and err.startswith(f"sewt sil: {out}: cannot write there")
+    assert err.count("\n") == 1 and err.startswith(f"sewt sil: {out}: cannot write")
     assert not (tmp_path / "b").exists()  # refused before anything was built
 
 
