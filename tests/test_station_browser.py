@@ -205,7 +205,7 @@ def test_recordings_from_the_page_and_from_a_terminal_share_the_stream(
     """The station's own MDF4 recording (start/stop with a name), and `sewt record` in a
     terminal meanwhile: its DAQ comes from the station's stream through the local API."""
     from sewt.host.link import Session
-    from sewt.host.recording import read_mf4
+    from sewt.host.recording import DAQ_TIME, read_mf4
 
     a2l = Session.load(live.root).a2l_model()
     every = sum(1 for sig in a2l.signals.values() if sig.kind == "MEASUREMENT")
@@ -220,7 +220,8 @@ def test_recordings_from_the_page_and_from_a_terminal_share_the_stream(
         verb_rec = read_mf4(out)
     assert station_rec.meta.get("station") == "1" and station_rec.meta.get("name") == "run1"
     for rec in (station_rec, verb_rec):  # (1 s is fewer steps when the VM skips periods)
-        assert len(rec.names) == every and rec.samples >= 100, (len(rec.names), rec.samples)
+        measured = [n for n in rec.names if n != DAQ_TIME]  # DAQ_TIME: the DTO's own stamp
+        assert len(measured) == every and rec.samples >= 100, (len(measured), rec.samples)
     assert station_rec.samples > verb_rec.samples
     assert verb_rec.gaps() == (0, 0)  # the terminal's recording lost nothing on the way
     # the verb's samples are the station's (one DAQ list): the same steps, the same values
