@@ -62,8 +62,6 @@ def run(args: argparse.Namespace) -> int:
     if args.engine == "c":
         return _run_c(args)
     if args.lockstep:
-        from sewt.errors import UserError
-
         raise UserError("--lockstep: only the C engine steps in lockstep (--engine c)")
     return _run_python(args)
 
