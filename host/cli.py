@@ -14,7 +14,6 @@ error (no usage block); nothing else is caught, so real bugs keep their tracebac
 from __future__ import annotations
 
 import argparse
-import difflib
 import importlib
 import os
 import sys
@@ -106,6 +105,8 @@ def parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     top, sub = _top()
     verb = _selected(sys.argv[1:] if argv is None else argv)
     if verb is not None and verb not in VERBS:
+        import difflib
+
         close = difflib.get_close_matches(verb, VERBS, n=2)
         hint = f": did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
         top.error(f"unknown verb '{verb}'{hint}")

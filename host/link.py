@@ -14,10 +14,8 @@ from __future__ import annotations
 
 import contextlib
 import json
-import logging
 import math
 import os
-import signal
 import socket
 import sys
 import time
@@ -114,12 +112,17 @@ def connect(session: Session, unlock: bool = False, key_file: Path | None = None
     converted with numpy holds the GIL for a while) cannot starve it. With `--key`, or
     without an agent, the verb connects directly (a running agent hands its link over for
     the duration, refused while the target is armed)."""
-    from sewt.host.supervising import AgentClient, agent_alive, handed_over
+    from sewt.host.supervising import AgentClient, handed_over
 
     agent = agent_path(session)
-    if key_file is None and agent is not None and agent_alive(agent):
-        yield AgentClient(agent, session.a2l_model())  # type: ignore[misc]
-        return
+    if key_file is None and agent is not None:
+        via = AgentClient(agent, session.a2l_model())  # the ping and the verb: one connection
+        try:
+            if via.alive():
+                yield via  # type: ignore[misc]
+                return
+        finally:
+            via.close()
     with handed_over(agent) if agent is not None else contextlib.nullcontext():
         with _direct(session, unlock, key_file, timeout_s, supervise) as client:
             yield client
@@ -172,6 +175,8 @@ def settle(client: XcpClient, steps: int = 2, timeout_s: float = 0.5) -> None:
 def quiet_pyxcp() -> None:
     """pyxcp logs a refused UDP port (no target) as a page of rich traceback; the verbs say
     it in one line instead."""
+    import logging
+
     for name in ("pyxcp", "pyxcp.transport"):
         logging.getLogger(name).setLevel(logging.CRITICAL + 1)
 
@@ -230,6 +235,12 @@ def read(client: XcpClient, name: str) -> float:
     return retry(client.read, name)
 
 
+def read_many(client: XcpClient, names: list[str]) -> dict[str, float]:
+    """Several values in one exchange with the agent, or as few SHORT_UPLOADs as the
+    addresses allow on a direct link (XcpClient.read_many)."""
+    return retry(client.read_many, names)
+
+
 def write(client: XcpClient, name: str, value: float) -> None:
     """A characteristic write with a one-line error for the user."""
     try:
@@ -265,6 +276,8 @@ def stop_local(session: Session, timeout_s: float = 5.0) -> bool:
         if not _pid_running(session.pid):
             return True
         time.sleep(0.05)
+    import signal
+
     try:
         os.kill(session.pid, signal.SIGTERM)
     except OSError:

@@ -9,10 +9,14 @@ over a local socket (`AgentServer`, AF_UNIX in the build folder, 0600); the oper
 station serves the same session to its web page.
 
 The local API is one JSON object per line each way:
-    {"op": "ping"} | {"op": "read", "name": N} | {"op": "write", "name": N, "value": V}
+    {"op": "ping"} | {"op": "read", "name": N} | {"op": "read_many", "names": [...]}
+    | {"op": "write", "name": N, "value": V}
     | {"op": "write_unchecked", ...} | {"op": "locked"} | {"op": "yield", "pid": P}
     | {"op": "resume"} | {"op": "quit"} | {"op": "daq", "names": [...]}
 → {"ok": true, ...} or {"ok": false, "error": "target"|"client"|"agent", ...}.
+A verb may send several requests on one connection (`AgentClient` does: one connection,
+one handler thread in the agent, for the whole verb); "read_many" answers {"values":
+{name: value}} from as few SHORT_UPLOADs as the addresses allow (`sewt status`).
 After a "daq" answer ({"ok": true, "header": [...]}) the connection carries the samples,
 binary: frames of `n_rows:u32 n_cols:u32`, n_rows timestamps (u64), n_rows × n_cols
 float64 (little-endian), every DAQ_FORWARD_S, until the verb closes the connection or
@@ -129,6 +133,9 @@ class SupervisingSession:
     def read(self, name: str) -> float:
         return self.client.read(name)
 
+    def read_many(self, names: list[str]) -> dict[str, float]:
+        return self.client.read_many(names)
+
     def write(self, name: str, value: float, checked: bool = True) -> None:
         client = self.client
         (client.write if checked else client.write_unchecked)(name, value)
@@ -237,6 +244,8 @@ class AgentServer(socketserver.ThreadingMixIn, socketserver.UnixStreamServer):
                         "udp_port": port}
             if op == "read":
                 return {"ok": True, "value": s.read(str(req["name"]))}
+            if op == "read_many":
+                return {"ok": True, "values": s.read_many([str(n) for n in req["names"]])}
             if op in ("write", "write_unchecked"):
                 s.write(str(req["name"]), float(req["value"]), checked=op == "write")
                 return {"ok": True}
@@ -383,16 +392,64 @@ def agent_alive(path: Path) -> bool:
 
 
 class AgentClient:
-    """What the one-shot verbs use of an XcpClient, served by the agent's session."""
+    """What the one-shot verbs use of an XcpClient, served by the agent's session. Every
+    request of one verb goes over one connection (opened at the first, closed by `close`):
+    a new connection is a new handler thread in the agent, which on a loaded machine costs
+    more than the request."""
 
     keyed = True
 
-    def __init__(self, path: Path, a2l: A2l) -> None:
+    def __init__(self, path: Path, a2l: A2l, timeout_s: float = 5.0) -> None:
         self.path = path
         self.a2l = a2l
+        self.timeout_s = timeout_s
+        self._sock: socket.socket | None = None
+        self._reader: Any = None
+        self._lock = threading.Lock()
+
+    def _exchange(self, req: dict[str, Any], timeout_s: float | None = None) -> dict[str, Any]:
+        """One request and its answer line on the verb's connection; AgentError when there
+        is no agent (or it does not answer within `timeout_s`, default the client's)."""
+        with self._lock:
+            try:
+                if self._sock is None:
+                    self._sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+                    self._sock.settimeout(timeout_s or self.timeout_s)
+                    self._sock.connect(str(self.path))
+                    self._reader = self._sock.makefile("rb")
+                self._sock.settimeout(timeout_s or self.timeout_s)
+                self._sock.sendall((json.dumps(req) + "\n").encode())
+                line = self._reader.readline()
+            except OSError as exc:
+                self._drop()
+                raise AgentError(f"no supervising agent at {self.path} ({exc})") from None
+            if not line:
+                self._drop()
+                raise AgentError(f"no supervising agent at {self.path} (no answer)")
+        answer: dict[str, Any] = json.loads(line)
+        return answer
+
+    def _drop(self) -> None:
+        sock, self._sock, self._reader = self._sock, None, None
+        if sock is not None:
+            sock.close()
+
+    def close(self) -> None:
+        with self._lock:
+            self._drop()
+
+    def alive(self, timeout_s: float = 2.0) -> bool:
+        """The agent answers a ping (as `agent_alive`, on this client's connection)."""
+        try:
+            return bool(self._exchange({"op": "ping"}, timeout_s).get("ok"))
+        except AgentError:
+            return False
 
     def _ask(self, req: dict[str, Any]) -> dict[str, Any]:
-        res = ask(self.path, req)
+        return self._checked(self._exchange(req))
+
+    @staticmethod
+    def _checked(res: dict[str, Any]) -> dict[str, Any]:
         if res.get("ok"):
             return res
         if res.get("error") == "target":
@@ -403,6 +460,15 @@ class AgentClient:
 
     def read(self, name: str) -> float:
         return float(self._ask({"op": "read", "name": name})["value"])
+
+    def read_many(self, names: list[str]) -> dict[str, float]:
+        """One request for all `names` (an agent of an older sewt, which does not know
+        "read_many", is asked name by name)."""
+        res = self._exchange({"op": "read_many", "names": list(names)})
+        if res.get("error") == "agent" and "unknown op" in str(res.get("message")):
+            return {n: self.read(n) for n in names}
+        values = self._checked(res)["values"]
+        return {n: float(values[n]) for n in names}
 
     def write(self, name: str, value: float) -> None:
         self._ask({"op": "write", "name": name, "value": value})

@@ -21,9 +21,6 @@ read/write API as before.
 from __future__ import annotations
 
 import contextlib
-import hashlib
-import hmac
-import logging
 import re
 import socket
 import struct
@@ -55,6 +52,8 @@ TAG_BYTES = 16
 SESSION_LABEL = b"sewt-xcp-session-v1"
 PREEMPT_LABEL = b"sewt-xcp-preempt-v1"
 HEARTBEAT_S = 0.1
+MIN_MAX_CTO = 8  # the smallest MAX_CTO XCP allows: SHORT_UPLOAD of 7 bytes always fits
+MERGE_GAP_BYTES = 16  # neighbours this close share one SHORT_UPLOAD (the gap is read, dropped)
 
 
 class XcpClientError(RuntimeError):
@@ -198,9 +197,18 @@ def _characteristic(b: list[str], record_types: dict[str, str]) -> Signal:
 # ---- seed & key ----------------------------------------------------------------------------
 
 
+def _hmac_sha256(key: bytes, data: bytes) -> bytes:
+    """HMAC-SHA256, imported when first needed: hashlib loads OpenSSL (a few ms), which a
+    one-shot verb served by the agent never needs (issue 14)."""
+    import hashlib
+    import hmac
+
+    return hmac.new(key, data, hashlib.sha256).digest()
+
+
 def key_from_seed(secret: bytes, seed: bytes) -> bytes:
     """The key the target expects: HMAC-SHA256(secret, seed)."""
-    return hmac.new(secret, seed, hashlib.sha256).digest()
+    return _hmac_sha256(secret, seed)
 
 
 def seed_n_key(secret: bytes, seen: dict[int, bytes] | None = None
@@ -218,12 +226,12 @@ def seed_n_key(secret: bytes, seen: dict[int, bytes] | None = None
 
 def session_key(secret: bytes, seed: bytes) -> bytes:
     """The key of one unlocked session: HMAC-SHA256(secret, label ‖ CAL/PAG seed)."""
-    return hmac.new(secret, SESSION_LABEL + seed, hashlib.sha256).digest()
+    return _hmac_sha256(secret, SESSION_LABEL + seed)
 
 
 def auth_tag(key: bytes, packet: bytes) -> bytes:
     """The 16-byte tag of an authenticated command: HMAC-SHA256(session key, packet)."""
-    return hmac.new(key, packet, hashlib.sha256).digest()[:TAG_BYTES]
+    return _hmac_sha256(key, packet)[:TAG_BYTES]
 
 
 def auth_packet(key: bytes, sub: int, body: bytes, counter: int) -> bytes:
@@ -239,7 +247,7 @@ def auth_download(key: bytes, address: int, data: bytes, counter: int) -> bytes:
 
 
 def preempt_tag(secret: bytes, challenge: bytes) -> bytes:
-    return hmac.new(secret, PREEMPT_LABEL + challenge, hashlib.sha256).digest()[:TAG_BYTES]
+    return _hmac_sha256(secret, PREEMPT_LABEL + challenge)[:TAG_BYTES]
 
 
 def _framed_response(recv: Callable[[], bytes]) -> bytes | None:
@@ -374,6 +382,8 @@ class XcpClient:
         supervise: bool = True,
         preempt: str = "unkeyed",
     ) -> None:
+        import logging
+
         from pyxcp import Master
         from pyxcp.config import create_application_from_config
 
@@ -538,6 +548,29 @@ class XcpClient:
         sig = self.a2l[name]
         return sig.unpack(self.read_raw(sig.address, sig.size))
 
+    def max_upload(self) -> int:
+        """The most bytes one SHORT_UPLOAD carries: MAX_CTO (from CONNECT) − 1."""
+        cto = getattr(getattr(self.master, "slaveProperties", None), "maxCto", None)
+        return (int(cto) if isinstance(cto, int) and cto >= MIN_MAX_CTO else MIN_MAX_CTO) - 1
+
+    def read_many(self, names: Sequence[str]) -> dict[str, float]:
+        """Several signals in as few SHORT_UPLOADs as their addresses allow (`upload_spans`):
+        `sewt status` reads 18 signals in 3 exchanges instead of 18. A span the target
+        refuses (its gap is outside every area the target serves) is read signal by
+        signal, so the answer is always the one `read` would give for each name."""
+        sigs = [self.a2l[n] for n in dict.fromkeys(names)]
+        values: dict[str, float] = {}
+        for address, size, members in upload_spans(sigs, self.max_upload()):
+            try:
+                data = self.read_raw(address, size)
+            except XcpTargetError:
+                if len(members) == 1:
+                    raise
+                values.update((s.name, self.read(s.name)) for s in members)
+                continue
+            values.update((s.name, s.unpack(data[s.address - address:])) for s in members)
+        return {n: values[n] for n in names}
+
     def write(self, name: str, value: float) -> None:
         """Write a characteristic after checking the A2L limits here as well."""
         sig = self.a2l[name]
@@ -625,6 +658,23 @@ class XcpClient:
         return DaqResult(stream.header, stream.policy.timestamps, stream.policy.rows)
 
 
+def upload_spans(sigs: Sequence[Signal], max_bytes: int, gap: int = MERGE_GAP_BYTES
+                 ) -> list[tuple[int, int, list[Signal]]]:
+    """(address, size, members) of the uploads that read `sigs`: signals in address order,
+    a neighbour joined to the span before it when it starts at most `gap` bytes after the
+    span's end and the span stays within `max_bytes`."""
+    spans: list[tuple[int, int, list[Signal]]] = []
+    for sig in sorted(sigs, key=lambda s: (s.address, s.size)):
+        if spans:
+            start, size, members = spans[-1]
+            end = max(start + size, sig.address + sig.size)
+            if sig.address <= start + size + gap and end - start <= max_bytes:
+                spans[-1] = (start, end - start, [*members, sig])
+                continue
+        spans.append((sig.address, sig.size, [sig]))
+    return spans
+
+
 def _user_command() -> Any:
     from pyxcp.types import Command
 
@@ -656,6 +706,8 @@ def _enlarge_receive_buffer(sock: socket.socket) -> None:
 
 
 def _collector(daq_lists: list[Any]) -> Any:
+    import logging
+
     from pyxcp.daq_stim import DaqOnlinePolicy
 
     class Collector(DaqOnlinePolicy):  # type: ignore[misc]

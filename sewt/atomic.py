@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import json
 import os
-import secrets
 from pathlib import Path
 from typing import Any
 
 
 def temporary_beside(path: Path, suffix: str = "") -> Path:
     """A fresh name in `path`'s directory, hidden, naming the file it is for."""
-    return path.with_name(f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp{suffix}")
+    return path.with_name(f".{path.name}.{os.getpid()}-{os.urandom(4).hex()}.tmp{suffix}")
 
 
 def write_bytes(path: Path, data: bytes, mode: int = 0o644) -> Path:

@@ -29,6 +29,7 @@ from sewt.host.link import (
     fault_names,
     parse_status,
     read,
+    read_many,
     state_name,
     wait_state,
     write,
@@ -98,7 +99,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def status_line(xcp: XcpClient) -> str:
-    v = {n: read(xcp, n) for n in ["tm.state", *STATUS_SIGNALS]}
+    v = read_many(xcp, ["tm.state", *STATUS_SIGNALS])  # one request, few SHORT_UPLOADs
     return (f"state={state_name(v['tm.state'])} faults={fault_names(int(v['tm.faults']))} "
             f"last_faults={fault_names(int(v['tm.last_faults']))} step={int(v['tm.step_counter'])} "
             f"tet_us={v['tm.tet_ns'] / 1e3:.1f} tet_max_us={v['tm.tet_max_ns'] / 1e3:.1f} "
