@@ -21,7 +21,6 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -37,28 +36,41 @@ ERR_ACCESS_LOCKED = 0x25
 DEG = math.pi / 180.0
 
 
-@dataclass
 class Session:
-    """What `load` deployed. Paths are host paths; `remote` is an ssh destination or ''."""
+    """What `load` deployed. Paths are host paths; `remote` is an ssh destination or '';
+    `agent_socket` the supervising agent's local socket ('' = none started);
+    `xcp_transport` "tcp" after `load --xcp-transport tcp` (every verb follows it).
 
-    host: str
-    xcp_port: int
-    cmd_port: int
-    a2l: str
-    key: str
-    exe: str
-    definition_sha256: str
-    pid: int = 0
-    remote: str = ""
-    remote_dir: str = ""
-    log: str = ""
-    started: str = ""
-    agent_socket: str = ""  # the supervising agent's local socket ('' = none started)
-    xcp_transport: str = "udp"  # "tcp": `load --xcp-transport tcp`; every verb follows it
+    A plain class, not a dataclass: `dataclasses` imports `inspect` (a few ms), which every
+    one-shot verb would pay (issue 14). FIELDS is the order of the session file's keys."""
+
+    FIELDS = ("host", "xcp_port", "cmd_port", "a2l", "key", "exe", "definition_sha256", "pid",
+              "remote", "remote_dir", "log", "started", "agent_socket", "xcp_transport")
+
+    def __init__(self, host: str, xcp_port: int, cmd_port: int, a2l: str, key: str, exe: str,
+                 definition_sha256: str, pid: int = 0, remote: str = "", remote_dir: str = "",
+                 log: str = "", started: str = "", agent_socket: str = "",
+                 xcp_transport: str = "udp") -> None:
+        self.host, self.xcp_port, self.cmd_port = host, xcp_port, cmd_port
+        self.a2l, self.key, self.exe = a2l, key, exe
+        self.definition_sha256, self.pid = definition_sha256, pid
+        self.remote, self.remote_dir, self.log, self.started = remote, remote_dir, log, started
+        self.agent_socket, self.xcp_transport = agent_socket, xcp_transport
+
+    def as_dict(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self.FIELDS}
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Session) and self.as_dict() == other.as_dict()
+
+    __hash__ = None  # type: ignore[assignment]  # mutable, as the dataclass was
+
+    def __repr__(self) -> str:
+        return "Session(" + ", ".join(f"{k}={v!r}" for k, v in self.as_dict().items()) + ")"
 
     def save(self, build_dir: Path) -> Path:
         path = build_dir / SESSION
-        atomic.write_text(path, json.dumps(asdict(self), indent=2) + "\n")
+        atomic.write_text(path, json.dumps(self.as_dict(), indent=2) + "\n")
         return path
 
     @classmethod

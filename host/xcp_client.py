@@ -27,9 +27,8 @@ import struct
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 # pyxcp datatypes (DAQ) and struct formats (UPLOAD/DOWNLOAD) for each A2L datatype.
 _TYPES: dict[str, tuple[str, str]] = {
@@ -82,8 +81,11 @@ def _tokens(text: str) -> Iterator[str]:
             yield m.group(4)
 
 
-@dataclass(frozen=True)
-class Signal:
+# The records here are NamedTuples and plain classes, not dataclasses: `dataclasses` imports
+# `inspect` (a few ms), which every one-shot verb would pay (issue 14).
+
+
+class Signal(NamedTuple):
     name: str
     kind: str  # "MEASUREMENT" | "CHARACTERISTIC"
     address: int
@@ -105,15 +107,20 @@ class Signal:
         return float(struct.unpack(_TYPES[self.datatype][1], data[: self.size])[0])
 
 
-@dataclass
 class A2l:
-    """The part of an A2L that a master needs: endpoint, events, signals."""
+    """The part of an A2L that a master needs: endpoint, events, signals. `transport`
+    "tcp": XCP on TCP (the A2L's XCP_ON_TCP_IP, or the session's)."""
 
-    host: str = "127.0.0.1"
-    port: int = 5555
-    transport: str = "udp"  # "tcp": XCP on TCP (the A2L's XCP_ON_TCP_IP, or the session's)
-    events: dict[str, int] = field(default_factory=dict)
-    signals: dict[str, Signal] = field(default_factory=dict)
+    def __init__(self, host: str = "127.0.0.1", port: int = 5555, transport: str = "udp",
+                 events: dict[str, int] | None = None,
+                 signals: dict[str, Signal] | None = None) -> None:
+        self.host, self.port, self.transport = host, port, transport
+        self.events: dict[str, int] = {} if events is None else events
+        self.signals: dict[str, Signal] = {} if signals is None else signals
+
+    def __repr__(self) -> str:
+        return (f"A2l(host={self.host!r}, port={self.port!r}, transport={self.transport!r}, "
+                f"{len(self.events)} events, {len(self.signals)} signals)")
 
     @classmethod
     def load(cls, path: Path | str) -> A2l:
@@ -324,8 +331,7 @@ def send_disarm(host: str, port: int, timeout_s: float = 1.0, attempts: int = 3,
     return False
 
 
-@dataclass(frozen=True)
-class Hello:
+class Hello(NamedTuple):
     challenge: bytes
     keyed: bool  # the current session is keyed (a supervising master, maybe)
     connected: bool
@@ -349,8 +355,7 @@ def read_secret(path: Path | str) -> bytes:
 # ---- the client ----------------------------------------------------------------------------
 
 
-@dataclass
-class DaqResult:
+class DaqResult(NamedTuple):
     names: list[str]
     timestamps_ns: list[int]
     rows: list[list[float]]
@@ -681,8 +686,7 @@ def _user_command() -> Any:
     return Command.USER_CMD
 
 
-@dataclass
-class DaqStream:
+class DaqStream(NamedTuple):
     """A running DAQ list: the column names as pyxcp ordered them, and its collector."""
 
     header: list[str]
