@@ -29,7 +29,7 @@ from sewt.codegen.blocks import (
     sim_interface,
     wing,
 )
-from sewt.codegen.config import Config
+from sewt.codegen.config import BlockBoundError, Config, check_blocks
 from sewt.codegen.design_file import Design, load_design
 
 CHAIN_ORDER = [
@@ -86,6 +86,16 @@ class Definitions:
 
 
 def build_definitions(cfg: Config) -> Definitions:
+    """Every block and the chained model of `cfg`. A value outside its block's bounds is the
+    one-line user error (key, value, whole range; the config file's name when `cfg` came
+    from one), whoever built `cfg` (load_config checks it already; Config.model_validate
+    does not), not a ParamRangeError from the block's constructor."""
+    try:
+        check_blocks(cfg)
+    except BlockBoundError as exc:
+        if cfg.source == "<defaults>":  # not from a file (Config.model_validate)
+            raise
+        raise BlockBoundError(f"{cfg.source}: {exc}", exc.loc) from None
     design = load_design(cfg.inner_loop.design_file, cfg.timing.ts_s)
     blocks = {
         "daq_map": daq_map.build(cfg),

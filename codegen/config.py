@@ -378,9 +378,25 @@ def _expected(loc: list[str]) -> str:
     return kind if allowed == "any finite number" else f"{kind}, {allowed}"
 
 
-def _check_blocks(path: Path, text: str, data: dict[str, Any], cfg: Config) -> None:
+class BlockBoundError(UserError, ValueError):
+    """A configuration value that pydantic took but its block refuses (`check_blocks`). The
+    message names the key, the value and the whole allowed range, without a file: each
+    entry point puts its own place in front (`load_config` the TOML file and line, a
+    campaign spec its own line and case). `loc` is the key's path ([] if the parameter
+    has no configuration key). A ValueError too, as the ParamRangeError it replaces."""
+
+    def __init__(self, message: str, loc: list[str]) -> None:
+        super().__init__(message)
+        self.loc = loc
+
+
+def check_blocks(cfg: Config, data: dict[str, Any] | None = None) -> None:
     """Each value inside its block's parameter bounds: the bound is the block's (codegen/
-    blocks/*.py), not a copy, so a value the config took cannot fail the generator later."""
+    blocks/*.py), not a copy, so a value the config took cannot fail the generator later
+    (chain.build_definitions would raise ParamRangeError, a traceback). `Config()` and
+    `Config.model_validate` do not run this check (it imports every block, and CasADi):
+    whoever validates a configuration from user input calls it, as `load_config` does.
+    `data`: the input as given (the value is quoted as the user wrote it)."""
     from sewt.codegen.block import ParamRangeError
     from sewt.codegen.blocks import config_params
 
@@ -390,15 +406,23 @@ def _check_blocks(path: Path, text: str, data: dict[str, Any], cfg: Config) -> N
         prm = exc.param
         source = f"{exc.block} block: {prm.name} in [{prm.lo:g}, {prm.hi:g}] {prm.unit}"
         if not prm.key:
-            raise UserError(f"{path}: {source}, got {prm.value!r}") from None
+            raise BlockBoundError(f"{source}, got {prm.value!r}", []) from None
         loc = prm.key.split(".")
         where = tuple(int(k) if k.isdigit() else k for k in loc)
-        value = _lookup(data, where)
+        value = _lookup(data, where) if data is not None else _MISSING
         value = _lookup(cfg.model_dump(), where) if value is _MISSING else value
         lo, hi = sorted((prm.lo / prm.per_key, prm.hi / prm.per_key))
         name = loc[0] + "".join(f"[{k}]" if k.isdigit() else f".{k}" for k in loc[1:])
-        raise UserError(f"{_where(path, text, loc)}: {name} = {value!r}: outside the allowed "
-                        f"range {_range(loc, (lo, hi))} ({source})") from None
+        raise BlockBoundError(f"{name} = {value!r}: outside the allowed range "
+                              f"{_range(loc, (lo, hi))} ({source})", loc) from None
+
+
+def _check_blocks(path: Path, text: str, data: dict[str, Any], cfg: Config) -> None:
+    try:
+        check_blocks(cfg, data)
+    except BlockBoundError as exc:
+        where = _where(path, text, exc.loc) if exc.loc else str(path)
+        raise UserError(f"{where}: {exc}") from None
 
 
 RANGE_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal",

@@ -171,3 +171,60 @@ def test_case_toml_round_trips(tmp_path: Path) -> None:
     p = tmp_path / "wing.toml"
     p.write_text(to_toml(w))
     assert load_params(p).model_dump(mode="json") == w
+
+
+BANK88 = ("[campaign]\nscenario = 3\n\n[[vary]]\nkey = \"config.pilot.bank_limit_deg\"\n"
+          "values = [50.0, 88.0]\n")
+
+
+def test_a_value_its_block_refuses_fails_the_spec_not_a_case(tmp_path: Path) -> None:
+    """pydantic takes bank_limit_deg = 88 (< 90), the pilot_command block's bound is 1.5 rad:
+    refused while the spec is read, in the one line of a config file's error (issue 14), not
+    as a ParamRangeError from chain.build_definitions in a worker."""
+    msg = error(tmp_path, BANK88)
+    assert msg == (f"{tmp_path / 'spec.toml'}:5: case 1 (config.pilot.bank_limit_deg = 88): "
+                   "pilot.bank_limit_deg = 88.0: outside the allowed range 0 < value <= "
+                   "85.943669 (pilot_command block: bank_limit_rad in [0, 1.5] rad)")
+    msg = error(tmp_path, BANK88.replace("pilot.bank_limit_deg", "roll_sim.jxx_kgm2")
+                .replace("50.0, 88.0", "1e308"))
+    assert ":5: case 0 (config.roll_sim.jxx_kgm2 = 1e+308): roll_sim.jxx_kgm2 = 1e+308: " \
+           "outside the allowed range " in msg and "(roll_sim block: " in msg
+
+
+def test_the_campaign_cli_refuses_it_with_one_line(tmp_path: Path) -> None:
+    p = write(tmp_path, BANK88)
+    r = subprocess.run([sys.executable, "-m", "sewt.host.cli", "campaign", str(p)],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+    assert r.stderr.startswith(f"sewt campaign: {p}:5: case 1 (config.pilot.bank_limit_deg"
+                               " = 88): pilot.bank_limit_deg = 88.0: outside"), r.stderr
+
+
+def test_check_blocks_names_key_value_and_range_without_a_file() -> None:
+    from sewt.codegen.config import BlockBoundError, Config, check_blocks
+
+    data = {"pilot": {"bank_limit_deg": 88}}
+    with pytest.raises(BlockBoundError) as exc:
+        check_blocks(Config.model_validate(data), data)
+    assert exc.value.loc == ["pilot", "bank_limit_deg"]
+    assert str(exc.value) == ("pilot.bank_limit_deg = 88: outside the allowed range 0 < value "
+                              "<= 85.943669 (pilot_command block: bank_limit_rad in [0, 1.5] "
+                              "rad)")
+    assert isinstance(exc.value, UserError)
+    check_blocks(Config())  # the defaults are inside every block's bounds
+
+
+def test_build_definitions_refuses_it_as_the_user_error_whoever_built_the_config() -> None:
+    """Config.model_validate does not check the blocks' bounds; build_definitions does,
+    before any block is built (it was a ParamRangeError from the block's constructor)."""
+    from sewt.codegen.chain import build_definitions
+    from sewt.codegen.config import BlockBoundError, Config
+
+    cfg = Config.model_validate({"pilot": {"bank_limit_deg": 88}})
+    with pytest.raises(BlockBoundError) as exc:
+        build_definitions(cfg)
+    assert str(exc.value).startswith("pilot.bank_limit_deg = 88.0: outside the allowed range")
+    with pytest.raises(BlockBoundError) as exc:
+        build_definitions(cfg.model_copy(update={"source": "lab.toml"}))
+    assert str(exc.value).startswith("lab.toml: pilot.bank_limit_deg = 88.0: outside")

@@ -21,7 +21,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from sewt import __version__
-from sewt.codegen.config import Config, load_config
+from sewt.codegen.config import BlockBoundError, Config, check_blocks, load_config
 from sewt.errors import UserError
 from sewt.host.campaign.scenario import FACTORIES, known, scenario_args
 from sewt.host.wing.params import DEFAULT_FILE, WingParams, load_params
@@ -364,13 +364,18 @@ class _Parser:
         line = next((v.line for v in spec.vary if v.key in params), None)
         shown = ", ".join(f"{k} = {v:g}" for k, v in params.items())
         try:
-            cfg = Config.model_validate(cfg).model_dump(mode="json")
+            config = Config.model_validate(cfg)
             wing = WingParams.model_validate(wing).model_dump(mode="json")
         except ValidationError as exc:
             err = exc.errors()[0]
             where = ".".join(str(k) for k in err["loc"])
             raise self.fail(line, f"case {index} ({shown}): {where}: "
                             f"{err['msg'].removeprefix('Value error, ')}") from None
+        try:  # a value pydantic takes but its block refuses: here, not in a worker's case
+            check_blocks(config, cfg)
+        except BlockBoundError as exc:
+            raise self.fail(line, f"case {index} ({shown}): {exc}") from None
+        cfg = config.model_dump(mode="json")
         task = {"case": index, "scenario": spec.scenario, "scenario_args": args,
                 "config": cfg, "wing": wing, "params": params, "metrics": spec.metrics,
                 "accept": spec.accept}
