@@ -305,6 +305,73 @@ def test_scenario3_live_gla_reduction_agrees_with_sil(
         assert (tmp_path / fig).stat().st_size > 10_000
 
 
+class _FailingVwt:
+    """The vwt's control port through a proxy that forwards `answers` requests, then
+    answers none: the tunnel going away in the middle of a scenario."""
+
+    def __init__(self, vwt_port: int, answers: int) -> None:
+        import threading
+
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(0.2)
+        self.port = self.sock.getsockname()[1]
+        self.vwt_port, self.left = vwt_port, answers
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    def _serve(self) -> None:
+        while not self.stop.is_set():
+            try:
+                data, peer = self.sock.recvfrom(4096)
+            except OSError:
+                continue
+            if self.left > 0:
+                self.left -= 1
+                with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as up:
+                    up.settimeout(2.0)
+                    up.sendto(data, ("127.0.0.1", self.vwt_port))
+                    self.sock.sendto(up.recv(4096), peer)
+
+    def close(self) -> None:
+        self.stop.set()
+        self.thread.join()
+        self.sock.close()
+
+
+def test_a_scenario_stopped_by_an_error_keeps_its_samples_and_disarms(
+        rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Scenario 3's tunnel stops answering during the gust run-up: the error is the one line
+    it always was, the target is disarmed all the same, and the samples taken until then
+    are in --out (stopped early), not lost with the run (issue 14)."""
+    from sewt.host.recording import read_mf4
+
+    rec = tmp_path / "s3.mf4"
+    # gust off, gust hz, gust amp 0, gust on, then 10 steps of the run-up
+    proxy = _FailingVwt(rig.vwt_port, answers=14)
+    try:
+        rc, out, err = _run(["scenario", "run", "3", "--vwt", f"127.0.0.1:{proxy.port}",
+                             "--out", str(rec), *rig.args()], capsys)
+    finally:
+        proxy.close()
+        from sewt.host.wing import load_wing
+
+        amplitude = load_wing(None).gust_amplitude_m_s  # the tunnel as the scenario leaves it
+        for text in ("gust off", f"gust amp {amplitude:g}"):
+            rig.ask(rig.vwt_port, text)
+    assert rc == 2
+    assert err.splitlines()[-1].startswith(
+        f"sewt scenario: virtual wind tunnel at 127.0.0.1:{proxy.port} does not answer"), err
+    assert "Traceback" not in err
+    assert f"wrote {rec}: " in out and out.rstrip().endswith("(stopped early)"), out
+    kept = read_mf4(rec)
+    assert kept.samples > 100 and kept.meta["stopped_early"] == "1"
+    assert kept.meta["scenario"] == "3" and kept.meta["definition_sha256"]
+    assert not list(tmp_path.glob(".s3.mf4*"))  # no temporary left beside it
+    assert _wait(lambda: rig.target()["state"] == "DISARMED")  # disarmed despite the vwt
+
+
 @pytest.mark.slow
 def test_scenario4_live_engagement_is_bumpless_after_states_left_anywhere(
         rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

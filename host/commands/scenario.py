@@ -105,6 +105,34 @@ def _finish(xcp: XcpClient) -> None:
     bump(xcp, "cmd_disarm_count")
 
 
+def _wind_down(xcp: XcpClient, vwt: str, amplitude: float) -> None:
+    """Gust off and the vwt's amplitude back, and the target disarmed even when the vwt
+    does not answer (the disarm is not skipped by a vwt error)."""
+    try:
+        vwt_command(vwt, "gust off")
+        vwt_command(vwt, f"gust amp {amplitude:g}")
+    finally:
+        _finish(xcp)
+
+
+def _keep(rec: Any, out: Path, meta: dict[str, str], complete: bool, stream: Any) -> None:
+    """After an error: what was recorded goes to `out` (temporary file + rename, as always),
+    and the line says where, before the error's own line. If even that fails, the line says
+    where the samples are instead (write_mf4 keeps its temporary file and names it)."""
+    from sewt.host.recording import gap_report, write_mf4
+
+    if rec is None or not rec.samples:
+        return
+    rec.meta = dict(meta) if complete else {**meta, "stopped_early": "1"}
+    early = "" if complete else " (stopped early)"
+    try:
+        write_mf4(rec, out)
+    except UserError as exc:
+        print(f"sewt scenario: {exc}", file=sys.stderr, flush=True)
+        return
+    print(f"wrote {out}: {gap_report(rec)}{early}", file=stream, flush=True)
+
+
 RAMP_S = 1.0  # as host/sil/scenarios.harmonic_gust: no roll drift from a gust switched on
 
 
@@ -185,24 +213,33 @@ def run(args: argparse.Namespace) -> int:
     if args.number in (3, 4):
         vwt_command(args.vwt, f"gust hz {sc.gust_frequency_hz:g}")
         vwt_command(args.vwt, "gust amp 0")
-    with connect(session, unlock=True, key_file=args.key) as xcp:
-        _prepare(xcp, args.number)
-        if args.number in (3, 4):
-            vwt_command(args.vwt, "gust on")
-        ticker = _ticker(xcp, sc, args.vwt, amplitude)
-        try:
-            with Progress(f"sewt scenario run {args.number}", sc.duration_s) as bar:
-                def tick(t: float) -> None:
-                    ticker(t)
-                    bar.update(t)
+    meta = run_metadata(args.build_dir, scenario=str(args.number), title=sc.title,
+                        t_switch_s=f"{sc.t_switch_s:g}", gust_hz=f"{sc.gust_frequency_hz:g}")
+    rec = None
+    partial: list[Any] = []  # what `record` took before an error stopped it
+    try:
+        with connect(session, unlock=True, key_file=args.key) as xcp:
+            _prepare(xcp, args.number)
+            try:
+                if args.number in (3, 4):
+                    vwt_command(args.vwt, "gust on")
+                ticker = _ticker(xcp, sc, args.vwt, amplitude)
+                with Progress(f"sewt scenario run {args.number}", sc.duration_s) as bar:
+                    def tick(t: float) -> None:
+                        ticker(t)
+                        bar.update(t)
 
-                rec = record(xcp, measurements(xcp), sc.duration_s, on_tick=tick)
-        finally:
-            vwt_command(args.vwt, "gust off")
-            vwt_command(args.vwt, f"gust amp {amplitude:g}")
-            _finish(xcp)
-    rec.meta = run_metadata(args.build_dir, scenario=str(args.number), title=sc.title,
-                            t_switch_s=f"{sc.t_switch_s:g}", gust_hz=f"{sc.gust_frequency_hz:g}")
+                    rec = record(xcp, measurements(xcp), sc.duration_s, on_tick=tick,
+                                 on_interrupt=partial.append)
+            finally:  # first the tunnel and the target safe, then the file
+                _wind_down(xcp, args.vwt, amplitude)
+    except BaseException:
+        # the samples taken are not lost: on disk before the error reaches the user
+        _keep(rec if rec is not None else (partial or [None])[0], out, meta, rec is not None,
+              sys.stderr if args.json else sys.stdout)
+        raise
+    assert rec is not None  # record returned
+    rec.meta = meta
     write_mf4(rec, out)
     m = metrics_of(rec, sc)
     states = {state_name(s) for s in np.unique(rec.data["tm.state"])}
