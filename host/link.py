@@ -247,12 +247,6 @@ def read(client: XcpClient, name: str) -> float:
     return retry(client.read, name)
 
 
-def read_many(client: XcpClient, names: list[str]) -> dict[str, float]:
-    """Several values in one exchange with the agent, or as few SHORT_UPLOADs as the
-    addresses allow on a direct link (XcpClient.read_many)."""
-    return retry(client.read_many, names)
-
-
 def write(client: XcpClient, name: str, value: float) -> None:
     """A characteristic write with a one-line error for the user."""
     try:
@@ -266,6 +260,15 @@ def write(client: XcpClient, name: str, value: float) -> None:
 def bump(client: XcpClient, counter: str) -> None:
     """One request: the host increments the target's request counter."""
     write(client, counter, read(client, counter) + 1.0)
+
+
+def read_many(client: XcpClient, names: list[str]) -> dict[str, float]:
+    """Several values in one exchange with the agent, or in as few SHORT_UPLOADs as the
+    addresses allow on a direct link (XcpClient.read_many); a refused read is one line."""
+    try:
+        return retry(client.read_many, names)
+    except XcpTargetError as exc:
+        raise UserError(f"the target refused to read {', '.join(names)}: {exc}") from None
 
 
 def wait_state(client: XcpClient, want: set[str], timeout_s: float = 1.0) -> str:
