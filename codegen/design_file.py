@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from sewt import atomic
 from sewt.errors import UserError
 from sewt.paths import DESIGNS
 
@@ -68,7 +69,10 @@ class Design:
         return json.dumps(doc, indent=1) + "\n"
 
     def save(self, path: str | Path) -> None:
-        Path(path).write_text(self.to_json(), encoding="utf-8")
+        """Whole or not at all; after a synthesis of minutes, a path that cannot be written
+        any more keeps the design elsewhere and the UserError says where."""
+        data = self.to_json().encode("utf-8")
+        atomic.write_kept(Path(path), lambda fh: fh.write(data), "design file")
 
 
 def resolve(name_or_path: str) -> Path:

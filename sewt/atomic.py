@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
+
+from sewt.errors import UserError
 
 
 def temporary_beside(path: Path, suffix: str = "") -> Path:
@@ -41,3 +44,48 @@ def write_text(path: Path, text: str, encoding: str = "utf-8", mode: int = 0o644
 
 def write_json(path: Path, doc: Any) -> Path:
     return write_text(path, json.dumps(doc, indent=2) + "\n")
+
+
+def write_kept(path: Path, write: Callable[[IO[bytes]], None], what: str) -> Path:
+    """`write(fh)` into a temporary file beside `path`, renamed to `path` when complete (an
+    existing file is replaced only by a complete one; missing folders are made). For data
+    that took long work to make (a SIL run, a synthesis, a campaign): if the file cannot be
+    written there after all (the folder went away or became a file meanwhile, a full disk),
+    the data is not lost: a complete temporary stays where it is, else `write` runs again
+    into the system's temporary folder, and the UserError names the file that holds it."""
+    tmp = temporary_beside(path, path.suffix)
+    complete = False
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(tmp, "xb") as fh:
+            write(fh)
+        complete = True
+        os.replace(tmp, path)
+        return path
+    except OSError as exc:
+        why = exc.strerror or str(exc)
+        if complete:
+            raise UserError(f"{path}: cannot write the {what} ({why}); it is kept in {tmp}"
+                            ) from None
+        _remove(tmp)
+    except BaseException:
+        _remove(tmp)
+        raise
+    import tempfile
+
+    fd, name = tempfile.mkstemp(prefix=f"sewt-{path.stem}-", suffix=path.suffix)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+    except OSError as again:
+        _remove(Path(name))
+        raise UserError(f"{path}: cannot write the {what} ({why}), nor keep it in "
+                        f"{Path(name).parent} ({again.strerror or again})") from None
+    raise UserError(f"{path}: cannot write the {what} ({why}); it is kept in {name}")
+
+
+def _remove(path: Path) -> None:
+    try:
+        path.unlink(missing_ok=True)
+    except OSError:
+        pass

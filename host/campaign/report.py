@@ -20,6 +20,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from sewt import atomic
 from sewt.codegen.config import Config
 from sewt.host.campaign.scenario import SIL_FLAGS
 from sewt.host.campaign.spec import Spec
@@ -34,7 +35,8 @@ def write(spec: Spec, rows: list[dict[str, Any]], out: Path) -> Path:
     worst = _worst(spec, rows)
     commands = [reproduce(spec, r, out) for r in worst]
     path = out / "report.html"
-    path.write_text(_html(spec, rows, figures, worst, commands), encoding="utf-8")
+    page = _html(spec, rows, figures, worst, commands).encode("utf-8")
+    atomic.write_kept(path, lambda fh: fh.write(page), "campaign report")
     return path
 
 

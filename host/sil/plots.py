@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy import signal
 
+from sewt import atomic
 from sewt.codegen.blocks.error_controller import ideal_reference
 from sewt.codegen.config import Config
 from sewt.codegen.design_file import load_design
@@ -52,6 +53,16 @@ def _label(sc: Scenario, source: str | None) -> str:
     return f"SIL scenario {sc.number}" if source is None else f"{source}, scenario {sc.number}"
 
 
+def _save(fig: plt.Figure, path: Path) -> None:
+    """The figure as PNG, whole or not at all; kept elsewhere (and said where) when `path`
+    cannot be written any more after the run (sewt.atomic.write_kept)."""
+    try:
+        atomic.write_kept(path, lambda fh: fig.savefig(fh, format=path.suffix.lstrip(".")
+                                                       or "png", dpi=110), "figure")
+    finally:
+        plt.close(fig)
+
+
 def tracking_figure(tr: Trace, sc: Scenario, cfg: Config, path: Path,
                     source: str | None = None) -> None:
     """Figs. 11 / 12: roll angle, roll rate, roll moment, flap commands."""
@@ -77,8 +88,7 @@ def tracking_figure(tr: Trace, sc: Scenario, cfg: Config, path: Path,
     ax[3].set_xlabel("time [s]")
     fig.suptitle(f"{_label(sc, source)}: {sc.title}")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def gla_figures(tr: Trace, sc: Scenario, path13: Path, path14: Path,
@@ -94,8 +104,7 @@ def gla_figures(tr: Trace, sc: Scenario, path13: Path, path14: Path,
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path13, dpi=110)
-    plt.close(fig)
+    _save(fig, path13)
 
     (a0, _), (b0, _) = gla_windows(sc)
     span = 4.0 / sc.gust_frequency_hz if sc.gust_frequency_hz else 0.5
@@ -115,8 +124,7 @@ def gla_figures(tr: Trace, sc: Scenario, path13: Path, path14: Path,
     ax[1].set_xlabel("time within excerpt [s]")
     fig.suptitle(f"{_label(sc, source)}: roll moment and flap commands, GLA off vs on")
     fig.tight_layout()
-    fig.savefig(path14, dpi=110)
-    plt.close(fig)
+    _save(fig, path14)
 
 
 def engagement_figure(tr: Trace, sc: Scenario, cfg: Config, path: Path) -> None:
@@ -139,12 +147,10 @@ def engagement_figure(tr: Trace, sc: Scenario, cfg: Config, path: Path) -> None:
         a.grid(True, alpha=0.3)
     fig.suptitle(f"SIL scenario 4: {sc.title}")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def write(tr: Trace, sc: Scenario, cfg: Config, out_dir: Path) -> list[Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
     if sc.number == 4:
         p = out_dir / "sil_scenario4_engage.png"
         engagement_figure(tr, sc, cfg, p)

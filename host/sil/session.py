@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from sewt.codegen.config import Config
+from sewt.errors import UserError
 from sewt.host.sil import metrics, plots, runner, scenarios, trace
 from sewt.host.wing.model import WingModel, load_wing
 
@@ -35,18 +37,33 @@ def run(cfg: Config, number: int, wing: WingModel | None = None,
 def write_outputs(res: SilResult, cfg: Config, plots_dir: Path | None,
                   trace_file: Path | None, record_file: Path | None = None,
                   meta: dict[str, str] | None = None) -> list[Path]:
+    """Each output whole or not at all; one that cannot be written (after the run) does not
+    keep the others from being written, and its data is kept elsewhere: the UserError at
+    the end says where (sewt.atomic.write_kept, recording.write_mf4)."""
     written: list[Path] = []
+    failed: list[str] = []
+
+    def attempt(write: Callable[[], list[Path]]) -> None:
+        try:
+            written.extend(write())
+        except UserError as exc:
+            failed.append(str(exc))
+
     if record_file is not None:
         from sewt.host.recording import write_mf4
 
-        write_mf4(trace.recording(res.trace, cfg, res.scenario.number, meta or {}), record_file)
-        written.append(record_file)
+        attempt(lambda: [write_mf4(trace.recording(res.trace, cfg, res.scenario.number,
+                                                   meta or {}), record_file)])
     if plots_dir is not None:
-        written += plots.write(res.trace, res.scenario, cfg, plots_dir)
+        attempt(lambda: plots.write(res.trace, res.scenario, cfg, plots_dir))
     if trace_file is not None:
-        trace_file.parent.mkdir(parents=True, exist_ok=True)
-        trace.write(res.trace, trace_file)
-        written.append(trace_file)
+        def csv_trace() -> list[Path]:
+            trace.write(res.trace, trace_file)
+            return [trace_file]
+
+        attempt(csv_trace)
+    if failed:
+        raise UserError("; ".join(failed))
     return written
 
 

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import IO, TYPE_CHECKING
 
 import numpy as np
 
+from sewt import atomic
 from sewt.host.sil.runner import Trace
 
 if TYPE_CHECKING:
@@ -42,13 +44,21 @@ def columns(tr: Trace) -> list[tuple[str, np.ndarray]]:
 
 
 def write(tr: Trace, path: Path) -> None:
+    """The CSV trace, written whole or not at all (sewt.atomic.write_kept: after the run, a
+    path that cannot be written any more keeps the trace elsewhere and says where)."""
     cols = columns(tr)
     data = np.column_stack([c for _, c in cols])
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
+
+    def rows(fh: IO[bytes]) -> None:
+        text = io.TextIOWrapper(fh, encoding="utf-8", newline="")
+        w = csv.writer(text)
         w.writerow([name for name, _ in cols])
         for row in data:
             w.writerow([f"{v:.9g}" for v in row])
+        text.flush()
+        text.detach()  # write_kept closes the file
+
+    atomic.write_kept(path, rows, "trace")
 
 
 def recording(tr: Trace, cfg: Config, scenario: int, meta: dict[str, str]) -> Recording:
