@@ -100,9 +100,12 @@ def _curves(spec: Spec, rows: list[dict[str, Any]], out: Path) -> list[Path]:
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    """Whole or not at all (kept elsewhere, and said where, if `path` cannot be written)."""
+    try:
+        fig.tight_layout()
+        atomic.write_kept(path, lambda fh: fig.savefig(fh, format="png", dpi=90), "figure")
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -136,11 +139,11 @@ def reproduce(spec: Spec, r: dict[str, Any], out: Path) -> str:
     cmd = ["sewt", "sil", str(spec.scenario), "--json"]
     if task["config"] != Config().model_dump(mode="json"):
         folder.mkdir(parents=True, exist_ok=True)
-        (folder / "config.toml").write_text(to_toml(task["config"]), encoding="utf-8")
+        atomic.write_text(folder / "config.toml", to_toml(task["config"]))
         cmd += ["--config", str(folder / "config.toml")]
     if task["wing"] != load_params(DEFAULT_FILE).model_dump(mode="json"):
         folder.mkdir(parents=True, exist_ok=True)
-        (folder / "wing.toml").write_text(to_toml(task["wing"]), encoding="utf-8")
+        atomic.write_text(folder / "wing.toml", to_toml(task["wing"]))
         cmd += ["--wing", str(folder / "wing.toml")]
     rest = []
     have = sil_options()
