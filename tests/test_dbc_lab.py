@@ -204,3 +204,114 @@ def test_export_cycle_time_and_timeout_are_attributes_canmatrix_reads(
     back, _ = _imported(out)
     assert [(m["rate_hz"], m["timeout_ms"]) for m in back["messages"]] == [(500.0, 20.0),
                                                                            (3000.0, 5.0)]
+
+
+# ---- real-world DBCs as installed: canmatrix's own files, read where pip put them --------
+
+def _installed(name: str) -> Path:
+    import canmatrix
+
+    path = Path(canmatrix.__file__).parent / name
+    if not path.is_file():
+        pytest.skip(f"{name} is not installed with canmatrix")
+    return path
+
+
+UNITS = ["--assume-unit", "balance_mx=N*m", "--assume-unit", "acc1=m/s^2", "--assume-unit",
+         "acc2=g", "--assume-unit", "acc3=m/s^2", "--assume-unit", "acc4=m/s^2"]
+J1939 = ["--map", "balance_mx=VDC2.Yaw_Rate", "--map", "acc1=VDC2.Lateral_Acceleration",
+         "--map", "acc2=VDC2.Longitudinal_Acceleration", "--map",
+         "acc3=EBC5.XBR_Acceleration_Limit", "--map", "acc4=XBR.External_Acceleration_Demand",
+         *UNITS, "--rate", "VDC2=100", "--rate", "EBC5=100", "--rate", "XBR=100"]
+
+
+def _same_fields_as_the_lab_dbc(lab: Path, out: Path, tmp_path: Path) -> None:
+    """Every imported message decodes raw counts as the lab's DBC does, over random frames
+    (our export of the imported layout against the lab's own message, both by cantools)."""
+    import numpy as np
+
+    from sewt.codegen.config import load_config
+    from sewt.codegen.interfaces import build_interfaces
+    from sewt.codegen.interfaces.dbc import export_dbc
+
+    theirs = cantools.database.load_file(str(lab), strict=False)
+    ours_path = tmp_path / "ours.dbc"
+    export_dbc(build_interfaces(load_config(out / "daq.toml")).can, ours_path)
+    ours = cantools.database.load_file(str(ours_path))
+    layout, _ = _imported(out)
+    rng = np.random.default_rng(7)
+    for m in layout["messages"]:
+        lab_msg = theirs.get_message_by_name(m["name"])
+        our_msg = ours.get_message_by_frame_id(lab_msg.frame_id)
+        assert our_msg.is_extended_frame == lab_msg.is_extended_frame
+        for _ in range(200):
+            frame = rng.integers(0, 256, lab_msg.length, dtype=np.uint8).tobytes()
+            got = our_msg.decode(frame, decode_choices=False, scaling=False)
+            want = lab_msg.decode(frame, decode_choices=False, scaling=False)
+            for s in m["signals"]:  # the export names each signal as the lab's DBC did
+                assert got[s["dbc_name"]] == want[s["dbc_name"]], (m["name"], s, frame.hex())
+
+
+def test_j1939_database_imports_the_valid_messages_it_is_asked_for(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """canmatrix's j1939.dbc (357 messages, no units, no cycle times, 18 messages that fail
+    cantools' strict checks: multi-packet ones longer than 8 bytes, overlapping signals):
+    the messages the channels are mapped onto are checked and used, the rest is not
+    refused with them (issue 13 §4)."""
+    lab = _installed("j1939.dbc")
+    out = tmp_path / "imp"
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *J1939)
+    assert code == 0, err
+    assert f"note: {lab} is not valid as a whole (DBC: " in stdout
+    assert "taken for its messages VDC2, EBC5, XBR only, each of them valid" in stdout
+    assert "acc2: Longitudinal_Acceleration in g (--assume-unit; the DBC says '') converted " \
+           "to m/s^2: scale and offset x 9.80665" in stdout
+    assert stdout.rstrip().endswith("3 messages, bus load 5 % at 1000000 bit/s")
+    layout, toml = _imported(out)
+    assert [(m["name"], m["frame_id"]) for m in layout["messages"]] == [
+        ("VDC2", 0xF00900), ("EBC5", 0xFDC400), ("XBR", 0x40000)]
+    assert f"[daq.acc2]\nscale = {G0_M_S2!r}" in toml
+    _same_fields_as_the_lab_dbc(lab, out, tmp_path)
+
+
+@pytest.mark.parametrize(("args", "says"), [
+    ([], "no signal for DAQ channel(s) balance_mx, acc1, acc2, acc3, acc4"),
+    ([*J1939, "--map", "acc1=DISP1.Text_Display_Character"],
+     "message DISP1 cannot be used: The signal Text_Display_Character does not fit in "
+     "message DISP1."),
+    ([*J1939, "--map", "acc1=Message_Counter"], "--map acc1=Message_Counter:"),
+    ([*J1939[:-6]], "bus load"),  # three messages without a cycle time: 3000 Hz each
+])
+def test_j1939_refusals_are_one_line_and_write_nothing(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], says: str) -> None:
+    lab = _installed("j1939.dbc")
+    out = tmp_path / "imp"
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *args)
+    assert code == 2, (stdout, err)
+    assert err.count("\n") == 1 and says in err and "Traceback" not in err, err
+    assert not out.exists()
+
+
+def test_canmatrix_frame_decoding_dbc_big_endian_fields_and_its_refusals(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """canmatrix's tests/test_frame_decoding.dbc: big-endian odd fields (testFrame1), a
+    float signal and a multiplexed message whose signals overlap (muxTestFrame)."""
+    lab = _installed("tests/test_frame_decoding.dbc")
+    good = ["--map", "balance_mx=sig4", "--map", "acc1=sig2", "--map", "acc2=sig3", "--map",
+            "acc3=sig7", "--map", "acc4=secSig10", *UNITS, "--rate", "testFrame1=100",
+            "--rate", "testFrame2=100"]
+    out = tmp_path / "imp"
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *good)
+    assert code == 0, err
+    assert "taken for its messages testFrame1, testFrame2 only" in stdout
+    _same_fields_as_the_lab_dbc(lab, out, tmp_path)
+    for args, says in (
+            (["--map", "balance_mx=floatSignal1"], "testFrameFloat.floatSignal1 (DAQ channel "
+             "balance_mx) is a float signal; DAQ channels are integer counts"),
+            (["--map", "acc4=muxSig9"], "message muxTestFrame cannot be used: The signals "
+             "muxSig7 and muxSig8 are overlapping in message muxTestFrame.")):
+        bad = tmp_path / "bad"
+        code, stdout, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(bad), *good,
+                                  *args, "--rate", "muxTestFrame=100")
+        assert code == 2 and err.count("\n") == 1 and says in err, err
+        assert not bad.exists()

@@ -138,17 +138,36 @@ def import_dbc(
     return got.layout, got.toml
 
 
-def _load(path: Path) -> Database:
+def _load(path: Path, whole: bool = True) -> tuple[Database, str]:
+    """The database, and '' or why it is not valid as a whole. With `whole` False, a DBC
+    that parses but fails cantools' strict checks somewhere (a lab's J1939 database with
+    multi-packet messages longer than 8 bytes, overlapping signals in messages nobody maps)
+    is taken: the caller checks the messages it uses (`_check_message`)."""
     try:
         db = cantools.database.load_file(str(path), database_format="dbc", strict=True)
+        problem = ""
     except FileNotFoundError:
         raise UserError(f"{path}: DBC file not found") from None
     except Exception as exc:  # cantools raises many types for a bad file
-        text = " ".join(str(exc).split())
-        raise UserError(f"{path}: cannot read DBC: {text}") from None
+        problem = " ".join(str(exc).split())
+        if whole:
+            raise UserError(f"{path}: cannot read DBC: {problem}") from None
+        try:
+            db = cantools.database.load_file(str(path), database_format="dbc", strict=False)
+        except Exception:  # not even parseable: the strict reason is the one to give
+            raise UserError(f"{path}: cannot read DBC: {problem}") from None
     if not isinstance(db, Database):
         raise UserError(f"{path}: not a CAN database")
-    return db
+    return db, problem
+
+
+def _check_message(path: Path, msg: Message) -> None:
+    """cantools' strict checks (every signal fits, none overlaps) on one message."""
+    try:
+        msg.refresh(strict=True)
+    except Exception as exc:
+        text = " ".join(str(exc).split())
+        raise UserError(f"{path}: message {msg.name} cannot be used: {text}") from None
 
 
 def read_lab_dbc(
@@ -165,7 +184,7 @@ def read_lab_dbc(
     DBC signal is in, where the DBC's own unit is missing or unknown."""
     if not bitrate > 0:
         raise UserError(f"--bitrate {bitrate}: must be a positive number of bit/s")
-    db = _load(path)
+    db, problem = _load(path, whole=False)
     mapping, rates, assume_units = dict(mapping or {}), dict(rates or {}), dict(assume_units or {})
     for what, keys in (("--map", mapping), ("--assume-unit", assume_units)):
         for ch in keys:
@@ -186,6 +205,7 @@ def read_lab_dbc(
         _check_signal(where, sig)
         k = _unit_factor(where, ch, sig, assume_units, notes)
         if msg.name not in messages:
+            _check_message(path, msg)
             rate, timeout = _rate_timeout(path, msg, rates, notes)
             messages[msg.name] = MessageLayout(msg.name, msg.frame_id, msg.length, [], rate,
                                                timeout, msg.is_extended_frame)
@@ -198,6 +218,9 @@ def read_lab_dbc(
         toml += [f"[daq.{ch}]", f"scale = {k * float(sig.scale)!r}",
                  f"offset = {k * float(sig.offset)!r}",
                  f"raw_min = {raw_min}", f"raw_max = {raw_max}", ""]
+    if problem:
+        notes.insert(0, f"{path} is not valid as a whole ({problem}); taken for its "
+                     f"messages {', '.join(messages)} only, each of them valid")
     layout = Layout(bitrate, list(messages.values()))
     return DbcImport(layout_to_dict(layout), "\n".join(toml), notes)
 
