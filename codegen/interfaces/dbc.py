@@ -31,6 +31,7 @@ from cantools.database.can.formats.dbc import (
 )
 from cantools.database.conversion import BaseConversion
 
+from sewt import atomic
 from sewt.codegen.interfaces.can_daq import (
     CHANNEL_NAMES,
     CHANNEL_UNITS,
@@ -112,7 +113,7 @@ def to_cantools(daq: CanDaq) -> Database:
 
 def export_dbc(daq: CanDaq, path: Path) -> None:
     try:
-        path.write_text(to_cantools(daq).as_dbc_string(), encoding="utf-8")
+        atomic.write_text(path, to_cantools(daq).as_dbc_string())  # whole or not at all
     except OSError as exc:
         raise UserError(f"{path}: cannot write DBC: {exc.strerror}") from None
 
