@@ -128,7 +128,8 @@ def connect(session: Session, unlock: bool = False, key_file: Path | None = None
 
     agent = agent_path(session)
     if key_file is None and agent is not None:
-        via = AgentClient(agent, session.a2l_model())  # the ping and the verb: one connection
+        # one connection for the ping and the verb; the A2L parsed only if the verb needs it
+        via = AgentClient(agent, session.a2l_model)
         try:
             if via.alive():
                 yield via  # type: ignore[misc]

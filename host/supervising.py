@@ -37,7 +37,7 @@ import struct
 import sys
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -395,13 +395,16 @@ class AgentClient:
     """What the one-shot verbs use of an XcpClient, served by the agent's session. Every
     request of one verb goes over one connection (opened at the first, closed by `close`):
     a new connection is a new handler thread in the agent, which on a loaded machine costs
-    more than the request."""
+    more than the request. `a2l` may be a function that loads it: called when a verb first
+    needs the A2L (`sewt status` through the agent never does: its names are the agent's
+    to resolve)."""
 
     keyed = True
 
-    def __init__(self, path: Path, a2l: A2l, timeout_s: float = 5.0) -> None:
+    def __init__(self, path: Path, a2l: A2l | Callable[[], A2l], timeout_s: float = 5.0
+                 ) -> None:
         self.path = path
-        self.a2l = a2l
+        self._a2l = a2l
         self.timeout_s = timeout_s
         self._sock: socket.socket | None = None
         self._reader: Any = None
@@ -428,6 +431,12 @@ class AgentClient:
                 raise AgentError(f"no supervising agent at {self.path} (no answer)")
         answer: dict[str, Any] = json.loads(line)
         return answer
+
+    @property
+    def a2l(self) -> A2l:
+        if not isinstance(self._a2l, A2l):
+            self._a2l = self._a2l()
+        return self._a2l
 
     def _drop(self) -> None:
         sock, self._sock, self._reader = self._sock, None, None
