@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import re
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -159,3 +160,56 @@ def test_a_late_older_stick_request_is_dropped() -> None:
     assert op.stick_sent == 0.0
     with pytest.raises(Exception, match="outside"):
         op.stick(1.0, "page", 4)  # bounds checked in the station too
+
+
+class _FlakyDaq:
+    """A DAQ source (what the station's client gives `record`) with 500 samples waiting,
+    whose link fails at the third keep-alive."""
+
+    def __init__(self) -> None:
+        from sewt.host.xcp_client import A2l, Signal
+
+        self.a2l = A2l(signals={
+            "tm.step_counter": Signal("tm.step_counter", "MEASUREMENT", 0, "ULONG", "", 0.0,
+                                      4e9),
+            "phi_rad": Signal("phi_rad", "MEASUREMENT", 8, "FLOAT64_IEEE", "rad", -4.0, 4.0)})
+        self.keepalives = 0
+
+    def start_daq(self, names: list[str]) -> object:
+        from types import SimpleNamespace
+
+        from sewt.host.xcp_client import DaqStream
+
+        rows = [[float(k), 1e-3 * k] if names[0] == "tm.step_counter" else [1e-3 * k, float(k)]
+                for k in range(1, 501)]
+        return DaqStream(list(names), SimpleNamespace(rows=rows,
+                                                      timestamps=list(range(1000, 501000, 1000))))
+
+    def stop_daq(self, stream: object) -> None:
+        del stream
+
+    def status(self) -> None:
+        self.keepalives += 1
+        if self.keepalives >= 3:
+            raise OSError("link lost")
+
+
+def test_a_station_recording_cut_by_a_link_error_keeps_its_samples(tmp_path: Path) -> None:
+    """The page's recording whose link fails: the samples taken are in the file (stopped
+    early) and the page's error says where (issue 14: a recording never loses its data)."""
+    from types import SimpleNamespace
+
+    from sewt.host.recording import read_mf4
+    from sewt.host.station.jobs import Jobs
+
+    op = SimpleNamespace(client=_FlakyDaq(), target=SimpleNamespace(host="127.0.0.1",
+                                                                     xcp_port=5555))
+    jobs = Jobs(tmp_path, op)  # type: ignore[arg-type]
+    assert jobs.record_start("run1") == f"recording to {tmp_path / 'recordings' / 'run1.mf4'}"
+    assert jobs._thread is not None
+    jobs._thread.join(timeout=30.0)
+    path = tmp_path / "recordings" / "run1.mf4"
+    assert jobs.result == {"error": f"link lost; the 500 samples taken are in {path}"}
+    rec = read_mf4(path)
+    assert rec.samples == 500 and list(rec.data["tm.step_counter"][:3]) == [1.0, 2.0, 3.0]
+    assert rec.meta["stopped_early"] == "1" and rec.meta["name"] == "run1"

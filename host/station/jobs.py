@@ -26,6 +26,25 @@ class _Stop(Exception):
     pass
 
 
+def _keep_partial(kept: list[Any], path: Path, meta: dict[str, str], exc: Exception,
+                  complete: bool = False) -> None:
+    """After an error: the samples taken so far to `path` (stopped early unless `complete`:
+    the recording ended, what failed came after), and an error for the page that says
+    where they are. Nothing taken: the error as it was."""
+    from sewt.host.recording import write_mf4
+
+    if not kept or not kept[0].samples:
+        return
+    rec = kept[0]
+    rec.meta = dict(meta) if complete else {**meta, "stopped_early": "1"}
+    first = (str(exc).splitlines() or [type(exc).__name__])[0]
+    try:
+        write_mf4(rec, path)
+    except UserError as lost:
+        raise UserError(f"{first}; {lost}") from exc
+    raise UserError(f"{first}; the {rec.samples} samples taken are in {path}") from exc
+
+
 class Jobs:
     def __init__(self, root: Path, operator: Operator, vwt: str = "127.0.0.1:20011") -> None:
         self.root, self.op, self.vwt = root, operator, vwt
@@ -101,13 +120,17 @@ class Jobs:
             if self._stop.is_set():
                 raise _Stop
 
+        target = f"{self.op.target.host}:{self.op.target.xcp_port}"
+        meta = run_metadata(self.root, target=target, station="1", name=path.stem)
         try:
             rec = record(client, measurements(client), LONGEST_S, on_tick=tick,
                          on_interrupt=kept.append)
         except _Stop:
             rec = kept[0]
-        target = f"{self.op.target.host}:{self.op.target.xcp_port}"
-        rec.meta = run_metadata(self.root, target=target, station="1", name=path.stem)
+        except Exception as exc:  # the link failed: what was taken is not lost
+            _keep_partial(kept, path, meta, exc)
+            raise
+        rec.meta = meta
         write_mf4(rec, path)
         self.result = {"recording": str(path), "summary": f"wrote {path}: {gap_report(rec)}"}
 
@@ -137,10 +160,10 @@ class Jobs:
         if number == 3:
             live.vwt_command(self.vwt, f"gust hz {sc.gust_frequency_hz:g}")
             live.vwt_command(self.vwt, "gust amp 0")
+        meta = run_metadata(self.root, scenario=str(number), title=sc.title,
+                            t_switch_s=f"{sc.t_switch_s:g}", gust_hz=f"{sc.gust_frequency_hz:g}")
         live._prepare(client, number)  # type: ignore[arg-type]
-        if number == 3:
-            live.vwt_command(self.vwt, "gust on")
-        ticker = live._ticker(client, sc, self.vwt, amplitude)  # type: ignore[arg-type]
+        kept: list[Any] = []
 
         def tick(t: float) -> None:
             if self._stop.is_set():
@@ -149,14 +172,19 @@ class Jobs:
             ticker(t)
 
         try:
-            rec = record(client, measurements(client), sc.duration_s, on_tick=tick)
-        finally:
-            live.vwt_command(self.vwt, "gust off")
-            live.vwt_command(self.vwt, f"gust amp {amplitude:g}")
-            live._finish(client)  # type: ignore[arg-type]
-        rec.meta = run_metadata(self.root, scenario=str(number), title=sc.title,
-                                t_switch_s=f"{sc.t_switch_s:g}",
-                                gust_hz=f"{sc.gust_frequency_hz:g}")
+            try:
+                if number == 3:
+                    live.vwt_command(self.vwt, "gust on")
+                ticker = live._ticker(client, sc, self.vwt, amplitude)  # type: ignore[arg-type]
+                rec = record(client, measurements(client), sc.duration_s, on_tick=tick,
+                             on_interrupt=kept.append)
+                kept[:] = [rec, "complete"]
+            finally:  # the tunnel and the target safe first (disarmed even if the vwt fails)
+                live._wind_down(client, self.vwt, amplitude)  # type: ignore[arg-type]
+        except Exception as exc:
+            _keep_partial(kept, out, meta, exc, complete=len(kept) == 2)
+            raise
+        rec.meta = meta
         write_mf4(rec, out)
         m = live.metrics_of(rec, sc)
         states = {state_name(s) for s in np.unique(rec.data["tm.state"])}
