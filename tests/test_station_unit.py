@@ -213,3 +213,73 @@ def test_a_station_recording_cut_by_a_link_error_keeps_its_samples(tmp_path: Pat
     rec = read_mf4(path)
     assert rec.samples == 500 and list(rec.data["tm.step_counter"][:3]) == [1.0, 2.0, 3.0]
     assert rec.meta["stopped_early"] == "1" and rec.meta["name"] == "run1"
+
+
+class _Target(_FlakyDaq):
+    """_FlakyDaq with the operator commands of a target that arms when asked (the link
+    never fails here: the vwt does)."""
+
+    def __init__(self) -> None:
+        from sewt.host.xcp_client import Signal
+
+        super().__init__()
+        for name in ("cmd_stick_roll_rate_rad_s", "cmd_ctrl_enable", "cmd_gla_enable",
+                     "cmd_arm_count", "cmd_disarm_count"):
+            self.a2l.signals[name] = Signal(name, "CHARACTERISTIC", 64, "FLOAT64_IEEE", "",
+                                            -1e9, 1e9)
+        self.values: dict[str, float] = {"tm.state": 1.0, "cmd_arm_count": 0.0,
+                                         "cmd_disarm_count": 0.0}
+
+    def read(self, name: str) -> float:
+        return self.values.get(name, 0.0)
+
+    def write(self, name: str, value: float) -> None:
+        self.values[name] = value
+        if name == "cmd_arm_count":
+            self.values["tm.state"] = 2.0  # ARMED
+        if name == "cmd_disarm_count":
+            self.values["tm.state"] = 1.0  # DISARMED
+
+    def status(self) -> None:
+        pass
+
+
+def test_a_station_scenario_whose_vwt_goes_away_disarms_and_keeps_its_samples(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import socket
+    import threading
+    from types import SimpleNamespace
+
+    from sewt.host.recording import read_mf4
+    from sewt.host.station import jobs as station_jobs
+
+    monkeypatch.setattr(station_jobs, "_SilRun", lambda root, number: None)  # no SIL here
+    vwt = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    vwt.bind(("127.0.0.1", 0))
+    answered = threading.Event()
+
+    def tunnel() -> None:  # gust off, gust hz, gust amp 0, gust on: then it goes away
+        for _ in range(4):
+            _, peer = vwt.recvfrom(256)
+            vwt.sendto(b"ok", peer)
+        answered.set()
+
+    threading.Thread(target=tunnel, daemon=True).start()
+    target = _Target()
+    op = SimpleNamespace(client=target, target=SimpleNamespace(host="127.0.0.1", xcp_port=1))
+    jobs = station_jobs.Jobs(tmp_path, op, vwt=f"127.0.0.1:{vwt.getsockname()[1]}")  # type: ignore[arg-type]
+    try:
+        jobs.scenario(3)
+        assert jobs._thread is not None
+        jobs._thread.join(timeout=60.0)
+    finally:
+        vwt.close()
+    assert answered.is_set()
+    path = tmp_path / "scenario3.mf4"
+    error = jobs.result["error"]
+    assert error.startswith("virtual wind tunnel at 127.0.0.1:") and error.endswith(
+        f"; the 500 samples taken are in {path}"), error
+    assert target.values["cmd_disarm_count"] == 1.0 and target.values["tm.state"] == 1.0
+    rec = read_mf4(path)
+    assert rec.samples == 500 and rec.meta["stopped_early"] == "1"
+    assert rec.meta["scenario"] == "3"
