@@ -14,16 +14,13 @@ from __future__ import annotations
 
 import contextlib
 import json
-import logging
 import math
 import os
-import signal
 import socket
 import sys
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -39,28 +36,41 @@ ERR_ACCESS_LOCKED = 0x25
 DEG = math.pi / 180.0
 
 
-@dataclass
 class Session:
-    """What `load` deployed. Paths are host paths; `remote` is an ssh destination or ''."""
+    """What `load` deployed. Paths are host paths; `remote` is an ssh destination or '';
+    `agent_socket` the supervising agent's local socket ('' = none started);
+    `xcp_transport` "tcp" after `load --xcp-transport tcp` (every verb follows it).
 
-    host: str
-    xcp_port: int
-    cmd_port: int
-    a2l: str
-    key: str
-    exe: str
-    definition_sha256: str
-    pid: int = 0
-    remote: str = ""
-    remote_dir: str = ""
-    log: str = ""
-    started: str = ""
-    agent_socket: str = ""  # the supervising agent's local socket ('' = none started)
-    xcp_transport: str = "udp"  # "tcp": `load --xcp-transport tcp`; every verb follows it
+    A plain class, not a dataclass: `dataclasses` imports `inspect` (a few ms), which every
+    one-shot verb would pay (issue 14). FIELDS is the order of the session file's keys."""
+
+    FIELDS = ("host", "xcp_port", "cmd_port", "a2l", "key", "exe", "definition_sha256", "pid",
+              "remote", "remote_dir", "log", "started", "agent_socket", "xcp_transport")
+
+    def __init__(self, host: str, xcp_port: int, cmd_port: int, a2l: str, key: str, exe: str,
+                 definition_sha256: str, pid: int = 0, remote: str = "", remote_dir: str = "",
+                 log: str = "", started: str = "", agent_socket: str = "",
+                 xcp_transport: str = "udp") -> None:
+        self.host, self.xcp_port, self.cmd_port = host, xcp_port, cmd_port
+        self.a2l, self.key, self.exe = a2l, key, exe
+        self.definition_sha256, self.pid = definition_sha256, pid
+        self.remote, self.remote_dir, self.log, self.started = remote, remote_dir, log, started
+        self.agent_socket, self.xcp_transport = agent_socket, xcp_transport
+
+    def as_dict(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self.FIELDS}
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Session) and self.as_dict() == other.as_dict()
+
+    __hash__ = None  # type: ignore[assignment]  # mutable, as the dataclass was
+
+    def __repr__(self) -> str:
+        return "Session(" + ", ".join(f"{k}={v!r}" for k, v in self.as_dict().items()) + ")"
 
     def save(self, build_dir: Path) -> Path:
         path = build_dir / SESSION
-        atomic.write_text(path, json.dumps(asdict(self), indent=2) + "\n")
+        atomic.write_text(path, json.dumps(self.as_dict(), indent=2) + "\n")
         return path
 
     @classmethod
@@ -114,12 +124,18 @@ def connect(session: Session, unlock: bool = False, key_file: Path | None = None
     converted with numpy holds the GIL for a while) cannot starve it. With `--key`, or
     without an agent, the verb connects directly (a running agent hands its link over for
     the duration, refused while the target is armed)."""
-    from sewt.host.supervising import AgentClient, agent_alive, handed_over
+    from sewt.host.supervising import AgentClient, handed_over
 
     agent = agent_path(session)
-    if key_file is None and agent is not None and agent_alive(agent):
-        yield AgentClient(agent, session.a2l_model())  # type: ignore[misc]
-        return
+    if key_file is None and agent is not None:
+        # one connection for the ping and the verb; the A2L parsed only if the verb needs it
+        via = AgentClient(agent, session.a2l_model)
+        try:
+            if via.alive():
+                yield via  # type: ignore[misc]
+                return
+        finally:
+            via.close()
     with handed_over(agent) if agent is not None else contextlib.nullcontext():
         with _direct(session, unlock, key_file, timeout_s, supervise) as client:
             yield client
@@ -172,6 +188,8 @@ def settle(client: XcpClient, steps: int = 2, timeout_s: float = 0.5) -> None:
 def quiet_pyxcp() -> None:
     """pyxcp logs a refused UDP port (no target) as a page of rich traceback; the verbs say
     it in one line instead."""
+    import logging
+
     for name in ("pyxcp", "pyxcp.transport"):
         logging.getLogger(name).setLevel(logging.CRITICAL + 1)
 
@@ -249,6 +267,15 @@ def bump(client: XcpClient, counter: str) -> None:
     write(client, counter, read(client, counter) + 1.0)
 
 
+def read_many(client: XcpClient, names: list[str]) -> dict[str, float]:
+    """Several values in one exchange with the agent, or in as few SHORT_UPLOADs as the
+    addresses allow on a direct link (XcpClient.read_many); a refused read is one line."""
+    try:
+        return retry(client.read_many, names)
+    except XcpTargetError as exc:
+        raise UserError(f"the target refused to read {', '.join(names)}: {exc}") from None
+
+
 def wait_state(client: XcpClient, want: set[str], timeout_s: float = 1.0) -> str:
     """The supervisor's state once it is in `want` (or when the time is up)."""
     end = time.monotonic() + timeout_s
@@ -269,6 +296,8 @@ def stop_local(session: Session, timeout_s: float = 5.0) -> bool:
         if not _pid_running(session.pid):
             return True
         time.sleep(0.05)
+    import signal
+
     try:
         os.kill(session.pid, signal.SIGTERM)
     except OSError:

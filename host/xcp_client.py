@@ -21,18 +21,14 @@ read/write API as before.
 from __future__ import annotations
 
 import contextlib
-import hashlib
-import hmac
-import logging
 import re
 import socket
 import struct
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 # pyxcp datatypes (DAQ) and struct formats (UPLOAD/DOWNLOAD) for each A2L datatype.
 _TYPES: dict[str, tuple[str, str]] = {
@@ -55,6 +51,8 @@ TAG_BYTES = 16
 SESSION_LABEL = b"sewt-xcp-session-v1"
 PREEMPT_LABEL = b"sewt-xcp-preempt-v1"
 HEARTBEAT_S = 0.1
+MIN_MAX_CTO = 8  # the smallest MAX_CTO XCP allows: SHORT_UPLOAD of 7 bytes always fits
+MERGE_GAP_BYTES = 16  # neighbours this close share one SHORT_UPLOAD (the gap is read, dropped)
 
 
 class XcpClientError(RuntimeError):
@@ -83,8 +81,11 @@ def _tokens(text: str) -> Iterator[str]:
             yield m.group(4)
 
 
-@dataclass(frozen=True)
-class Signal:
+# The records here are NamedTuples and plain classes, not dataclasses: `dataclasses` imports
+# `inspect` (a few ms), which every one-shot verb would pay (issue 14).
+
+
+class Signal(NamedTuple):
     name: str
     kind: str  # "MEASUREMENT" | "CHARACTERISTIC"
     address: int
@@ -106,15 +107,20 @@ class Signal:
         return float(struct.unpack(_TYPES[self.datatype][1], data[: self.size])[0])
 
 
-@dataclass
 class A2l:
-    """The part of an A2L that a master needs: endpoint, events, signals."""
+    """The part of an A2L that a master needs: endpoint, events, signals. `transport`
+    "tcp": XCP on TCP (the A2L's XCP_ON_TCP_IP, or the session's)."""
 
-    host: str = "127.0.0.1"
-    port: int = 5555
-    transport: str = "udp"  # "tcp": XCP on TCP (the A2L's XCP_ON_TCP_IP, or the session's)
-    events: dict[str, int] = field(default_factory=dict)
-    signals: dict[str, Signal] = field(default_factory=dict)
+    def __init__(self, host: str = "127.0.0.1", port: int = 5555, transport: str = "udp",
+                 events: dict[str, int] | None = None,
+                 signals: dict[str, Signal] | None = None) -> None:
+        self.host, self.port, self.transport = host, port, transport
+        self.events: dict[str, int] = {} if events is None else events
+        self.signals: dict[str, Signal] = {} if signals is None else signals
+
+    def __repr__(self) -> str:
+        return (f"A2l(host={self.host!r}, port={self.port!r}, transport={self.transport!r}, "
+                f"{len(self.events)} events, {len(self.signals)} signals)")
 
     @classmethod
     def load(cls, path: Path | str) -> A2l:
@@ -198,9 +204,18 @@ def _characteristic(b: list[str], record_types: dict[str, str]) -> Signal:
 # ---- seed & key ----------------------------------------------------------------------------
 
 
+def _hmac_sha256(key: bytes, data: bytes) -> bytes:
+    """HMAC-SHA256, imported when first needed: hashlib loads OpenSSL (a few ms), which a
+    one-shot verb served by the agent never needs (issue 14)."""
+    import hashlib
+    import hmac
+
+    return hmac.new(key, data, hashlib.sha256).digest()
+
+
 def key_from_seed(secret: bytes, seed: bytes) -> bytes:
     """The key the target expects: HMAC-SHA256(secret, seed)."""
-    return hmac.new(secret, seed, hashlib.sha256).digest()
+    return _hmac_sha256(secret, seed)
 
 
 def seed_n_key(secret: bytes, seen: dict[int, bytes] | None = None
@@ -218,12 +233,12 @@ def seed_n_key(secret: bytes, seen: dict[int, bytes] | None = None
 
 def session_key(secret: bytes, seed: bytes) -> bytes:
     """The key of one unlocked session: HMAC-SHA256(secret, label ‖ CAL/PAG seed)."""
-    return hmac.new(secret, SESSION_LABEL + seed, hashlib.sha256).digest()
+    return _hmac_sha256(secret, SESSION_LABEL + seed)
 
 
 def auth_tag(key: bytes, packet: bytes) -> bytes:
     """The 16-byte tag of an authenticated command: HMAC-SHA256(session key, packet)."""
-    return hmac.new(key, packet, hashlib.sha256).digest()[:TAG_BYTES]
+    return _hmac_sha256(key, packet)[:TAG_BYTES]
 
 
 def auth_packet(key: bytes, sub: int, body: bytes, counter: int) -> bytes:
@@ -239,7 +254,7 @@ def auth_download(key: bytes, address: int, data: bytes, counter: int) -> bytes:
 
 
 def preempt_tag(secret: bytes, challenge: bytes) -> bytes:
-    return hmac.new(secret, PREEMPT_LABEL + challenge, hashlib.sha256).digest()[:TAG_BYTES]
+    return _hmac_sha256(secret, PREEMPT_LABEL + challenge)[:TAG_BYTES]
 
 
 def _framed_response(recv: Callable[[], bytes]) -> bytes | None:
@@ -316,8 +331,7 @@ def send_disarm(host: str, port: int, timeout_s: float = 1.0, attempts: int = 3,
     return False
 
 
-@dataclass(frozen=True)
-class Hello:
+class Hello(NamedTuple):
     challenge: bytes
     keyed: bool  # the current session is keyed (a supervising master, maybe)
     connected: bool
@@ -341,8 +355,7 @@ def read_secret(path: Path | str) -> bytes:
 # ---- the client ----------------------------------------------------------------------------
 
 
-@dataclass
-class DaqResult:
+class DaqResult(NamedTuple):
     names: list[str]
     timestamps_ns: list[int]
     rows: list[list[float]]
@@ -374,6 +387,8 @@ class XcpClient:
         supervise: bool = True,
         preempt: str = "unkeyed",
     ) -> None:
+        import logging
+
         from pyxcp import Master
         from pyxcp.config import create_application_from_config
 
@@ -538,6 +553,29 @@ class XcpClient:
         sig = self.a2l[name]
         return sig.unpack(self.read_raw(sig.address, sig.size))
 
+    def max_upload(self) -> int:
+        """The most bytes one SHORT_UPLOAD carries: MAX_CTO (from CONNECT) − 1."""
+        cto = getattr(getattr(self.master, "slaveProperties", None), "maxCto", None)
+        return (int(cto) if isinstance(cto, int) and cto >= MIN_MAX_CTO else MIN_MAX_CTO) - 1
+
+    def read_many(self, names: Sequence[str]) -> dict[str, float]:
+        """Several signals in as few SHORT_UPLOADs as their addresses allow (`upload_spans`):
+        `sewt status` reads 18 signals in 3 exchanges instead of 18. A span the target
+        refuses (its gap is outside every area the target serves) is read signal by
+        signal, so the answer is always the one `read` would give for each name."""
+        sigs = [self.a2l[n] for n in dict.fromkeys(names)]
+        values: dict[str, float] = {}
+        for address, size, members in upload_spans(sigs, self.max_upload()):
+            try:
+                data = self.read_raw(address, size)
+            except XcpTargetError:
+                if len(members) == 1:
+                    raise
+                values.update((s.name, self.read(s.name)) for s in members)
+                continue
+            values.update((s.name, s.unpack(data[s.address - address:])) for s in members)
+        return {n: values[n] for n in names}
+
     def write(self, name: str, value: float) -> None:
         """Write a characteristic after checking the A2L limits here as well."""
         sig = self.a2l[name]
@@ -625,14 +663,30 @@ class XcpClient:
         return DaqResult(stream.header, stream.policy.timestamps, stream.policy.rows)
 
 
+def upload_spans(sigs: Sequence[Signal], max_bytes: int, gap: int = MERGE_GAP_BYTES
+                 ) -> list[tuple[int, int, list[Signal]]]:
+    """(address, size, members) of the uploads that read `sigs`: signals in address order,
+    a neighbour joined to the span before it when it starts at most `gap` bytes after the
+    span's end and the span stays within `max_bytes`."""
+    spans: list[tuple[int, int, list[Signal]]] = []
+    for sig in sorted(sigs, key=lambda s: (s.address, s.size)):
+        if spans:
+            start, size, members = spans[-1]
+            end = max(start + size, sig.address + sig.size)
+            if sig.address <= start + size + gap and end - start <= max_bytes:
+                spans[-1] = (start, end - start, [*members, sig])
+                continue
+        spans.append((sig.address, sig.size, [sig]))
+    return spans
+
+
 def _user_command() -> Any:
     from pyxcp.types import Command
 
     return Command.USER_CMD
 
 
-@dataclass
-class DaqStream:
+class DaqStream(NamedTuple):
     """A running DAQ list: the column names as pyxcp ordered them, and its collector."""
 
     header: list[str]
@@ -656,6 +710,8 @@ def _enlarge_receive_buffer(sock: socket.socket) -> None:
 
 
 def _collector(daq_lists: list[Any]) -> Any:
+    import logging
+
     from pyxcp.daq_stim import DaqOnlinePolicy
 
     class Collector(DaqOnlinePolicy):  # type: ignore[misc]
