@@ -118,6 +118,7 @@ def export_dbc(daq: CanDaq, path: Path) -> None:
 
 
 DEFAULT_RATE_HZ = 3000.0  # the paper's DAQ rate: what a message without a cycle time gets
+MAX_SIGNAL_BITS = 32  # the C decoders' widest field
 
 
 @dataclass
@@ -128,6 +129,7 @@ class DbcImport:
     layout: dict[str, Any]
     toml: str
     notes: list[str] = field(default_factory=list)
+    assumed_rates: list[str] = field(default_factory=list)  # messages at DEFAULT_RATE_HZ
 
 
 def import_dbc(
@@ -178,6 +180,7 @@ def read_lab_dbc(
             raise UserError(f"--rate {name}={hz:g}: no message {name} in {path}")
     found = _find_channels(path, db, mapping)
     notes: list[str] = []
+    assumed: list[str] = []
     messages: dict[str, MessageLayout] = {}
     toml = ["[daq]", "can_layout = \"LAYOUT_PATH\"", ""]
     for ch in CHANNEL_NAMES:
@@ -185,8 +188,13 @@ def read_lab_dbc(
         where = f"{path}: {msg.name}.{sig.name} (DAQ channel {ch})"
         _check_signal(where, sig)
         k = _unit_factor(where, ch, sig, assume_units, notes)
+        if sig.choices:
+            notes.append(f"{ch}: {sig.name} has named values ({_choices(sig)}): decoded "
+                         "as numbers, the names are not checked")
         if msg.name not in messages:
             rate, timeout = _rate_timeout(path, msg, rates, notes)
+            if msg.name not in rates and not _has_rate(msg):
+                assumed.append(msg.name)
             messages[msg.name] = MessageLayout(msg.name, msg.frame_id, msg.length, [], rate,
                                                timeout, msg.is_extended_frame)
         lo, hi = _plausible(sig)
@@ -199,7 +207,7 @@ def read_lab_dbc(
                  f"offset = {k * float(sig.offset)!r}",
                  f"raw_min = {raw_min}", f"raw_max = {raw_max}", ""]
     layout = Layout(bitrate, list(messages.values()))
-    return DbcImport(layout_to_dict(layout), "\n".join(toml), notes)
+    return DbcImport(layout_to_dict(layout), "\n".join(toml), notes, assumed)
 
 
 def _find_channels(path: Path, db: Database, mapping: dict[str, str]
@@ -241,11 +249,27 @@ def _check_signal(where: str, sig: Signal) -> None:
         raise UserError(f"{where} is a float signal; DAQ channels are integer counts")
     if sig.is_multiplexer or sig.multiplexer_ids:
         raise UserError(f"{where} is multiplexed; not supported")
+    if sig.length > MAX_SIGNAL_BITS:
+        raise UserError(f"{where} is a {sig.length}-bit signal; DAQ channels are at most "
+                        f"{MAX_SIGNAL_BITS} bits")
     if not (math.isfinite(sig.scale) and sig.scale != 0):
         raise UserError(f"{where}: scale {sig.scale!r}: must be finite and non-zero "
                         "(every raw value would read as the offset)")
     if not math.isfinite(sig.offset):
         raise UserError(f"{where}: offset {sig.offset!r}: must be finite")
+
+
+def _choices(sig: Signal, shown: int = 3) -> str:
+    """`VAL_ 0 "Signal ok", 1 "Line error", ...`: the first few named values."""
+    items = [f'{int(v)} "{name}"' for v, name in list(sig.choices.items())[:shown]]
+    more = ", ..." if len(sig.choices) > shown else ""
+    return f"VAL_ {', '.join(items)}{more}"
+
+
+def _has_rate(msg: Message) -> bool:
+    """Whether the DBC says a rate for `msg` (sewt comment/attribute or a cycle time)."""
+    attrs = msg.dbc.attributes if msg.dbc is not None else {}
+    return bool(_RATE.search(msg.comment or "") or RATE_ATTR in attrs or msg.cycle_time)
 
 
 def _unit_factor(where: str, ch: str, sig: Signal, assume: dict[str, str],
@@ -285,6 +309,9 @@ def _rate_timeout(path: Path, msg: Message, rates: dict[str, float],
         rate_hz = _positive_rate(float(attrs[RATE_ATTR].value), f"{where} {RATE_ATTR}")
     elif msg.cycle_time:
         rate_hz = _positive_rate(1000.0 / msg.cycle_time, f"{where} GenMsgCycleTime")
+        if CYCLE_ATTR not in attrs:  # the BA_DEF_DEF_ of the whole DBC, not the message's
+            notes.append(f"{msg.name}: {rate_hz:g} Hz from the DBC's default GenMsgCycleTime "
+                         f"{msg.cycle_time} ms (--rate {msg.name}=HZ sets it)")
     else:
         rate_hz = DEFAULT_RATE_HZ
         notes.append(f"{msg.name}: no cycle time in the DBC: {rate_hz:g} Hz assumed "

@@ -114,15 +114,22 @@ def run_import(args: argparse.Namespace) -> int:
     # to DIR unless it is valid (bus load included)
     from sewt.codegen.config import load_config
 
+    for note in got.notes:  # stated even when the check below refuses (e.g. the bus load)
+        print(f"note: {note}")
     with tempfile.TemporaryDirectory(prefix="sewt-dbc-") as scratch:
         _, toml_scratch = _write(Path(scratch), got.layout, got.toml)
-        defs = build_interfaces(load_config(toml_scratch))
+        try:
+            defs = build_interfaces(load_config(toml_scratch))
+        except UserError as exc:
+            if not got.assumed_rates or "bus load" not in str(exc):
+                raise
+            raise UserError(f"{exc} ({DEFAULT_RATE_HZ:g} Hz assumed for "
+                            f"{', '.join(got.assumed_rates)}: no cycle time in the DBC; "
+                            "--rate MESSAGE=HZ sets it)") from None
     try:
         layout_path, toml_path = _write(args.out, got.layout, got.toml)
     except OSError as exc:
         raise UserError(f"{args.out}: cannot write the imported layout: {exc.strerror}") from None
-    for note in got.notes:
-        print(f"note: {note}")
     for warning in defs.warnings:
         print(f"warning: {warning}")
     print(f"wrote {layout_path} and {toml_path}: {len(defs.can.messages)} messages, "
