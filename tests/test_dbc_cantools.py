@@ -317,3 +317,51 @@ def test_export_of_a_vehicle_dbc_import_gives_canmatrix_the_cycle_time(
     original = cantools.database.load_file(str(dbc))
     for name, frame in frames.items():
         assert frame.arbitration_id.id == original.get_message_by_name(name).frame_id
+
+
+# ---------------------------------------------------------------------------------------
+# signed.dbc, floating_point.dbc, fd_test.dbc: what the three above do not have
+
+ANY_UNITS = ["--assume-unit", "balance_mx=Nm", *[
+    a for i in range(1, 5) for a in ("--assume-unit", f"acc{i}=m/s^2")]]
+SIGNED_MAP = ["--map", "balance_mx=s10big", "--map", "acc1=s3big", "--map", "acc2=s7big",
+              "--map", "acc3=s9", "--map", "acc4=s32big", *ANY_UNITS,
+              "--rate", "Message378910=1000", "--rate", "Message32big=1000"]
+
+
+def test_signed_dbc_big_endian_signed_fields_decode_bit_exact_with_cantools(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    dbc = _real("signed.dbc")
+    out = tmp_path / "imp"
+    err = _refused(capsys, out, str(dbc), *SIGNED_MAP[:8], "--map", "acc4=s33big",
+                   *SIGNED_MAP[10:])
+    assert "Message33big.s33big (DAQ channel acc4) is a 33-bit signal" in err
+    _imported(capsys, out, str(dbc), *SIGNED_MAP)
+    layout = json.loads((out / "can_layout.json").read_text())
+    assert {(s["byte_order"], s["signed"], s["length"]) for m in layout["messages"]
+            for s in m["signals"]} == {("big_endian", True, 10), ("big_endian", True, 3),
+                                       ("big_endian", True, 7), ("little_endian", True, 9),
+                                       ("big_endian", True, 32)}
+    assert "raw_min = -2147483648\nraw_max = 2147483647" in (out / "daq.toml").read_text()
+    assert _decodes_like_cantools(dbc, out, tmp_path) > 800  # 2 messages x 400 random
+
+
+def test_float_and_can_fd_signals_are_one_line_refusals(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "imp"
+    err = _refused(capsys, out, str(_real("floating_point.dbc")),
+                   "--map", "balance_mx=Message2.Signal1", *ANY_UNITS,
+                   *[a for i in range(1, 5) for a in ("--map", f"acc{i}=Signal2")])
+    assert ("Message2.Signal1 (DAQ channel balance_mx) is a float signal; DAQ channels are "
+            "integer counts") in err
+    # TestMsg_FDStd: 8 bytes, VFrameFormat StandardCAN_FD — not a frame the target hears
+    err = _refused(capsys, out, str(_real("fd_test.dbc")), *ANY_UNITS,
+                   "--map", "balance_mx=TestSig_Copy_1", "--map", "acc1=TestSig_Copy_3",
+                   "--map", "acc2=TestSig_Copy_2", "--map", "acc3=TestSig_Copy_1",
+                   "--map", "acc4=TestSig_Copy_3")
+    assert ("message TestMsg_FDStd (DAQ channel acc2) is a CAN FD frame (VFrameFormat); the "
+            "target's DAQ receives classic CAN frames only") in err
+    err = _refused(capsys, out, str(_real("variable_dlc.dbc")), *ANY_UNITS,
+                   "--map", "balance_mx=Signal4", *[
+                       a for i in range(1, 5) for a in ("--map", f"acc{i}=Signal{i}")])
+    assert "message TestMessage2 (DAQ channel balance_mx) has 10 data bytes" in err

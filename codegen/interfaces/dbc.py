@@ -192,6 +192,7 @@ def read_lab_dbc(
             notes.append(f"{ch}: {sig.name} has named values ({_choices(sig)}): decoded "
                          "as numbers, the names are not checked")
         if msg.name not in messages:
+            _check_message(path, ch, msg)
             rate, timeout = _rate_timeout(path, msg, rates, notes)
             if msg.name not in rates and not _has_rate(msg):
                 assumed.append(msg.name)
@@ -242,6 +243,15 @@ def _find_channels(path: Path, db: Database, mapping: dict[str, str]
         raise UserError(f"{path}: no signal for DAQ channel(s) {', '.join(missing)} "
                         "(match by name, or pass --map CHANNEL=SIGNAL)")
     return found
+
+
+def _check_message(path: Path, ch: str, msg: Message) -> None:
+    where = f"{path}: message {msg.name} (DAQ channel {ch})"
+    if msg.is_fd:
+        raise UserError(f"{where} is a CAN FD frame (VFrameFormat); the target's DAQ "
+                        "receives classic CAN frames only")
+    if not 0 < msg.length <= 8:
+        raise UserError(f"{where} has {msg.length} data bytes; classic CAN carries 1..8")
 
 
 def _check_signal(where: str, sig: Signal) -> None:
