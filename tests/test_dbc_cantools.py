@@ -227,8 +227,10 @@ def test_abs_dbc_units_multiplexed_and_default_cycle_time(
             '1 "Line error", 0 "Signal ok"): decoded as numbers') in stdout
     # --rate overrides the default cycle time; the bus load follows
     stdout = _imported(capsys, out, str(dbc), *ABS_MAP, "--map", "balance_mx=P_FA",
-                       "--assume-unit", "balance_mx=Nm", "--rate", "BREMSE_53=2000")
+                       "--assume-unit", "balance_mx=Nm", "--rate", "BREMSE_53=2000",
+                       "--rate", "BREMSE_2=50")
     assert "BREMSE_53: 100 Hz" not in stdout
+    assert "note: --rate BREMSE_2=50: BREMSE_2 carries no DAQ channel; not used" in stdout
     assert "bus load 32 % at 1000000 bit/s" in stdout  # (2000 + 4 x 100) x 135 bits
 
 
@@ -315,8 +317,14 @@ def test_export_of_a_vehicle_dbc_import_gives_canmatrix_the_cycle_time(
     assert float(frames["RT_DL1MK3_Accel"].attributes["SewtRateHz"]) == 3000.0
     assert all(f.arbitration_id.extended for f in frames.values())
     original = cantools.database.load_file(str(dbc))
+    back = cantools.database.load_file(str(exported), strict=True)
     for name, frame in frames.items():
         assert frame.arbitration_id.id == original.get_message_by_name(name).frame_id
+        for sig in back.get_message_by_name(name).signals:  # the lab's bits, in m/s^2 / N*m
+            lab = original.get_message_by_name(name).get_signal_by_name(sig.name)
+            assert (sig.start, sig.length, sig.byte_order, sig.is_signed) == (
+                lab.start, lab.length, lab.byte_order, lab.is_signed)
+            assert sig.unit in ("m/s^2", "N*m")
 
 
 # ---------------------------------------------------------------------------------------

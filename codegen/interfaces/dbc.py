@@ -207,6 +207,9 @@ def read_lab_dbc(
         toml += [f"[daq.{ch}]", f"scale = {k * float(sig.scale)!r}",
                  f"offset = {k * float(sig.offset)!r}",
                  f"raw_min = {raw_min}", f"raw_max = {raw_max}", ""]
+    for name, hz in rates.items():
+        if name not in messages:
+            notes.append(f"--rate {name}={hz:g}: {name} carries no DAQ channel; not used")
     layout = Layout(bitrate, list(messages.values()))
     return DbcImport(layout_to_dict(layout), "\n".join(toml), notes, assumed)
 
