@@ -178,6 +178,37 @@ def test_vehicle_dbc_import_decodes_bit_exact_with_cantools(
     assert _decodes_like_cantools(dbc, out, tmp_path) > 1000
 
 
+def test_vehicle_dbc_extended_frames_are_received_by_id_and_averaged(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Frames cantools encodes from vehicle.dbc, given to the generated receiver by id: the
+    extended ids are heard (the same id as a standard frame is not), and the step's model
+    inputs are the raw counts."""
+    dbc = _real("vehicle.dbc")
+    out = tmp_path / "imp"
+    _imported(capsys, out, str(dbc), *VEHICLE_MAP, *VEHICLE_RATES)
+    cfg = load_config(out / "daq.toml")
+    daq = build_interfaces(cfg).can
+    exe = _build_harness(daq, cfg, tmp_path)
+    db = cantools.database.load_file(str(dbc))
+    raw = {"balance_mx": 54321, "acc1": -1234, "acc2": 32767, "acc3": -32768, "acc4": 5}
+    script = []
+    for m in daq.messages:
+        lab = db.get_message_by_name(m.name)
+        values = {s.name: 0 for s in lab.signals}
+        values.update({s.name: raw[s.channel] for s in m.signals})
+        script.append(f"R {m.frame_id:x} 1 {lab.encode(values, scaling=False).hex()}")
+    first = daq.messages[0]
+    script += [f"R {first.frame_id:x} 0 {'00' * first.dlc}", "S"]
+    res = subprocess.run([str(exe)], input="\n".join(script) + "\n", capture_output=True,
+                         text=True, check=True)
+    *rcs, step = res.stdout.splitlines()
+    assert [int(rc) for rc in rcs] == [0, 0, 0, -2]
+    fields = step.split()
+    assert [float.fromhex(v) for v in fields[:5]] == [
+        raw[ch] for ch in ("balance_mx", "acc1", "acc2", "acc3", "acc4")]
+    assert fields[5:] == ["1", "0", "1", "0"]  # all fresh, in range, 1 unknown id, 0 bad DLC
+
+
 # ---------------------------------------------------------------------------------------
 # abs.dbc
 
