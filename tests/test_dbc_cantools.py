@@ -83,7 +83,9 @@ def _decodes_like_cantools(dbc: Path, out: Path, work: Path, n_random: int = 400
         db_msg = db.get_message_by_name(m.name)
         assert (db_msg.frame_id, db_msg.is_extended_frame, db_msg.length) == (
             m.frame_id, m.extended, m.dlc)
-        for payload in _payloads(db_msg, n_random, rng):
+        payloads = (_mux_payloads(db_msg, n_random, rng) if db_msg.is_multiplexed()
+                    else _payloads(db_msg, n_random, rng))
+        for payload in payloads:
             lines.append(f"D {i} {len(payload)} {payload.hex()}")
             raw = db_msg.decode(payload, decode_choices=False, scaling=False)
             phys = db_msg.decode(payload, decode_choices=False, scaling=True)
@@ -106,6 +108,36 @@ def _decodes_like_cantools(dbc: Path, out: Path, work: Path, n_random: int = 400
                 assert _bits(c_phys) == _bits(raw * s.scale + s.offset), cmd
                 assert math.isclose(c_phys, factor * phys, rel_tol=1e-12, abs_tol=1e-12), cmd
     return len(got)
+
+
+def _mux_payloads(db_msg: cantools.database.Message, n: int,
+                  rng: np.random.Generator) -> list[bytes]:
+    """Random payloads of a multiplexed message, the multiplexor set to each of its ids in
+    turn (cantools decodes no other): the multiplexor's bits from cantools' encode of a
+    message holding the multiplexor alone, at its place."""
+    mux = next(s for s in db_msg.signals if s.is_multiplexer)
+    ids = sorted({i for s in db_msg.signals if s.multiplexer_signal == mux.name
+                  for i in s.multiplexer_ids or []})
+    alone = cantools.database.Message(
+        frame_id=db_msg.frame_id, name="MUX", length=db_msg.length,
+        signals=[cantools.database.Signal(mux.name, mux.start, mux.length, mux.byte_order)])
+    mask = _signal_bits(alone, alone.signals[0])
+    out = []
+    for k in range(n):
+        select = alone.encode({mux.name: ids[k % len(ids)]}, scaling=False, strict=False)
+        noise = bytes(rng.integers(0, 256, db_msg.length, dtype=np.uint8))
+        out.append(bytes((a & m) | (b & ~m & 0xFF) for a, b, m in zip(select, noise, mask,
+                                                                        strict=True)))
+    return out
+
+
+def _signal_bits(db_msg: cantools.database.Message, sig: cantools.database.Signal) -> bytes:
+    """The bytes mask of `sig`'s bits (one encode per bit of the field)."""
+    mask = bytearray(db_msg.length)
+    for bit in range(sig.length):
+        frame = db_msg.encode({sig.name: 1 << bit}, scaling=False, strict=False)
+        mask = bytearray(x | y for x, y in zip(mask, frame, strict=True))
+    return bytes(mask)
 
 
 # ---------------------------------------------------------------------------------------
@@ -404,3 +436,27 @@ def test_float_and_can_fd_signals_are_one_line_refusals(
                    "--map", "balance_mx=Signal4", *[
                        a for i in range(1, 5) for a in ("--map", f"acc{i}=Signal{i}")])
     assert "message TestMessage2 (DAQ channel balance_mx) has 10 data bytes" in err
+
+
+# ---------------------------------------------------------------------------------------
+# socialledge.dbc: a plain signal of a multiplexed message
+
+SOCIAL_MAP = ["--map", "balance_mx=SENSOR_SONARS_err_count", "--map", "acc1=MOTOR_CMD_steer",
+              "--map", "acc2=MOTOR_STATUS_speed_kph", "--map", "acc3=IO_DEBUG_test_signed",
+              "--map", "acc4=IO_DEBUG_test_unsigned", *ANY_UNITS]
+
+
+def test_socialledge_dbc_plain_signal_of_a_multiplexed_message_decodes_bit_exact(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    dbc = _real("socialledge.dbc")
+    out = tmp_path / "imp"
+    err = _refused(capsys, out, str(dbc), *SOCIAL_MAP[2:], "--map",
+                   "balance_mx=SENSOR_SONARS_left")
+    assert "SENSOR_SONARS.SENSOR_SONARS_left (DAQ channel balance_mx) is multiplexed" in err
+    stdout = _imported(capsys, out, str(dbc), *SOCIAL_MAP)
+    assert "acc2: MOTOR_STATUS_speed_kph taken as m/s^2 (--assume-unit; the DBC says 'kph')" \
+        in stdout
+    assert cantools.database.load_file(str(dbc)).get_message_by_name(
+        "SENSOR_SONARS").is_multiplexed()
+    # SENSOR_SONARS (mux 0 and 1 pages), MOTOR_CMD (4-bit signed, offset -5), ...
+    assert _decodes_like_cantools(dbc, out, tmp_path) > 1500
