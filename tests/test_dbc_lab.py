@@ -204,3 +204,23 @@ def test_export_cycle_time_and_timeout_are_attributes_canmatrix_reads(
     back, _ = _imported(out)
     assert [(m["rate_hz"], m["timeout_ms"]) for m in back["messages"]] == [(500.0, 20.0),
                                                                            (3000.0, 5.0)]
+
+
+def test_a_utf8_dbc_is_read_as_utf8_and_a_cp1252_one_as_cp1252(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Current tools write UTF-8 (`m/s²`), older ones cp1252 (`°`, one byte): both units
+    are read as written, so that m/s² is m/s^2 (factor 1) and not the unknown 'm/sÂ²'."""
+    text = LAB_DBC.replace('"" Vector__XXX\n SG_ Temp : 32', '"m/s²" Vector__XXX\n SG_ Temp : 32')
+    assert text != LAB_DBC
+    (tmp_path / "utf8.dbc").write_bytes(text.replace("\n", "\r\n").encode("utf-8"))
+    out = tmp_path / "imp"
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(tmp_path / "utf8.dbc"),
+                              "--out", str(out), *GOOD[:8])
+    assert code == 0, err
+    assert "acc4: AccZ" not in stdout  # m/s² is the channel's unit: nothing to state
+    assert "scale = 0.004\n" in (out / "daq.toml").read_text().split("[daq.acc4]")[1]
+    latin = text.replace("m/s²", "°C")
+    (tmp_path / "cp1252.dbc").write_bytes(latin.encode("cp1252"))
+    code, _, err = _sewt(capsys, "dbc", "import", str(tmp_path / "cp1252.dbc"),
+                         "--out", str(tmp_path / "imp2"), *GOOD[:8])
+    assert code == 2 and "IMU_B.AccZ (DAQ channel acc4): unknown unit '°C'" in err

@@ -140,11 +140,27 @@ def import_dbc(
     return got.layout, got.toml
 
 
-def _load(path: Path) -> Database:
+def _text(path: Path) -> str:
+    """The DBC's text: UTF-8 where it is valid UTF-8 (what current tools write: `m/s²`,
+    `°C`), else cp1252 (the DBC's traditional code page, cantools' default); newlines as
+    a text-mode read gives them."""
     try:
-        db = cantools.database.load_file(str(path), database_format="dbc", strict=True)
+        data = path.read_bytes()
     except FileNotFoundError:
         raise UserError(f"{path}: DBC file not found") from None
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read DBC: {exc.strerror}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = data.decode("cp1252", errors="replace")
+    return text.replace("\r\n", "\n").replace("\r", "\n")  # as a text-mode read
+
+
+def _load(path: Path) -> Database:
+    text = _text(path)
+    try:
+        db = cantools.database.load_string(text, database_format="dbc", strict=True)
     except Exception as exc:  # cantools raises many types for a bad file
         text = " ".join(str(exc).split())
         raise UserError(f"{path}: cannot read DBC: {text}") from None
