@@ -417,7 +417,7 @@ def test_signed_dbc_big_endian_signed_fields_decode_bit_exact_with_cantools(
     assert _decodes_like_cantools(dbc, out, tmp_path) > 800  # 2 messages x 400 random
 
 
-def test_float_and_can_fd_signals_are_one_line_refusals(
+def test_float_can_fd_and_overlapping_signals_are_one_line_refusals(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "imp"
     err = _refused(capsys, out, str(_real("floating_point.dbc")),
@@ -432,6 +432,13 @@ def test_float_and_can_fd_signals_are_one_line_refusals(
                    "--map", "acc4=TestSig_Copy_3")
     assert ("message TestMsg_FDStd (DAQ channel acc2) is a CAN FD frame (VFrameFormat); the "
             "target's DAQ receives classic CAN frames only") in err
+    # issue_63.dbc: two of its signals overlap; cantools' strict reading says which
+    err = _refused(capsys, out, str(_real("issue_63.dbc")), *ANY_UNITS, "--map",
+                   "balance_mx=Temp", *[a for i, sig in enumerate(
+                       ("RegenFailedCount", "PwrSupply", "DetectionStatus", "HtrRes"), 1)
+                       for a in ("--map", f"acc{i}={sig}")])
+    assert ("message AFT1PSI2 (DAQ channel balance_mx): The signals HtrRes and MaxRes "
+            "are overlapping in message AFT1PSI2.") in err
     err = _refused(capsys, out, str(_real("variable_dlc.dbc")), *ANY_UNITS,
                    "--map", "balance_mx=Signal4", *[
                        a for i in range(1, 5) for a in ("--map", f"acc{i}=Signal{i}")])

@@ -224,3 +224,28 @@ def test_a_utf8_dbc_is_read_as_utf8_and_a_cp1252_one_as_cp1252(
     code, _, err = _sewt(capsys, "dbc", "import", str(tmp_path / "cp1252.dbc"),
                          "--out", str(tmp_path / "imp2"), *GOOD[:8])
     assert code == 2 and "IMU_B.AccZ (DAQ channel acc4): unknown unit '°C'" in err
+
+
+def test_a_flaw_outside_the_daq_messages_is_stated_and_one_inside_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """cantools' strict reading refuses overlapping signals anywhere in the file; the import
+    takes a DBC whose only flaw is in a message the DAQ does not use, and says so."""
+    flawed = LAB_DBC.replace("BA_DEF_ BO_", '''BO_ 1536 HEATER: 8 RIG
+ SG_ HtrRes : 40|16@1+ (0.1,0) [0|6425.5] "ohm" Vector__XXX
+ SG_ MaxRes : 32|16@1+ (250,0) [0|62500] "kohm" Vector__XXX
+BA_DEF_ BO_''', 1)
+    path = tmp_path / "flawed.dbc"
+    path.write_text(flawed)
+    with pytest.raises(Exception, match="overlapping"):
+        cantools.database.load_file(str(path), strict=True)
+    out = tmp_path / "imp"
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(path), "--out", str(out), *GOOD)
+    assert code == 0, err
+    assert ('note: flawed.dbc: DBC: "The signals HtrRes and MaxRes are overlapping in message '
+            'HEATER." (cantools\' strict reading): not in a message that carries a DAQ '
+            "channel") in stdout
+    code, _, err = _sewt(capsys, "dbc", "import", str(path), "--out", str(tmp_path / "imp2"),
+                         *GOOD, "--map", "acc4=HtrRes")
+    assert code == 2 and err.count("\n") == 1 and not (tmp_path / "imp2").exists()
+    assert ("message HEATER (DAQ channel acc4): The signals HtrRes and MaxRes are overlapping"
+            in err)

@@ -157,16 +157,38 @@ def _text(path: Path) -> str:
     return text.replace("\r\n", "\n").replace("\r", "\n")  # as a text-mode read
 
 
-def _load(path: Path) -> Database:
+def _one_line(exc: Exception) -> str:
+    return " ".join(str(exc).split())
+
+
+def _load(path: Path) -> tuple[Database, str]:
+    """The DBC, and what cantools' strict reading refuses in it ("" if nothing). A fault
+    strict reading finds (overlapping signals, a signal past its message's end, a VAL_ of
+    no signal) counts only in a message that carries a DAQ channel (`_check_strict`): a
+    lab's DBC is not refused for a flaw in a message the DAQ does not use."""
     text = _text(path)
     try:
         db = cantools.database.load_string(text, database_format="dbc", strict=True)
+        fault = ""
     except Exception as exc:  # cantools raises many types for a bad file
-        text = " ".join(str(exc).split())
-        raise UserError(f"{path}: cannot read DBC: {text}") from None
+        fault = _one_line(exc)
+        try:
+            db = cantools.database.load_string(text, database_format="dbc", strict=False)
+        except Exception as exc2:
+            raise UserError(f"{path}: cannot read DBC: {_one_line(exc2)}") from None
     if not isinstance(db, Database):
         raise UserError(f"{path}: not a CAN database")
-    return db
+    return db, fault
+
+
+def _check_strict(path: Path, ch: str, msg: Message) -> None:
+    """cantools' strict checks of one message (its signals overlap or overflow)."""
+    try:
+        Message(frame_id=msg.frame_id, name=msg.name, length=msg.length,
+                signals=msg.signals, is_extended_frame=msg.is_extended_frame, strict=True)
+    except Exception as exc:
+        raise UserError(f"{path}: message {msg.name} (DAQ channel {ch}): "
+                        f"{_one_line(exc)}") from None
 
 
 def read_lab_dbc(
@@ -183,7 +205,7 @@ def read_lab_dbc(
     DBC signal is in, where the DBC's own unit is missing or unknown."""
     if not bitrate > 0:
         raise UserError(f"--bitrate {bitrate}: must be a positive number of bit/s")
-    db = _load(path)
+    db, fault = _load(path)
     mapping, rates, assume_units = dict(mapping or {}), dict(rates or {}), dict(assume_units or {})
     for what, keys in (("--map", mapping), ("--assume-unit", assume_units)):
         for ch in keys:
@@ -196,6 +218,9 @@ def read_lab_dbc(
             raise UserError(f"--rate {name}={hz:g}: no message {name} in {path}")
     found = _find_channels(path, db, mapping)
     notes: list[str] = []
+    if fault:
+        notes.append(f"{path.name}: {fault} (cantools' strict reading): not in a message that "
+                     "carries a DAQ channel, so not in the way")
     assumed: list[str] = []
     messages: dict[str, MessageLayout] = {}
     toml = ["[daq]", "can_layout = \"LAYOUT_PATH\"", ""]
@@ -209,6 +234,8 @@ def read_lab_dbc(
                          "as numbers, the names are not checked")
         if msg.name not in messages:
             _check_message(path, ch, msg)
+            if fault:
+                _check_strict(path, ch, msg)
             rate, timeout = _rate_timeout(path, msg, rates, notes)
             if msg.name not in rates and not _has_rate(msg):
                 assumed.append(msg.name)
