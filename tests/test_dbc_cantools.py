@@ -288,6 +288,13 @@ def test_abs_dbc_units_multiplexed_and_default_cycle_time(
                        "--assume-unit", "balance_mx=Nm")
     assert ('note: balance_mx: Diag_FL has named values (VAL_ 2 "Signal error", '
             '1 "Line error", 0 "Signal ok"): decoded as numbers') in stdout
+    # a refusal leaves an earlier import in DIR as it was (the bus load, here)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    code, _, err = _sewt(capsys, "dbc", "import", str(dbc), *ABS_MAP, "--map",
+                         "balance_mx=P_FA", "--assume-unit", "balance_mx=Nm",
+                         "--rate", "BREMSE_53=8000", "--out", str(out))
+    assert code == 2 and "bus load 113 % at 1000000 bit/s exceeds 100 %" in err  # 8400 x 135
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     # --rate overrides the default cycle time; the bus load follows
     stdout = _imported(capsys, out, str(dbc), *ABS_MAP, "--map", "balance_mx=P_FA",
                        "--assume-unit", "balance_mx=Nm", "--rate", "BREMSE_53=2000",
