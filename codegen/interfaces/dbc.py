@@ -163,9 +163,10 @@ def _one_line(exc: Exception) -> str:
 
 def _load(path: Path) -> tuple[Database, str]:
     """The DBC, and what cantools' strict reading refuses in it ("" if nothing). A fault
-    strict reading finds (overlapping signals, a signal past its message's end, a VAL_ of
-    no signal) counts only in a message that carries a DAQ channel (`_check_strict`): a
-    lab's DBC is not refused for a flaw in a message the DAQ does not use."""
+    only strict reading finds (overlapping signals, a signal past its message's end)
+    counts only in a message that carries a DAQ channel (`_check_strict`): a lab's DBC is
+    not refused for a flaw in a message the DAQ does not use. (What cantools refuses even
+    then — a VAL_ of no signal, an id too wide — refuses the file.)"""
     text = _text(path)
     try:
         db = cantools.database.load_string(text, database_format="dbc", strict=True)
