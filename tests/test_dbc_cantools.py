@@ -158,6 +158,10 @@ def test_vehicle_dbc_name_in_three_messages_units_and_missing_cycle_times(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     dbc = _real("vehicle.dbc")
     out = tmp_path / "imp"
+    # no signal is named after a DAQ channel: all five asked for
+    err = _refused(capsys, out, str(dbc))
+    assert ("no signal for DAQ channel(s) balance_mx, acc1, acc2, acc3, acc4 (match by name, "
+            "or pass --map CHANNEL=SIGNAL)") in err
     # Accel_Vertical is in three messages: chosen as MESSAGE.SIGNAL, all three named
     err = _refused(capsys, out, str(dbc), *VEHICLE_MAP[:8], "--map", "acc4=Accel_Vertical")
     assert "--map acc4=Accel_Vertical: Accel_Vertical is in 3 messages" in err
