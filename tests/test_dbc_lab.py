@@ -262,8 +262,8 @@ def test_j1939_database_imports_the_valid_messages_it_is_asked_for(
     out = tmp_path / "imp"
     code, stdout, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *J1939)
     assert code == 0, err
-    assert f"note: {lab} is not valid as a whole (DBC: " in stdout
-    assert "taken for its messages VDC2, EBC5, XBR only, each of them valid" in stdout
+    assert f"note: {lab.name}: " in stdout  # what cantools' strict reading refuses, stated
+    assert "not in a message that carries a DAQ channel, so not in the way" in stdout
     assert "acc2: Longitudinal_Acceleration in g (--assume-unit; the DBC says '') converted " \
            "to m/s^2: scale and offset x 9.80665" in stdout
     assert stdout.rstrip().endswith("3 messages, bus load 5 % at 1000000 bit/s")
@@ -277,8 +277,7 @@ def test_j1939_database_imports_the_valid_messages_it_is_asked_for(
 @pytest.mark.parametrize(("args", "says"), [
     ([], "no signal for DAQ channel(s) balance_mx, acc1, acc2, acc3, acc4"),
     ([*J1939, "--map", "acc1=DISP1.Text_Display_Character"],
-     "message DISP1 cannot be used: The signal Text_Display_Character does not fit in "
-     "message DISP1."),
+     "DISP1.Text_Display_Character (DAQ channel acc1) is a 1600-bit signal"),
     ([*J1939, "--map", "acc1=Message_Counter"], "--map acc1=Message_Counter:"),
     ([*J1939[:-6]], "bus load"),  # three messages without a cycle time: 3000 Hz each
 ])
@@ -303,15 +302,60 @@ def test_canmatrix_frame_decoding_dbc_big_endian_fields_and_its_refusals(
     out = tmp_path / "imp"
     code, stdout, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(out), *good)
     assert code == 0, err
-    assert "taken for its messages testFrame1, testFrame2 only" in stdout
+    assert "not in a message that carries a DAQ channel, so not in the way" in stdout
     _same_fields_as_the_lab_dbc(lab, out, tmp_path)
     for args, says in (
             (["--map", "balance_mx=floatSignal1"], "testFrameFloat.floatSignal1 (DAQ channel "
              "balance_mx) is a float signal; DAQ channels are integer counts"),
-            (["--map", "acc4=muxSig9"], "message muxTestFrame cannot be used: The signals "
+            (["--map", "acc4=muxSig9"], "message muxTestFrame (DAQ channel acc4): The signals "
              "muxSig7 and muxSig8 are overlapping in message muxTestFrame.")):
         bad = tmp_path / "bad"
         code, stdout, err = _sewt(capsys, "dbc", "import", str(lab), "--out", str(bad), *good,
                                   *args, "--rate", "muxTestFrame=100")
         assert code == 2 and err.count("\n") == 1 and says in err, err
         assert not bad.exists()
+
+
+def test_a_utf8_dbc_is_read_as_utf8_and_a_cp1252_one_as_cp1252(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Current tools write UTF-8 (`m/s²`), older ones cp1252 (`°`, one byte): both units
+    are read as written, so that m/s² is m/s^2 (factor 1) and not the unknown 'm/sÂ²'."""
+    text = LAB_DBC.replace('"" Vector__XXX\n SG_ Temp : 32', '"m/s²" Vector__XXX\n SG_ Temp : 32')
+    assert text != LAB_DBC
+    (tmp_path / "utf8.dbc").write_bytes(text.replace("\n", "\r\n").encode("utf-8"))
+    out = tmp_path / "imp"
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(tmp_path / "utf8.dbc"),
+                              "--out", str(out), *GOOD[:8])
+    assert code == 0, err
+    assert "acc4: AccZ" not in stdout  # m/s² is the channel's unit: nothing to state
+    assert "scale = 0.004\n" in (out / "daq.toml").read_text().split("[daq.acc4]")[1]
+    latin = text.replace("m/s²", "°C")
+    (tmp_path / "cp1252.dbc").write_bytes(latin.encode("cp1252"))
+    code, _, err = _sewt(capsys, "dbc", "import", str(tmp_path / "cp1252.dbc"),
+                         "--out", str(tmp_path / "imp2"), *GOOD[:8])
+    assert code == 2 and "IMU_B.AccZ (DAQ channel acc4): unknown unit '°C'" in err
+
+
+def test_a_flaw_outside_the_daq_messages_is_stated_and_one_inside_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """cantools' strict reading refuses overlapping signals anywhere in the file; the import
+    takes a DBC whose only flaw is in a message the DAQ does not use, and says so."""
+    flawed = LAB_DBC.replace("BA_DEF_ BO_", '''BO_ 1536 HEATER: 8 RIG
+ SG_ HtrRes : 40|16@1+ (0.1,0) [0|6425.5] "ohm" Vector__XXX
+ SG_ MaxRes : 32|16@1+ (250,0) [0|62500] "kohm" Vector__XXX
+BA_DEF_ BO_''', 1)
+    path = tmp_path / "flawed.dbc"
+    path.write_text(flawed)
+    with pytest.raises(Exception, match="overlapping"):
+        cantools.database.load_file(str(path), strict=True)
+    out = tmp_path / "imp"
+    code, stdout, err = _sewt(capsys, "dbc", "import", str(path), "--out", str(out), *GOOD)
+    assert code == 0, err
+    assert ('note: flawed.dbc: DBC: "The signals HtrRes and MaxRes are overlapping in message '
+            'HEATER." (cantools\' strict reading): not in a message that carries a DAQ '
+            "channel") in stdout
+    code, _, err = _sewt(capsys, "dbc", "import", str(path), "--out", str(tmp_path / "imp2"),
+                         *GOOD, "--map", "acc4=HtrRes")
+    assert code == 2 and err.count("\n") == 1 and not (tmp_path / "imp2").exists()
+    assert ("message HEATER (DAQ channel acc4): The signals HtrRes and MaxRes are overlapping"
+            in err)

@@ -31,7 +31,6 @@ from cantools.database.can.formats.dbc import (
 )
 from cantools.database.conversion import BaseConversion
 
-from sewt import atomic
 from sewt.codegen.interfaces.can_daq import (
     CHANNEL_NAMES,
     CHANNEL_UNITS,
@@ -113,12 +112,13 @@ def to_cantools(daq: CanDaq) -> Database:
 
 def export_dbc(daq: CanDaq, path: Path) -> None:
     try:
-        atomic.write_text(path, to_cantools(daq).as_dbc_string())  # whole or not at all
+        path.write_text(to_cantools(daq).as_dbc_string(), encoding="utf-8")
     except OSError as exc:
         raise UserError(f"{path}: cannot write DBC: {exc.strerror}") from None
 
 
 DEFAULT_RATE_HZ = 3000.0  # the paper's DAQ rate: what a message without a cycle time gets
+MAX_SIGNAL_BITS = 32  # the C decoders' widest field
 
 
 @dataclass
@@ -129,6 +129,7 @@ class DbcImport:
     layout: dict[str, Any]
     toml: str
     notes: list[str] = field(default_factory=list)
+    assumed_rates: list[str] = field(default_factory=list)  # messages at DEFAULT_RATE_HZ
 
 
 def import_dbc(
@@ -139,36 +140,56 @@ def import_dbc(
     return got.layout, got.toml
 
 
-def _load(path: Path, whole: bool = True) -> tuple[Database, str]:
-    """The database, and '' or why it is not valid as a whole. With `whole` False, a DBC
-    that parses but fails cantools' strict checks somewhere (a lab's J1939 database with
-    multi-packet messages longer than 8 bytes, overlapping signals in messages nobody maps)
-    is taken: the caller checks the messages it uses (`_check_message`)."""
+def _text(path: Path) -> str:
+    """The DBC's text: UTF-8 where it is valid UTF-8 (what current tools write: `m/s²`,
+    `°C`), else cp1252 (the DBC's traditional code page, cantools' default); newlines as
+    a text-mode read gives them."""
     try:
-        db = cantools.database.load_file(str(path), database_format="dbc", strict=True)
-        problem = ""
+        data = path.read_bytes()
     except FileNotFoundError:
         raise UserError(f"{path}: DBC file not found") from None
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read DBC: {exc.strerror}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = data.decode("cp1252", errors="replace")
+    return text.replace("\r\n", "\n").replace("\r", "\n")  # as a text-mode read
+
+
+def _one_line(exc: Exception) -> str:
+    return " ".join(str(exc).split())
+
+
+def _load(path: Path) -> tuple[Database, str]:
+    """The DBC, and what cantools' strict reading refuses in it ("" if nothing). A fault
+    only strict reading finds (overlapping signals, a signal past its message's end)
+    counts only in a message that carries a DAQ channel (`_check_strict`): a lab's DBC is
+    not refused for a flaw in a message the DAQ does not use. (What cantools refuses even
+    then — a VAL_ of no signal, an id too wide — refuses the file.)"""
+    text = _text(path)
+    try:
+        db = cantools.database.load_string(text, database_format="dbc", strict=True)
+        fault = ""
     except Exception as exc:  # cantools raises many types for a bad file
-        problem = " ".join(str(exc).split())
-        if whole:
-            raise UserError(f"{path}: cannot read DBC: {problem}") from None
+        fault = _one_line(exc)
         try:
-            db = cantools.database.load_file(str(path), database_format="dbc", strict=False)
-        except Exception:  # not even parseable: the strict reason is the one to give
-            raise UserError(f"{path}: cannot read DBC: {problem}") from None
+            db = cantools.database.load_string(text, database_format="dbc", strict=False)
+        except Exception as exc2:
+            raise UserError(f"{path}: cannot read DBC: {_one_line(exc2)}") from None
     if not isinstance(db, Database):
         raise UserError(f"{path}: not a CAN database")
-    return db, problem
+    return db, fault
 
 
-def _check_message(path: Path, msg: Message) -> None:
-    """cantools' strict checks (every signal fits, none overlaps) on one message."""
+def _check_strict(path: Path, ch: str, msg: Message) -> None:
+    """cantools' strict checks of one message (its signals overlap or overflow)."""
     try:
-        msg.refresh(strict=True)
+        Message(frame_id=msg.frame_id, name=msg.name, length=msg.length,
+                signals=msg.signals, is_extended_frame=msg.is_extended_frame, strict=True)
     except Exception as exc:
-        text = " ".join(str(exc).split())
-        raise UserError(f"{path}: message {msg.name} cannot be used: {text}") from None
+        raise UserError(f"{path}: message {msg.name} (DAQ channel {ch}): "
+                        f"{_one_line(exc)}") from None
 
 
 def read_lab_dbc(
@@ -185,7 +206,7 @@ def read_lab_dbc(
     DBC signal is in, where the DBC's own unit is missing or unknown."""
     if not bitrate > 0:
         raise UserError(f"--bitrate {bitrate}: must be a positive number of bit/s")
-    db, problem = _load(path, whole=False)
+    db, fault = _load(path)
     mapping, rates, assume_units = dict(mapping or {}), dict(rates or {}), dict(assume_units or {})
     for what, keys in (("--map", mapping), ("--assume-unit", assume_units)):
         for ch in keys:
@@ -198,6 +219,10 @@ def read_lab_dbc(
             raise UserError(f"--rate {name}={hz:g}: no message {name} in {path}")
     found = _find_channels(path, db, mapping)
     notes: list[str] = []
+    if fault:
+        notes.append(f"{path.name}: {fault} (cantools' strict reading): not in a message that "
+                     "carries a DAQ channel, so not in the way")
+    assumed: list[str] = []
     messages: dict[str, MessageLayout] = {}
     toml = ["[daq]", "can_layout = \"LAYOUT_PATH\"", ""]
     for ch in CHANNEL_NAMES:
@@ -205,9 +230,16 @@ def read_lab_dbc(
         where = f"{path}: {msg.name}.{sig.name} (DAQ channel {ch})"
         _check_signal(where, sig)
         k = _unit_factor(where, ch, sig, assume_units, notes)
+        if sig.choices:
+            notes.append(f"{ch}: {sig.name} has named values ({_choices(sig)}): decoded "
+                         "as numbers, the names are not checked")
         if msg.name not in messages:
-            _check_message(path, msg)
+            _check_message(path, ch, msg)
+            if fault:
+                _check_strict(path, ch, msg)
             rate, timeout = _rate_timeout(path, msg, rates, notes)
+            if msg.name not in rates and not _has_rate(msg):
+                assumed.append(msg.name)
             messages[msg.name] = MessageLayout(msg.name, msg.frame_id, msg.length, [], rate,
                                                timeout, msg.is_extended_frame)
         lo, hi = _plausible(sig)
@@ -219,11 +251,11 @@ def read_lab_dbc(
         toml += [f"[daq.{ch}]", f"scale = {k * float(sig.scale)!r}",
                  f"offset = {k * float(sig.offset)!r}",
                  f"raw_min = {raw_min}", f"raw_max = {raw_max}", ""]
-    if problem:
-        notes.insert(0, f"{path} is not valid as a whole ({problem}); taken for its "
-                     f"messages {', '.join(messages)} only, each of them valid")
+    for name, hz in rates.items():
+        if name not in messages:
+            notes.append(f"--rate {name}={hz:g}: {name} carries no DAQ channel; not used")
     layout = Layout(bitrate, list(messages.values()))
-    return DbcImport(layout_to_dict(layout), "\n".join(toml), notes)
+    return DbcImport(layout_to_dict(layout), "\n".join(toml), notes, assumed)
 
 
 def _find_channels(path: Path, db: Database, mapping: dict[str, str]
@@ -260,16 +292,41 @@ def _find_channels(path: Path, db: Database, mapping: dict[str, str]
     return found
 
 
+def _check_message(path: Path, ch: str, msg: Message) -> None:
+    where = f"{path}: message {msg.name} (DAQ channel {ch})"
+    if msg.is_fd:
+        raise UserError(f"{where} is a CAN FD frame (VFrameFormat); the target's DAQ "
+                        "receives classic CAN frames only")
+    if not 0 < msg.length <= 8:
+        raise UserError(f"{where} has {msg.length} data bytes; classic CAN carries 1..8")
+
+
 def _check_signal(where: str, sig: Signal) -> None:
     if sig.is_float:
         raise UserError(f"{where} is a float signal; DAQ channels are integer counts")
     if sig.is_multiplexer or sig.multiplexer_ids:
         raise UserError(f"{where} is multiplexed; not supported")
+    if sig.length > MAX_SIGNAL_BITS:
+        raise UserError(f"{where} is a {sig.length}-bit signal; DAQ channels are at most "
+                        f"{MAX_SIGNAL_BITS} bits")
     if not (math.isfinite(sig.scale) and sig.scale != 0):
         raise UserError(f"{where}: scale {sig.scale!r}: must be finite and non-zero "
                         "(every raw value would read as the offset)")
     if not math.isfinite(sig.offset):
         raise UserError(f"{where}: offset {sig.offset!r}: must be finite")
+
+
+def _choices(sig: Signal, shown: int = 3) -> str:
+    """`VAL_ 0 "Signal ok", 1 "Line error", ...`: the first few named values."""
+    items = [f'{int(v)} "{name}"' for v, name in list(sig.choices.items())[:shown]]
+    more = ", ..." if len(sig.choices) > shown else ""
+    return f"VAL_ {', '.join(items)}{more}"
+
+
+def _has_rate(msg: Message) -> bool:
+    """Whether the DBC says a rate for `msg` (sewt comment/attribute or a cycle time)."""
+    attrs = msg.dbc.attributes if msg.dbc is not None else {}
+    return bool(_RATE.search(msg.comment or "") or RATE_ATTR in attrs or msg.cycle_time)
 
 
 def _unit_factor(where: str, ch: str, sig: Signal, assume: dict[str, str],
@@ -309,6 +366,9 @@ def _rate_timeout(path: Path, msg: Message, rates: dict[str, float],
         rate_hz = _positive_rate(float(attrs[RATE_ATTR].value), f"{where} {RATE_ATTR}")
     elif msg.cycle_time:
         rate_hz = _positive_rate(1000.0 / msg.cycle_time, f"{where} GenMsgCycleTime")
+        if CYCLE_ATTR not in attrs:  # the BA_DEF_DEF_ of the whole DBC, not the message's
+            notes.append(f"{msg.name}: {rate_hz:g} Hz from the DBC's default GenMsgCycleTime "
+                         f"{msg.cycle_time} ms (--rate {msg.name}=HZ sets it)")
     else:
         rate_hz = DEFAULT_RATE_HZ
         notes.append(f"{msg.name}: no cycle time in the DBC: {rate_hz:g} Hz assumed "
