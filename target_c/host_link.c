@@ -136,6 +136,11 @@ static int register_memory(struct sewt_target *t)
     rc |= xcp_add_region(&sewt_xcp, &t->tm, (uint32_t)sizeof t->tm);
     rc |= xcp_add_region(&sewt_xcp, &t->host_cmd, (uint32_t)sizeof t->host_cmd);
     rc |= xcp_add_region(&sewt_xcp, &sewt_xcp.stats, (uint32_t)sizeof sewt_xcp.stats);
+    /* the loop's percentiles (A2L tet_pct, wake_latency_pct), not their series: a series
+     * starts with its name, a pointer */
+    rc |= xcp_add_region(&sewt_xcp, &t->tet.pct, (uint32_t)sizeof t->tet.pct);
+    rc |= xcp_add_region(&sewt_xcp, &t->wake_latency.pct,
+                         (uint32_t)sizeof t->wake_latency.pct);
     rc |= xcp_add_cal_segment(&sewt_xcp, &t->host_cmd, &t->host_cmd_shadow,
                               (uint32_t)sizeof t->host_cmd, sewt_host_cmd_bounds,
                               (uint16_t)SEWT_N_HOST_CMD_BOUNDS);
