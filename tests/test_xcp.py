@@ -538,6 +538,7 @@ def test_brute_force_is_slowed_down_and_counted(slave: Slave) -> None:
             if seed[4] == 0xFF:
                 m.sendto(_frame(b"\xf7\x20" + bytes(32)), (a2l.host, a2l.port))
                 assert m.recv(64)[5] == ERR_ACCESS_LOCKED
+                assert m.recv(64)[4:6] == b"\xfd\x07"  # EV_SESSION_TERMINATED
             else:
                 m.sendto(_frame(b"\xfe"), (a2l.host, a2l.port))
                 m.recv(64)

@@ -324,9 +324,19 @@ def test_writes_outside_whole_parameters_are_refused(h: Harness, case: str) -> N
     assert h.commit() == 0
 
 
+def _wrong_unlock(h: Harness, secret: bytes, resource: int = RES_CAL_PAG) -> list[bytes]:
+    """A wrong key: every message the slave sends in answer to the UNLOCK."""
+    seed_res = h.xcp(bytes([0xF8, 0x00, resource]))
+    assert seed_res is not None and seed_res[0] == 0xFF
+    key = hmac.new(secret, seed_res[2:34], hashlib.sha256).digest()
+    return h.datagram(frame(bytes([0xF7, len(key)]) + key))
+
+
 def test_wrong_key_keeps_calibration_locked_and_ends_the_session(h: Harness) -> None:
+    """The answer, then EV_SESSION_TERMINATED (FD 07): the slave ends the session, and
+    tells the master before it does (issue 10 item 10)."""
     h.connect()
-    assert h.unlock(secret=b"not the deployed secret") == err(ERR_ACCESS_LOCKED)
+    assert _wrong_unlock(h, b"not the deployed secret") == [err(ERR_ACCESS_LOCKED), b"\xfd\x07"]
     assert h.xcp(b"\xfd") is None  # disconnected: silent
     h.connect()
     status = h.xcp(b"\xfd")
@@ -683,7 +693,7 @@ def test_daq_needs_the_daq_resource_unlocked(h: Harness) -> None:
 
 def test_a_wrong_daq_key_ends_the_session(h: Harness) -> None:
     h.connect()
-    assert h.unlock(secret=b"guess", resource=RES_DAQ) == err(ERR_ACCESS_LOCKED)
+    assert _wrong_unlock(h, b"guess", RES_DAQ) == [err(ERR_ACCESS_LOCKED), b"\xfd\x07"]
     assert h.xcp(b"\xfd") is None
     assert h.stats()["unlock_failures"] == 1
 

@@ -407,7 +407,8 @@ static void derive_session_key(xcp_slave_t *x)
 }
 
 /* Verify the collected key; the seed is single-use either way. A wrong key ends the session
- * (as the XCP standard asks), so every new guess costs a CONNECT and a fresh seed. */
+ * (as the XCP standard asks), so every new guess costs a CONNECT and a fresh seed: the
+ * answer ERR_ACCESS_LOCKED, then EV_SESSION_TERMINATED (the slave ends it, it says so). */
 static void finish_unlock(xcp_slave_t *x)
 {
     uint8_t expected[XCP_KEY_BYTES];
@@ -421,7 +422,7 @@ static void finish_unlock(xcp_slave_t *x)
     if (!ok) {
         xcp_count_unlock_failure(x);
         xcp_send_err(x, XCP_ERR_ACCESS_LOCKED);
-        xcp_end_session(x);
+        xcp_terminate_session(x);
         return;
     }
     x->unlock_fail_streak = 0u;
