@@ -404,6 +404,41 @@ def test_a_forged_disconnect_does_not_end_the_supervised_session(
         assert _run(["disarm", *rig.args()], capsys)[0] == 0
 
 
+def test_forged_writes_from_the_hosts_address_move_nothing(
+        rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 10 item 11 against the live target: while the agent's keyed session is
+    unlocked, a forger on the agent's own address and port (raw socket) sends what armed
+    the target before: plain SHORT_DOWNLOADs of the controller switch, the stick and the arm
+    counter, and the authenticated form with a tag from a guessed session key (and a huge
+    counter). All refused and counted; nothing armed, nothing switched on."""
+    from sewt.host.supervising import ask
+    from sewt.host.xcp_client import A2l, auth_tag
+
+    a2l = A2l.load(rig.root / "target.a2l")
+    port = int(ask(_agent(rig), {"op": "ping"})["udp_port"])
+    assert port > 0
+    plain = _agent_read(rig, "xcp.plain_writes_refused")
+    rejected = _agent_read(rig, "xcp.auth_rejected")
+    assert rig.target()["state"] == "DISARMED"
+    names = ("cmd_ctrl_enable", "cmd_stick_roll_rate_rad_s", "cmd_arm_count")
+    before = {n: _agent_read(rig, n) for n in names}
+    writes = {"cmd_ctrl_enable": 1.0 - before["cmd_ctrl_enable"],
+              "cmd_stick_roll_rate_rad_s": 0.1, "cmd_arm_count": before["cmd_arm_count"] + 1.0}
+    for name, value in writes.items():
+        data = struct.pack("<d", value)
+        addr = a2l[name].address
+        _spoof(port, rig.xcp_port, _frame(bytes([0xED, 8, 0, 0]) + struct.pack("<I", addr) + data))
+        head = bytes([0xF1, 0x01, 8, 0]) + struct.pack("<II", 2**31, addr) + data
+        _spoof(port, rig.xcp_port, _frame(head + auth_tag(os.urandom(32), head)))
+    assert _wait(lambda: _agent_read(rig, "xcp.plain_writes_refused") == plain + 3
+                 and _agent_read(rig, "xcp.auth_rejected") == rejected + 3)
+    assert {n: _agent_read(rig, n) for n in names} == before
+    assert rig.target()["state"] == "DISARMED"
+    rc, out, _ = _run(["arm", *rig.args()], capsys)  # the keyed host's counter still works
+    assert rc == 0 and out.strip() == "arm: DISARMED -> ARMED"
+    assert _run(["disarm", *rig.args()], capsys)[0] == 0
+
+
 def test_disarm_always_works_while_a_squatter_competes(
         rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:
     """ACTIVE at a deflection; a master without the key keeps trying to take the link:
