@@ -346,3 +346,33 @@ def test_packed_guesses_get_one_answer_and_the_daq_needs_its_own_unlock(
             assert m.xcp(b"\xdd\x00") == b"\xff"  # stop all
         finally:
             m.close()
+
+
+def test_the_supervising_hosts_own_disconnect_while_armed_is_host_link(
+        target_exe: Path, tmp_path: Path, daq: CanDaq) -> None:
+    """Item 10: while ARMED/ACTIVE the loss of the supervising session is the HOST_LINK
+    fault, its own authenticated DISCONNECT included (before: "a clean DISCONNECT is not a
+    loss", and a one-shot verb left the target ACTIVE unsupervised). Lockstep: from the
+    step that handles the DISCONNECT on, FAULT with neutral pulses."""
+    from test_host_target_xcp import _client, _while_ticking
+
+    key = tmp_path / "xcp.key"
+    key.write_text(SECRET.hex())
+    port = free_udp_port()
+    root = make_sysfs_tree(tmp_path / "pwm")
+    args = ["--xcp", f"127.0.0.1:{port}", "--key", str(key), "--allow-cmd-port-control"]
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True, extra_args=args) as t:
+        host = _client(target_exe, port, SECRET)
+        _while_ticking(t, host.__enter__)
+        _while_ticking(t, host.unlock)
+        _while_ticking(t, host.heartbeat)
+        t.set_operator(STICK, 1.0, 1.0)
+        t.command("arm")
+        for _ in range(30):
+            r = _step(t, daq)
+        assert r.state == "ACTIVE" and any(d != NEUTRAL_NS for d in r.pulse_ns), r
+        _while_ticking(t, host.heartbeat)
+        _while_ticking(t, host.close)  # AUTH_DISCONNECT: accepted, the session ends
+        r = _step(t, daq)
+        assert r.state == "FAULT" and r.pulse_ns == [NEUTRAL_NS] * 4, r
+        assert t.status()["faults"] == "HOST_LINK"
