@@ -37,6 +37,13 @@ static cmd_kind_t parse_inject(char *args, cmd_t *cmd)
     char *us = strtok(NULL, " ");
     char *steps = strtok(NULL, " ");
     cmd->count = 1u;
+    if (what != NULL && strcmp(what, "state") == 0) { /* inject state <index> <value> */
+        if (us == NULL || steps == NULL || !parse_count(us, &cmd->count)
+            || !parse_double(steps, &cmd->value) || strtok(NULL, " ") != NULL) {
+            return CMD_BAD;
+        }
+        return CMD_INJECT_STATE;
+    }
     if (what == NULL || strcmp(what, "slow") != 0 || us == NULL || !parse_double(us, &cmd->value)
         || !(cmd->value >= 0.0) || (steps != NULL && !parse_count(steps, &cmd->count))) {
         return CMD_BAD;

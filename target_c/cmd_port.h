@@ -7,6 +7,8 @@
  *   tick [frames]                      lockstep: run one step once `frames` CAN frames are in
  *   status                             reply with one key=value line
  *   inject slow <us> [steps]           test hook (--allow-inject): a slow step
+ *   inject state <index> <value>       test hook (--allow-inject), DISARMED only: model
+ *                                      state [index] := value (C99 strtod: nan, hex)
  *   quit                               leave: flaps to neutral, statistics, exit 0        */
 #ifndef CMD_PORT_H
 #define CMD_PORT_H
@@ -27,6 +29,7 @@ typedef enum {
     CMD_TICK,
     CMD_STATUS,
     CMD_INJECT_SLOW,
+    CMD_INJECT_STATE,
     CMD_QUIT,
     CMD_RESET,
     CMD_BAD
@@ -35,7 +38,7 @@ typedef enum {
 typedef struct {
     cmd_kind_t kind;
     double value; /* stick / ctrl / gla value, slow-step length in us */
-    uint64_t count; /* tick: CAN frames expected; inject: steps */
+    uint64_t count; /* tick: CAN frames expected; inject slow: steps; state: index */
 } cmd_t;
 
 typedef struct {

@@ -53,6 +53,8 @@ static void print_help(FILE *out)
         "  --params-sha256 H   expected parameter hash (default: the manifest's,\n"
         "                      %s)\n"
         "  --allow-inject      accept 'inject slow US [STEPS]' (tests of the overrun policy)\n"
+        "                      and, while DISARMED, 'inject state INDEX VALUE' (tests of\n"
+        "                      the arming check on the model's states)\n"
         "  --xcp [udp:|tcp:][ADDR:]PORT  serve XCP on UDP, or on TCP with tcp: (default\n"
         "                      off; ADDR default 0.0.0.0): DAQ of every signal on event\n"
         "                      step_1kHz, parameters and operator commands as calibration,\n"
@@ -233,7 +235,8 @@ static void handle_command(sewt_target_t *t, const cmd_t *cmd)
         cmd_port_reply(&t->cmd, "bye");
     } else if (cmd->kind == CMD_BAD) {
         cmd_port_reply(&t->cmd, "error: unknown command");
-    } else if (cmd->kind == CMD_INJECT_SLOW && !t->opt.allow_inject) {
+    } else if ((cmd->kind == CMD_INJECT_SLOW || cmd->kind == CMD_INJECT_STATE)
+               && !t->opt.allow_inject) {
         t->cmd.bad++;
         cmd_port_reply(&t->cmd, "refused: inject needs --allow-inject");
     } else {

@@ -401,6 +401,15 @@ void sewt_target_command(sewt_target_t *t, const cmd_t *cmd)
             t->slow_steps_left = cmd->count;
         }
         break;
+    case CMD_INJECT_STATE:
+        /* a test hook for the arming check on the model's states (issue 10 item 3): no
+         * input reaches a bad state any more, the check stays as defence in depth */
+        if (t->opt.allow_inject && t->sup.state == SUP_DISARMED
+            && cmd->count < sizeof t->model.x / sizeof(double)) {
+            double *x = (double *)&t->model.x;
+            x[cmd->count] = cmd->value;
+        }
+        break;
     case CMD_QUIT:
         t->quit = true;
         break;

@@ -184,6 +184,7 @@ def test_inject_without_allow_inject_is_refused(target_exe: Path, tmp_path: Path
     root = make_sysfs_tree(tmp_path / "pwm")
     with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
         assert t.ask("inject slow 1000 5") == "refused: inject needs --allow-inject"
+        assert t.ask("inject state 0 nan") == "refused: inject needs --allow-inject"
 
 
 def test_default_daq_ranges_are_physical_and_fire(target_exe: Path, tmp_path: Path,
@@ -235,3 +236,35 @@ def test_xcp_readable_memory_holds_no_pointers(target_exe: Path, tmp_path: Path)
             assert _upload(sock, target, 8)[:1] == b"\xfe"  # target.opt.can_spec: refused
             assert _upload(sock, after_params, 8)[:1] == b"\xfe"  # model.arg[0]: refused
         assert t.status()["state"] == "DISARMED"
+
+
+def test_a_bad_model_state_refuses_arming_with_its_reason_until_reset(
+        target_exe: Path, tmp_path: Path, daq: CanDaq, default_layout: Layout) -> None:
+    """Item 3's refusal on the live target. No input reaches a bad state any more (the
+    test above), so the state is set by the test hook `inject state` (--allow-inject,
+    DISARMED only) in the very step of the `arm`: the roll simulation beyond its range (the
+    issue's 2e25°) and a NaN inner-loop state each refuse arming, with the state named;
+    `reset` brings the states back and arming works."""
+    import json
+
+    states = [s["name"] for s in json.loads(
+        (default_layout.gen / "manifest.json").read_text())["blocks"]["model"]["states"]]
+    phi, k5 = states.index("roll_sim_phi_rad"), states.index("inner_loop_k5")
+    root = make_sysfs_tree(tmp_path / "pwm")
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True,
+                       extra_args=["--allow-inject"]) as t:
+        step(t, daq)
+        for inject, named in ((f"inject state {phi} 3.5e23", "roll_sim_phi_rad=0x"),
+                              (f"inject state {k5} nan", f"state[{k5}]=nan")):
+            t.command(inject)
+            t.command("arm")
+            r = step(t, daq)
+            st = t.status()
+            assert r.state == "DISARMED" and r.pulse_ns == NEUTRAL, r
+            assert st["reject"] == "model_state_not_finite_or_out_of_range", st
+            assert st["bad_state"].startswith(named), st
+            t.command("reset")
+            step(t, daq)
+        t.command("arm")
+        assert step(t, daq).state == "ARMED", t.status()
+        assert t.status()["bad_state"] == "-"
