@@ -47,11 +47,14 @@ def ensure_vwt(cfg: Config, build_root: Path | None = None, cc: str | None = Non
     from sewt.codegen.build import default_cc
     from sewt.codegen.build_vwt import build_vwt
     from sewt.codegen.chain import build_definitions
+    from sewt.codegen.interfaces import build_interfaces
     from sewt.codegen.pipeline import Layout, ensure_generated
 
+    build_interfaces(cfg)  # a bad configuration (CAN layout) fails before any folder is made
+    definitions = build_definitions(cfg)
     key = hashlib.sha256(cfg.model_dump_json().encode()).hexdigest()[:12]
     layout = Layout((build_root or DEFAULT_BUILD) / "vwt" / key)
-    ensure_generated(build_definitions(cfg), layout.gen)
+    ensure_generated(definitions, layout.gen)
     return build_vwt(layout.gen, layout.root, cc or default_cc())
 
 

@@ -49,6 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sewt.errors import UserError
     from sewt.host.vwt import _positive
 
     # the same rule as the control port's 'gust hz X' / 'gust amp X', before any work
@@ -62,8 +63,6 @@ def run(args: argparse.Namespace) -> int:
     if args.engine == "c":
         return _run_c(args)
     if args.lockstep:
-        from sewt.errors import UserError
-
         raise UserError("--lockstep: only the C engine steps in lockstep (--engine c)")
     return _run_python(args)
 
