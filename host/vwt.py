@@ -17,7 +17,8 @@ PWM failsafe, like a servo controller's: more than `pwm_failsafe_ms` (default 20
 without a PWM datagram and the flaps go to neutral (counted, with the silence measured),
 until the next datagram arrives. A dead target cannot hold the flaps deflected.
 
-Control port (UDP, text): `gust on`, `gust off`, `gust hz X`, `gust amp X` (m/s), `status`,
+Control port (UDP, text): `gust on`, `gust off`, `gust hz X`, `gust amp X` (m/s),
+`bias h,h,h,h,h` (added to what the five sensors measure, as the C tunnel), `status`,
 `quit`. Every command is answered with the status line.
 """
 
@@ -161,6 +162,7 @@ class VirtualWindTunnel:
         self.plant = WingPlant(wing, dt_s=1.0 / DAQ_RATE_HZ)
         self.cfg = cfg
         self.gust = gust or Gust()
+        self.bias = np.zeros(5)  # N·m, m/s²: added to [M_x,WT, acc1..4] (`bias` command)
         self.counters = Counters()
         self.encoder = DaqEncoder(build_interfaces(cfg).can, cfg)
         self.pwm = PwmDecoder(cfg, failsafe_s=pwm_failsafe_ms / 1e3)
@@ -222,6 +224,8 @@ class VirtualWindTunnel:
                 self.gust.frequency_hz = _positive(words[2])
             elif len(words) == 3 and words[:2] == ["gust", "amp"]:
                 self.gust.amplitude_m_s = _positive(words[2], allow_zero=True)
+            elif len(words) == 2 and words[0] == "bias":
+                self.bias = _bias(words[1])
             elif words == ["quit"]:
                 self.running = False
             elif words != ["status"]:
@@ -233,7 +237,7 @@ class VirtualWindTunnel:
     def sample(self) -> None:
         """One 1/3000 s sample: plant step with the latest flaps, DAQ frames out."""
         out = self.plant.step(self.pwm.flaps_rad, self.gust.value(self.plant.t_s))
-        frames = self.encoder.frames(out.measured())
+        frames = self.encoder.frames(out.measured() + self.bias)
         self.bus.send_batch(frames)
         self.counters.frames_sent += len(frames)
         self.counters.samples += 1
@@ -278,3 +282,14 @@ def _positive(text: str, allow_zero: bool = False) -> float:
         raise ValueError(f"expected a {'non-negative' if allow_zero else 'positive'} number, "
                          f"got {text!r}")
     return value
+
+
+def _bias(text: str) -> np.ndarray:
+    """`bias h,h,h,h,h`: five finite numbers (decimal or C99 hex, as the C tunnel's strtod)."""
+    try:
+        values = [float.fromhex(x) if "0x" in x.lower() else float(x) for x in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 5 or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"bias takes 5 comma-separated numbers, got {text!r}")
+    return np.asarray(values, dtype=float)

@@ -56,7 +56,7 @@ def test_stick_states_its_range_and_scenario_usage_reads_naturally(
     assert "±15 °/s" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         cli.main(["scenario", "--help"])
-    assert capsys.readouterr().out.startswith("usage: sewt scenario run {1,2,3} ")
+    assert capsys.readouterr().out.startswith("usage: sewt scenario run {1,2,3,4} ")
 
 
 PROBE = """

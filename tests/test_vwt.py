@@ -156,3 +156,25 @@ def test_vwt_pwm_silence_is_neutral_like_a_servo_failsafe(tmp_path_factory) -> N
         sock.sendto(b"quit", ("127.0.0.1", ctl_port))
         vwt.communicate(timeout=10)
         sock.close()
+
+
+def test_python_vwt_bias_is_added_to_what_the_sensors_measure() -> None:
+    """`bias h,h,h,h,h` as the C tunnel's: scenario 4's sensor bias through the control port
+    (decimal or C99 hex), a malformed one refused and the bias kept."""
+    from sewt.host.sil.scenarios import ENGAGE_BIAS
+    from sewt.host.vwt import VirtualWindTunnel
+
+    vwt = VirtualWindTunnel(load_wing(), Config(), f"127.0.0.1:{free_udp_port()}", 0, 0)
+    try:
+        reply = vwt.command("bias " + ",".join(float(b).hex() for b in ENGAGE_BIAS))
+        assert not reply.startswith("error") and list(vwt.bias) == list(ENGAGE_BIAS)
+        assert vwt.command("bias 1,2").startswith("error: bias takes 5")
+        assert vwt.command("bias 1,2,3,4,nan").startswith("error: bias takes 5")
+        assert list(vwt.bias) == list(ENGAGE_BIAS)
+        sent: list[list[float]] = []
+        vwt.encoder.frames = lambda measured: sent.append(list(measured)) or []  # type: ignore[method-assign]
+        vwt.bus.send_batch = lambda frames: None  # type: ignore[method-assign]
+        vwt.sample()  # at rest, no gust: the sensors read exactly the bias
+        assert sent == [list(ENGAGE_BIAS)]
+    finally:
+        vwt.close()

@@ -139,6 +139,12 @@ def test_c_vwt_answers_its_control_port(built: tuple[Path, Path]) -> None:
         assert _ask(sock, v.control_port, "gust hz 0").startswith("error: expected a positive")
         assert _ask(sock, v.control_port, "gust amp -1").startswith("error: expected a non-neg")
         assert _ask(sock, v.control_port, "fly away").startswith("error: unknown command")
+        from sewt.host.sil.scenarios import ENGAGE_BIAS  # scenario 4's, full-precision hex
+
+        full = "bias " + ",".join(float(b).hex() for b in ENGAGE_BIAS)
+        assert not _ask(sock, v.control_port, full).startswith("error"), full
+        assert _ask(sock, v.control_port, "bias 1,2").startswith("error: bias takes 5")
+        assert not _ask(sock, v.control_port, "bias 0,0,0,0,0").startswith("error")
         assert parse_reply(_ask(sock, v.control_port, "gust off"))["gust"] == "off"
         st = parse_reply(_ask(sock, v.control_port, "status"))
         assert st["gust_hz"] == "7.25" and int(st["samples"]) > 0  # it runs on its clock

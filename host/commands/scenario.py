@@ -4,9 +4,9 @@ The paper's scenarios against the live target: the stick profile (1, 2) or the h
 gust through the virtual wind tunnel's control port (3: controller and GLA off, then on at
 6 s), every signal recorded at 1 kHz meanwhile, the figures of merit as `sewt sil N --json`
 computes them. 4: bumpless engagement, live: 20 s armed with the controller off, the stick
-fully deflected and half the gust running, then controller and GLA on together;
-`engage_flap_jump_deg` and `engage_flap_peak_deg` as `sewt sil 4` (which also biases the
-sensors: the live wing's sensors are what they are).
+fully deflected, half the gust running and the sensors biased as in `sewt sil 4` (the
+tunnel's `bias` command, like the gust through its control port), then controller and GLA
+on together; `engage_flap_jump_deg` and `engage_flap_peak_deg` as `sewt sil 4`.
 """
 
 from __future__ import annotations
@@ -185,6 +185,8 @@ def run(args: argparse.Namespace) -> int:
     if args.number in (3, 4):
         vwt_command(args.vwt, f"gust hz {sc.gust_frequency_hz:g}")
         vwt_command(args.vwt, "gust amp 0")
+    if any(sc.sensor_bias):  # scenario 4: the sensors off zero, as `sewt sil 4`
+        vwt_command(args.vwt, "bias " + ",".join(float(b).hex() for b in sc.sensor_bias))
     with connect(session, unlock=True, key_file=args.key) as xcp:
         _prepare(xcp, args.number)
         if args.number in (3, 4):
@@ -200,6 +202,8 @@ def run(args: argparse.Namespace) -> int:
         finally:
             vwt_command(args.vwt, "gust off")
             vwt_command(args.vwt, f"gust amp {amplitude:g}")
+            if any(sc.sensor_bias):
+                vwt_command(args.vwt, "bias 0,0,0,0,0")
             _finish(xcp)
     rec.meta = run_metadata(args.build_dir, scenario=str(args.number), title=sc.title,
                             t_switch_s=f"{sc.t_switch_s:g}", gust_hz=f"{sc.gust_frequency_hz:g}")

@@ -15,7 +15,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Play the tunnel for a target: the wing plant at 3 kHz sends the DAQ CAN "
         "frames over UDP (cannelloni format) to the target and follows the target's UDP PWM. "
         "Start sewt-target with --pwm udp:127.0.0.1:PWM_PORT. Control port commands: "
-        "'gust on', 'gust off', 'gust hz X', 'gust amp X', 'status', 'quit'. The default "
+        "'gust on', 'gust off', 'gust hz X', 'gust amp X', 'bias B1,B2,B3,B4,B5' (added to the "
+        "five sensors: N*m, m/s^2), 'status', 'quit'. The default "
         "engine is the generated wing in C (sewt-vwt: clock_nanosleep ABSTIME, SCHED_FIFO and "
         "mlockall when permitted); --engine python runs the Python process.",
     )

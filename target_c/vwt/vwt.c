@@ -147,9 +147,10 @@ static bool parse_bias(vwt_t *v, const char *text, char *reply, size_t size)
 
 bool vwt_command(vwt_t *v, const char *text, char *reply, size_t size)
 {
-    char word[3][64] = {{0}};
+    /* 192: `bias` with five full-precision hex floats is ~110 characters in one word */
+    char word[3][192] = {{0}};
     char extra[8];
-    const int n = sscanf(text, "%63s %63s %63s %7s", word[0], word[1], word[2], extra);
+    const int n = sscanf(text, "%191s %191s %191s %7s", word[0], word[1], word[2], extra);
     bool ok = true;
     if (n == 2 && strcmp(word[0], "gust") == 0 && strcmp(word[1], "on") == 0) {
         if (!v->gust.on) {
