@@ -310,10 +310,11 @@ def test_scenario4_live_engagement_is_bumpless_after_states_left_anywhere(
         rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """The live `sewt sil 4`: a previous run leaves the model's states wherever it left them
     (here: armed with the controller on and the stick held for a second, then disarmed
-    mid-roll); scenario 4 then keeps the controller off for 20 s with the stick deflected
-    and the gust on, and engages. Judged by the SIL's figures from the live 1 kHz recording:
-    the jump always; the 2 s peak only when the tunnel kept up (the target's own DAQ age
-    stayed within 3 steps around the engagement): a Python vwt starved on a loaded VM holds
+    mid-roll); scenario 4 then keeps the controller off for 20 s with the stick deflected,
+    the gust on and the sensors biased in the tunnel as in the SIL, and engages. Judged by
+    the SIL's figures from the live 1 kHz recording: the jump always; the 2 s peak only when
+    the tunnel kept up (the target's own DAQ age stayed within 3 steps around the
+    engagement): a Python vwt starved on a loaded VM holds
     its samples for up to hundreds of ms, and that closed loop is another one (the test is
     then skipped, saying so, after the jump was checked)."""
     from sewt.host.recording import read_mf4
