@@ -4,9 +4,9 @@ The paper's scenarios against the live target: the stick profile (1, 2) or the h
 gust through the virtual wind tunnel's control port (3: controller and GLA off, then on at
 6 s), every signal recorded at 1 kHz meanwhile, the figures of merit as `sewt sil N --json`
 computes them. 4: bumpless engagement, live: 20 s armed with the controller off, the stick
-fully deflected and half the gust running, then controller and GLA on together;
-`engage_flap_jump_deg` and `engage_flap_peak_deg` as `sewt sil 4` (which also biases the
-sensors: the live wing's sensors are what they are).
+fully deflected, half the gust running and the sensors biased as in `sewt sil 4` (the
+tunnel's `bias` command, like the gust through its control port), then controller and GLA
+on together; `engage_flap_jump_deg` and `engage_flap_peak_deg` as `sewt sil 4`.
 """
 
 from __future__ import annotations
@@ -105,12 +105,14 @@ def _finish(xcp: XcpClient) -> None:
     bump(xcp, "cmd_disarm_count")
 
 
-def _wind_down(xcp: XcpClient, vwt: str, amplitude: float) -> None:
-    """Gust off and the vwt's amplitude back, and the target disarmed even when the vwt
-    does not answer (the disarm is not skipped by a vwt error)."""
+def _wind_down(xcp: XcpClient, vwt: str, amplitude: float, biased: bool) -> None:
+    """Gust off, the vwt's amplitude back and its sensor bias off, and the target disarmed
+    even when the vwt does not answer (the disarm is not skipped by a vwt error)."""
     try:
         vwt_command(vwt, "gust off")
         vwt_command(vwt, f"gust amp {amplitude:g}")
+        if biased:
+            vwt_command(vwt, "bias 0,0,0,0,0")
     finally:
         _finish(xcp)
 
@@ -215,6 +217,8 @@ def run(args: argparse.Namespace) -> int:
         vwt_command(args.vwt, "gust amp 0")
     meta = run_metadata(args.build_dir, scenario=str(args.number), title=sc.title,
                         t_switch_s=f"{sc.t_switch_s:g}", gust_hz=f"{sc.gust_frequency_hz:g}")
+    if any(sc.sensor_bias):  # scenario 4: the sensors off zero, as `sewt sil 4`
+        vwt_command(args.vwt, "bias " + ",".join(float(b).hex() for b in sc.sensor_bias))
     rec = None
     partial: list[Any] = []  # what `record` took before an error stopped it
     try:
@@ -232,7 +236,7 @@ def run(args: argparse.Namespace) -> int:
                     rec = record(xcp, measurements(xcp), sc.duration_s, on_tick=tick,
                                  on_interrupt=partial.append)
             finally:  # first the tunnel and the target safe, then the file
-                _wind_down(xcp, args.vwt, amplitude)
+                _wind_down(xcp, args.vwt, amplitude, any(sc.sensor_bias))
     except BaseException:
         # the samples taken are not lost: on disk before the error reaches the user
         _keep(rec if rec is not None else (partial or [None])[0], out, meta, rec is not None,
