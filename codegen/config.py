@@ -82,12 +82,16 @@ class Engagement(_Section):
 
 
 class ErrorController(_Section):
-    """PID through one common integrator (Fig. 9). Defaults place the error poles at (s+1)^3:
-    slow enough for the robust inner loop (W_ref at 10 rad/s) to leave phase margin."""
+    """PID through one common integrator (Fig. 9). The gains default to the ones the design
+    file was tuned with (metadata loop_tuning.error_controller: the outer loop is part of
+    the design, docs/synthesis.md), else poles at (s+1)^3."""
 
-    k_rate_1_s: float = Field(3.0, ge=0, le=1e3, description="rate error gain (D on angle)")
-    k_angle_1_s2: float = Field(3.0, ge=0, le=1e4, description="angle error gain")
-    k_int_1_s3: float = Field(1.0, ge=0, le=1e5, description="integral of angle error gain")
+    k_rate_1_s: float | None = Field(
+        None, ge=0, le=1e3, description="rate error gain (D on angle); default: the design's")
+    k_angle_1_s2: float | None = Field(
+        None, ge=0, le=1e4, description="angle error gain; default: the design's")
+    k_int_1_s3: float | None = Field(
+        None, ge=0, le=1e5, description="integral of angle error gain; default: the design's")
     integrator_limit_rad_s2: float = Field(
         2.0, gt=0, le=100, description="clamp of the common integrator (anti-windup-ready)"
     )
@@ -114,7 +118,7 @@ class InnerLoop(_Section):
     """Inner-loop integrated controller, §5.2."""
 
     design_file: str = Field(
-        "robust",
+        "tuned",
         description="a shipped design by name (codegen/designs/NAME_inner_loop.json) or a path",
     )
     flap_limit_deg: float = Field(15.0, gt=0, le=30)

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import control
 import numpy as np
 import pytest
 
+from sewt.codegen.blocks.error_controller import error_gains
 from sewt.codegen.config import DEG, Config
+from sewt.codegen.design_file import load_design
 
 TS = 0.001
 
@@ -226,7 +229,9 @@ def test_daq_and_pwm_maps(default_lib) -> None:
 
 def test_error_controller_paths_share_one_integrator(default_lib) -> None:
     inst = default_lib.instance("error_controller")
-    g = Config().error_controller
+    cfg = Config()
+    g = SimpleNamespace(**error_gains(cfg, load_design(cfg.inner_loop.design_file,
+                                                       cfg.timing.ts_s)))
     on = {"ctrl_enable": 1.0}
     # Constant angle error: z grows by Ts * k_int * e each step.
     y = _run(inst, {"phi_rad": np.full(3, -0.1)} | on)

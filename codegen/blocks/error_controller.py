@@ -19,11 +19,13 @@ The feed-forward Φ̈_ref goes to the inner loop unfiltered (it is r). k_int e_�
 the I term, k_angle e_p (= k_angle ė_Φ) to the P term on angle, and the increment of k_rate
 e_p to the D term. Because every path runs through z, clamping z is a complete anti-windup.
 With an inner loop that achieves W_ref the error obeys s³ + k_rate s² + k_angle s + k_int = 0;
-the defaults put all three poles at −1 rad/s. ω_id, ζ_id default to the design file's
-weights (`ref_omega_rad_s`, `ref_zeta`), else 10 rad/s, 0.7; W_ref is integrated with
-semi-implicit Euler like the other blocks. Filtering the angle (not integrating p_id) keeps
-Φ_id anchored to Φ_ref: no second open-loop integrator whose rounding could drift apart
-from the reference's (it did by 1.5 % of the flap range in a single-precision build).
+the gains default to the ones the design file was tuned with, the outer loop closed
+(metadata loop_tuning.error_controller), else all three poles at −1 rad/s. ω_id, ζ_id
+default to the design file's weights (`ref_omega_rad_s`, `ref_zeta`), else 10 rad/s, 0.7;
+W_ref is integrated with semi-implicit Euler like the other blocks. Filtering the angle
+(not integrating p_id) keeps Φ_id anchored to Φ_ref: no second open-loop integrator whose
+rounding could drift apart from the reference's (it did by 1.5 % of the flap range in a
+single-precision build).
 
 Engagement: while ctrl_enable is 0 the integrator is held at the value that gives zero
 correction (z = 0), the ideal reference sits on the reference (Φ_id = Φ_ref,
@@ -68,15 +70,31 @@ def ideal_reference(cfg: Config, design: Design | None) -> tuple[float, float]:
     return omega, zeta
 
 
+DEFAULT_GAINS = {"k_rate_1_s": 3.0, "k_angle_1_s2": 3.0, "k_int_1_s3": 1.0}  # (s + 1)³
+
+
+def error_gains(cfg: Config, design: Design | None) -> dict[str, float]:
+    """k_rate, k_angle, k_int: the configuration's, else the ones the design was tuned with
+    (the outer loop is part of the design: docs/synthesis.md), else poles at (s + 1)³."""
+    meta = design.metadata if design is not None else {}
+    tuned = meta.get("loop_tuning", {}).get("error_controller", {})
+    out = {}
+    for k, dflt in DEFAULT_GAINS.items():
+        v = getattr(cfg.error_controller, k)
+        out[k] = float(v) if v is not None else float(tuned.get(k, dflt))
+    return out
+
+
 def params_of(cfg: Config, design: Design | None) -> list[Param]:
     """`design` None: the W_ref defaults without a design (for the config's bound check)."""
     e = cfg.error_controller
     omega_id, zeta_id = ideal_reference(cfg, design)
+    g = error_gains(cfg, design)
     k = "error_controller."
     return [
-        Param("k_rate_1_s", "1/s", e.k_rate_1_s, 0.0, 1e3, key=k + "k_rate_1_s"),
-        Param("k_angle_1_s2", "1/s^2", e.k_angle_1_s2, 0.0, 1e4, key=k + "k_angle_1_s2"),
-        Param("k_int_1_s3", "1/s^3", e.k_int_1_s3, 0.0, 1e5, key=k + "k_int_1_s3"),
+        Param("k_rate_1_s", "1/s", g["k_rate_1_s"], 0.0, 1e3, key=k + "k_rate_1_s"),
+        Param("k_angle_1_s2", "1/s^2", g["k_angle_1_s2"], 0.0, 1e4, key=k + "k_angle_1_s2"),
+        Param("k_int_1_s3", "1/s^3", g["k_int_1_s3"], 0.0, 1e5, key=k + "k_int_1_s3"),
         Param("integrator_limit_rad_s2", "rad/s^2", e.integrator_limit_rad_s2, 0.0, 100.0,
               key=k + "integrator_limit_rad_s2"),
         Param("ideal_omega_rad_s", "rad/s", omega_id, 0.1, 200.0,

@@ -60,7 +60,10 @@ def trim_inputs() -> np.ndarray:
     return u
 
 
-def linearize_chain(defs: Definitions, settle_steps: int = 11000) -> ChainLin:
+def linearize_chain(defs: Definitions, settle_steps: int = 11000,
+                    x_guess: np.ndarray | None = None) -> ChainLin:
+    """`x_guess`: a trim state to try first (a previous linearisation's of the same chain
+    layout); used only if the model is exactly at rest there, else the chain is settled."""
     model = defs.model
     p = np.array(model.param_values(), dtype=float)
     daq = defs.config.daq
@@ -69,6 +72,10 @@ def linearize_chain(defs: Definitions, settle_steps: int = 11000) -> ChainLin:
     u0 = trim_inputs()
     u0[RAW] = -offset / scale
     x = np.array(model.initial_state(), dtype=float)
+    if x_guess is not None and x_guess.shape == x.shape:
+        x_next = np.asarray(model.function(x_guess, u0, p)[0], dtype=float).reshape(-1)
+        if np.array_equal(x_next, x_guess):
+            x, settle_steps = x_guess.copy(), 0
     # engaged at rest: the fade-ins reach their trim (the longest allowed is 10 s; the loop
     # ends as soon as nothing changes)
     for _ in range(settle_steps):

@@ -72,14 +72,12 @@ def disk_margins(lin: cl.ChainLin, lw: cl.LiftedWing, ts_s: float,
     open_loop = cl.close(lin, lw, feedback=False)
     g = open_loop.freqresp(omega, ts_s, cl.Loop.Z_FLAP, cl.Loop.W_DFLAP)
     eye = np.eye(4)
-    mu_sim, at_sim = 0.0, 0.0
+    mats = [np.linalg.inv(eye - gk) - eye / 2 for gk in g]
+    mu_sim, i_sim = robust.mu_upper_peak(mats)
+    at_sim = omega[i_sim]
     peak_i = np.zeros(4)
-    for w, gk in zip(omega, g, strict=True):
+    for gk in g:
         ell = -gk
-        s = np.linalg.inv(eye + ell)
-        mu = robust.mu_upper(s - eye / 2)[0]
-        if mu > mu_sim:
-            mu_sim, at_sim = mu, w
         for i in range(4):
             r = [j for j in range(4) if j != i]
             li = ell[i, i] - ell[i, r] @ np.linalg.solve(np.eye(3) + ell[np.ix_(r, r)],
@@ -239,3 +237,33 @@ def analyze(defs: Definitions, wing: WingModel, env: Envelope | None = None,
     out["checks"] = checks
     out["accepted"] = all(checks.values())
     return out
+
+
+def gla_flap_bound(wing: WingModel, reduction: float, torsion_cap: float,
+                   gust_m_s: float = 0.5, f_hz: float = GLA_DESIGN_HZ,
+                   flaps: tuple[int, ...] = (0, 1, 2, 3), starts: int = 20) -> float:
+    """The smallest largest-flap amplitude [°] with which any controller can reduce M_x,WT by
+    `reduction` against the gust at `f_hz` while keeping the wing-root torsion within
+    `torsion_cap` × the open loop's: at one frequency the closed loop is the open loop plus
+    the flaps' contribution, whatever the controller, so this is a bound for every design
+    (SLSQP over the complex flap amplitudes, several starts)."""
+    from scipy.optimize import minimize
+
+    h = wing.freqresp(np.array([HZ * f_hz]))[0]
+    gb, gt = h[0, 4] * gust_m_s, h[6, 4] * gust_m_s
+    fb, ft = h[0, list(flaps)], h[6, list(flaps)]
+    n = len(flaps)
+
+    def amp(x: np.ndarray) -> np.ndarray:
+        return x[:n] + 1j * x[n:]
+
+    cons = [{"type": "ineq", "fun": lambda x: (1 - reduction) * abs(gb) - abs(gb + fb @ amp(x))},
+            {"type": "ineq", "fun": lambda x: torsion_cap * abs(gt) - abs(gt + ft @ amp(x))}]
+    best = math.inf
+    for s in range(starts):
+        x0 = np.random.default_rng(s).normal(size=2 * n) * 0.05
+        r = minimize(lambda x: float(np.max(np.abs(amp(x)))), x0, constraints=cons,
+                     method="SLSQP")
+        if r.success and all(c["fun"](r.x) >= -1e-6 for c in cons):
+            best = min(best, float(np.max(np.abs(amp(r.x)))))
+    return math.degrees(best)

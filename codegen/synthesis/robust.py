@@ -29,6 +29,22 @@ def mu_upper(m: np.ndarray) -> tuple[float, np.ndarray]:
     return _sigma(m, x0), x0
 
 
+def mu_upper_peak(mats: list[np.ndarray]) -> tuple[float, int]:
+    """(max over the matrices of `mu_upper`, its index), refining with the local search only
+    where Osborne's bound (an upper bound of the refined one) could still exceed the
+    largest refined value so far: the same maximum as refining every matrix, faster."""
+    osb = sorted(((_sigma(m, _osborne_simple(m)), i) for i, m in enumerate(mats)),
+                 reverse=True)
+    best, at = 0.0, 0
+    for bound, i in osb:
+        if bound <= best:
+            break
+        mu = mu_upper(mats[i])[0]
+        if mu > best:
+            best, at = mu, i
+    return best, at
+
+
 def _osborne_simple(m: np.ndarray, iters: int = 60) -> np.ndarray:
     """Osborne's iteration on |M|: balances row and column i of D M D⁻¹ (Frobenius optimum)."""
     a = np.abs(m) ** 2

@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
+from pathlib import Path
 
 from sewt import outputs
+from sewt.codegen.design_file import load_design
+from sewt.codegen.synthesis import loop_tuning as lt
 from sewt.codegen.synthesis.run import METHOD_HINF, METHODS, synthesize
 from sewt.errors import UserError
 from sewt.host.commands._common import Progress, add_config, config_of
@@ -41,6 +45,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "dynamic D scales (slow: minutes)")
     p.add_argument("--iterations", type=int, default=3, metavar="N",
                    help="D-K iterations for --method mu (default 3)")
+    p.add_argument("--tune-loop", action="store_true",
+                   help="then tune the outer-loop poles, the moment and GLA input shaping and "
+                   "a flap roll-off against the whole closed loop of `sewt analyze` "
+                   "(Nelder-Mead, codegen/synthesis/loop_tuning.py; minutes)")
+    p.add_argument("--from", dest="base", metavar="DESIGN",
+                   help="with --tune-loop: tune this design (name or file) instead of "
+                   "synthesising one (the shipped default: --from robust)")
+    p.add_argument("--tune-evaluations", type=int, default=lt.MAX_EVALUATIONS, metavar="N",
+                   help=f"closed-loop evaluations of the tuning (default {lt.MAX_EVALUATIONS})")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -48,20 +61,42 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.iterations < 1:
         raise UserError(f"--iterations {args.iterations}: must be at least 1")
+    if args.base and not args.tune_loop:
+        raise UserError(f"--from {args.base}: only with --tune-loop")
+    if args.tune_evaluations < 1:
+        raise UserError(f"--tune-evaluations {args.tune_evaluations}: must be at least 1")
     cfg = config_of(args)
     wing = load_wing(args.wing)
     print(f"sewt design: wing {wing.source} ({wing.n_states} states, delay "
           f"{wing.delay_s * 1e3:g} ms), method {args.method}", file=sys.stderr)
-    with Progress(f"sewt design: synthesising ({args.method})"):
-        rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=args.method, name=args.name,
-                         dk_iterations=args.iterations)
-    rep.design.save(args.out)
-    s = rep.summary
+    if args.base:
+        base = load_design(args.base, cfg.timing.ts_s)
+        s = dict(base.metadata)
+        design = base
+    else:
+        with Progress(f"sewt design: synthesising ({args.method})"):
+            rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=args.method, name=args.name,
+                             dk_iterations=args.iterations)
+        s, design = rep.summary, rep.design
+    if args.tune_loop:
+        with tempfile.TemporaryDirectory() as tmp, Progress("sewt design: tuning the loop"):
+            res = lt.tune(cfg, design, wing, str(Path(tmp) / "candidate_inner_loop.json"),
+                          max_evaluations=args.tune_evaluations)
+        label = args.base or f"sewt design --method {args.method}"
+        design = lt.tuned_design(design, res, args.name, label, wing)
+        s = design.metadata
+    design.save(args.out)
     if args.json:
-        print(json.dumps({k: s[k] for k in _SHOWN} | {"out": str(args.out)}))
+        shown = {k: s.get(k) for k in _SHOWN}
+        if "loop_tuning" in s:
+            shown["loop_tuning"] = {k: v for k, v in s["loop_tuning"].items()
+                                    if k != "corner_figures"}
+        print(json.dumps(shown | {"out": str(args.out)}))
     else:
         for k in _SHOWN:
-            print(f"  {k:32s} {s[k]}")
+            print(f"  {k:32s} {s.get(k)}")
+        if "loop_tuning" in s:
+            print(f"  {'loop_tuning':32s} {s['loop_tuning']}")
         for m in s["disk_margins_flap_inputs"]:
             print(f"  disk margin flap {m['flap']}: ±{m['gain_margin_db']:.1f} dB, "
                   f"±{m['phase_margin_deg']:.1f}°")

@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_error_controller: Error controller (paper §5.1, Fig. 9): PID on the roll angle through one common integrator, (paper §5.1 Fig. 9).
- * Definition: dbc404dbfab716cde521f97c9fa6b8603692e4618a7a9cce07f8aaa38eedd2e8. CasADi step function sewt_error_controller_f: 59 operations.
+ * Definition: c8ed322ed01a26769d7fdd2b41f2143e7040eb0b2a93f79442b776227475c362. CasADi step function sewt_error_controller_f: 59 operations.
  *
  * against the response the inner loop is designed to give (implicit model following).
  *
@@ -23,11 +23,13 @@
  * the I term, k_angle e_p (= k_angle ė_Φ) to the P term on angle, and the increment of k_rate
  * e_p to the D term. Because every path runs through z, clamping z is a complete anti-windup.
  * With an inner loop that achieves W_ref the error obeys s³ + k_rate s² + k_angle s + k_int = 0;
- * the defaults put all three poles at −1 rad/s. ω_id, ζ_id default to the design file's
- * weights (`ref_omega_rad_s`, `ref_zeta`), else 10 rad/s, 0.7; W_ref is integrated with
- * semi-implicit Euler like the other blocks. Filtering the angle (not integrating p_id) keeps
- * Φ_id anchored to Φ_ref: no second open-loop integrator whose rounding could drift apart
- * from the reference's (it did by 1.5 % of the flap range in a single-precision build).
+ * the gains default to the ones the design file was tuned with, the outer loop closed
+ * (metadata loop_tuning.error_controller), else all three poles at −1 rad/s. ω_id, ζ_id
+ * default to the design file's weights (`ref_omega_rad_s`, `ref_zeta`), else 10 rad/s, 0.7;
+ * W_ref is integrated with semi-implicit Euler like the other blocks. Filtering the angle
+ * (not integrating p_id) keeps Φ_id anchored to Φ_ref: no second open-loop integrator whose
+ * rounding could drift apart from the reference's (it did by 1.5 % of the flap range in a
+ * single-precision build).
  *
  * Engagement: while ctrl_enable is 0 the integrator is held at the value that gives zero
  * correction (z = 0), the ideal reference sits on the reference (Φ_id = Φ_ref,
@@ -73,9 +75,9 @@ typedef struct {
 
 /* Tunable parameters: default value and allowed range in each comment. */
 typedef struct {
-    sewt_real_t k_rate_1_s; /* [1/s] default 3.0, range [0.0, 1000.0] */
-    sewt_real_t k_angle_1_s2; /* [1/s^2] default 3.0, range [0.0, 10000.0] */
-    sewt_real_t k_int_1_s3; /* [1/s^3] default 1.0, range [0.0, 100000.0] */
+    sewt_real_t k_rate_1_s; /* [1/s] default 1.5, range [0.0, 1000.0] */
+    sewt_real_t k_angle_1_s2; /* [1/s^2] default 0.75, range [0.0, 10000.0] */
+    sewt_real_t k_int_1_s3; /* [1/s^3] default 0.125, range [0.0, 100000.0] */
     sewt_real_t integrator_limit_rad_s2; /* [rad/s^2] default 2.0, range [0.0, 100.0] */
     sewt_real_t ideal_omega_rad_s; /* [rad/s] default 10.0, range [0.10000000000000001, 200.0] */
     sewt_real_t ideal_zeta; /* [1] default 0.69999999999999996, range [0.10000000000000001, 2.0] */

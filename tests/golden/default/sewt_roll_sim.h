@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_roll_sim: Roll simulation (paper Eqs. 5–6): linearised roll dynamics of the whole aircraft. (paper Eqs. 5-6).
- * Definition: dbc404dbfab716cde521f97c9fa6b8603692e4618a7a9cce07f8aaa38eedd2e8. CasADi step function sewt_roll_sim_f: 35 operations.
+ * Definition: c8ed322ed01a26769d7fdd2b41f2143e7040eb0b2a93f79442b776227475c362. CasADi step function sewt_roll_sim_f: 35 operations.
  *
  *
  *     ṗ = (J_zz · M_x + J_zx · M_z) / (J_xx J_zz − J_zx²),   M_x = M_x,AC + L_p · p + M_other
