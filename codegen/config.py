@@ -118,7 +118,7 @@ class InnerLoop(_Section):
     """Inner-loop integrated controller, §5.2."""
 
     design_file: str = Field(
-        "tuned",
+        "structured",
         description="a shipped design by name (codegen/designs/NAME_inner_loop.json) or a path",
     )
     flap_limit_deg: float = Field(15.0, gt=0, le=30)

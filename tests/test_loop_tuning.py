@@ -59,7 +59,8 @@ def test_error_gains_come_from_the_design_unless_configured() -> None:
     cfg = Config(error_controller=ErrorController(k_rate_1_s=2.0))
     assert error_gains(cfg, tuned)["k_rate_1_s"] == 2.0
     assert error_gains(cfg, tuned)["k_int_1_s3"] == want["k_int_1_s3"]
-    params = {p.name: p.value for p in build_definitions(Config()).model.params}
+    tuned_cfg = Config(inner_loop=InnerLoop(design_file="tuned"))
+    params = {p.name: p.value for p in build_definitions(tuned_cfg).model.params}
     assert params["k_rate_1_s"] == want["k_rate_1_s"]
 
 
@@ -71,16 +72,15 @@ def test_design_from_needs_tune_loop(capsys: pytest.CaptureFixture[str], tmp_pat
 
 
 @pytest.mark.slow
-def test_shipped_default_beats_its_hinf_base_on_the_whole_loop() -> None:
-    """docs/synthesis.md's table: the default (H∞ + whole-loop tuning) against the H∞ design
-    it was tuned from, on the full envelope grid, the outer loop closed."""
+def test_tuned_design_beats_its_hinf_base_on_the_whole_loop() -> None:
+    """docs/synthesis.md's table: the tuned design (H∞ + whole-loop tuning) against the H∞
+    design it was tuned from, on the full envelope grid, the outer loop closed."""
     wing = load_wing()
     res = {}
     for name in ("robust", "tuned"):
         defs = build_definitions(Config(inner_loop=InnerLoop(design_file=name)))
         res[name] = la.analyze(defs, wing)
     old, new = res["robust"], res["tuned"]
-    assert default_config().inner_loop.design_file == "tuned"
     assert new["envelope_points"] == old["envelope_points"] == 1080
     # measured: 249 / 411 unstable, ±5.2 / ±2.9 dB, 2.14 / 3.00, 0.711 / 0.721, +72 / +71 %
     assert new["envelope_unstable_points"] < old["envelope_unstable_points"] - 100

@@ -72,11 +72,17 @@ def rp_upper(m: np.ndarray, n_unc: int) -> float:
     nz, nw = m.shape
 
     def sigma(logd: np.ndarray) -> float:
+        # clipped: the search wandered to e^±700 scales for a loop with a large bound and the
+        # SVD of the overflowed matrix failed; any D gives a valid bound, so clipping is safe
+        logd = np.clip(logd, -50.0, 50.0)
         left = np.ones(nz)
         right = np.ones(nw)
         left[:n_unc] = np.exp(logd)
         right[:n_unc] = np.exp(-logd)
-        return float(np.linalg.svd(left[:, None] * m * right[None, :], compute_uv=False)[0])
+        scaled = left[:, None] * m * right[None, :]
+        if not np.all(np.isfinite(scaled)):
+            return float("inf")
+        return float(np.linalg.svd(scaled, compute_uv=False)[0])
 
     x0 = np.zeros(n_unc)
     res = minimize(sigma, x0, method="Nelder-Mead",

@@ -6,15 +6,19 @@ import argparse
 import json
 import sys
 import tempfile
+import time
 from pathlib import Path
+from typing import Any
 
 from sewt import outputs
-from sewt.codegen.design_file import load_design
+from sewt.codegen.config import Config
+from sewt.codegen.design_file import Design, load_design
 from sewt.codegen.synthesis import loop_tuning as lt
+from sewt.codegen.synthesis import structured
 from sewt.codegen.synthesis.run import METHOD_HINF, METHODS, synthesize
 from sewt.errors import UserError
 from sewt.host.commands._common import Progress, add_config, config_of
-from sewt.host.wing.model import load_wing
+from sewt.host.wing.model import WingModel, load_wing
 
 _SHOWN = [
     "synthesis_method", "mu_rp_upper", "gamma", "gamma_recomputed_reduced",
@@ -40,9 +44,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="FILE", type=outputs.file, default="robust_inner_loop.json",
                    help="design file to write (default ./robust_inner_loop.json)")
     p.add_argument("--name", default="robust", help="design name written into the file")
-    p.add_argument("--method", choices=METHODS, default=METHOD_HINF,
+    p.add_argument("--method", choices=(*METHODS, structured.METHOD), default=METHOD_HINF,
                    help="hinf: H∞ at fixed γ (default); mu: μ-synthesis, D-K iteration with "
-                   "dynamic D scales (slow: minutes)")
+                   "dynamic D scales (slow: minutes); structured: the shipped default's "
+                   "fixed-structure loop (codegen/synthesis/structured.py), with --tune-loop "
+                   "re-tuned on the whole closed loop")
     p.add_argument("--iterations", type=int, default=3, metavar="N",
                    help="D-K iterations for --method mu (default 3)")
     p.add_argument("--tune-loop", action="store_true",
@@ -69,7 +75,10 @@ def run(args: argparse.Namespace) -> int:
     wing = load_wing(args.wing)
     print(f"sewt design: wing {wing.source} ({wing.n_states} states, delay "
           f"{wing.delay_s * 1e3:g} ms), method {args.method}", file=sys.stderr)
-    if args.base:
+    if args.method == structured.METHOD and not args.base:
+        with Progress("sewt design: structured loop"):
+            s, design = _structured(args, cfg, wing)
+    elif args.base:
         base = load_design(args.base, cfg.timing.ts_s)
         s = dict(base.metadata)
         design = base
@@ -78,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
             rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=args.method, name=args.name,
                              dk_iterations=args.iterations)
         s, design = rep.summary, rep.design
-    if args.tune_loop:
+    if args.tune_loop and design.metadata.get("synthesis_method") != structured.METHOD:
         with tempfile.TemporaryDirectory() as tmp, Progress("sewt design: tuning the loop"):
             res = lt.tune(cfg, design, wing, str(Path(tmp) / "candidate_inner_loop.json"),
                           max_evaluations=args.tune_evaluations)
@@ -106,3 +115,22 @@ def run(args: argparse.Namespace) -> int:
               f"  {verdict}: μ upper bound {s['mu_rs_upper_bound_discrete']:.3f} >= 1")
         print(f"wrote {args.out}")
     return 0 if s["robustly_stable"] else 1
+
+
+def _structured(args: argparse.Namespace, cfg: Config, wing: WingModel,
+                ) -> tuple[dict[str, Any], Design]:
+    """The structured loop from the shipped parameters; with --tune-loop, Nelder–Mead from
+    there on the whole closed loop first."""
+    t0 = time.perf_counter()
+    params = structured.StructuredParams()
+    extra: dict[str, Any] = {}
+    if args.tune_loop:
+        with tempfile.TemporaryDirectory() as tmp:
+            res = structured.tune(cfg, wing, str(Path(tmp) / "candidate_inner_loop.json"),
+                                  params, max_evaluations=args.tune_evaluations)
+        params = res.params
+        extra = {"tuning": {"evaluations": res.evaluations, "cost": res.cost,
+                            "time_s": round(res.time_s, 1)}}
+    design = structured.design(wing, params, cfg.timing.ts_s, args.name, extra)
+    design.metadata["synthesis_time_s"] = round(time.perf_counter() - t0, 1)
+    return design.metadata, design

@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_daq_map: DAQ map (paper §6): raw DAQ counts → SI, one scale and offset per channel. (paper §6).
- * Definition: c8ed322ed01a26769d7fdd2b41f2143e7040eb0b2a93f79442b776227475c362. CasADi step function sewt_daq_map_f: 30 operations.
+ * Definition: 3046cfc8b86a7a2b6803af32537279f52754744e5c129ad612d3d0d787437172. CasADi step function sewt_daq_map_f: 30 operations.
  *
  *
  *     value = raw · scale + offset

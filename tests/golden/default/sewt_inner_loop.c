@@ -12,36 +12,6 @@ const sewt_inner_loop_state_t sewt_inner_loop_initial_state = {
     0.0, /* k6 */
     0.0, /* k7 */
     0.0, /* k8 */
-    0.0, /* k9 */
-    0.0, /* k10 */
-    0.0, /* k11 */
-    0.0, /* k12 */
-    0.0, /* k13 */
-    0.0, /* k14 */
-    0.0, /* k15 */
-    0.0, /* k16 */
-    0.0, /* k17 */
-    0.0, /* k18 */
-    0.0, /* k19 */
-    0.0, /* k20 */
-    0.0, /* k21 */
-    0.0, /* k22 */
-    0.0, /* k23 */
-    0.0, /* k24 */
-    0.0, /* k25 */
-    0.0, /* k26 */
-    0.0, /* k27 */
-    0.0, /* k28 */
-    0.0, /* k29 */
-    0.0, /* k30 */
-    0.0, /* k31 */
-    0.0, /* k32 */
-    0.0, /* k33 */
-    0.0, /* k34 */
-    0.0, /* k35 */
-    0.0, /* k36 */
-    0.0, /* k37 */
-    0.0, /* k38 */
     0.0, /* flap1_prev_rad */
     0.0, /* flap2_prev_rad */
     0.0, /* flap3_prev_rad */
@@ -86,42 +56,12 @@ static void sewt_inner_loop_pack(const sewt_inner_loop_t *m, const sewt_inner_lo
     x[6] = m->x.k6;
     x[7] = m->x.k7;
     x[8] = m->x.k8;
-    x[9] = m->x.k9;
-    x[10] = m->x.k10;
-    x[11] = m->x.k11;
-    x[12] = m->x.k12;
-    x[13] = m->x.k13;
-    x[14] = m->x.k14;
-    x[15] = m->x.k15;
-    x[16] = m->x.k16;
-    x[17] = m->x.k17;
-    x[18] = m->x.k18;
-    x[19] = m->x.k19;
-    x[20] = m->x.k20;
-    x[21] = m->x.k21;
-    x[22] = m->x.k22;
-    x[23] = m->x.k23;
-    x[24] = m->x.k24;
-    x[25] = m->x.k25;
-    x[26] = m->x.k26;
-    x[27] = m->x.k27;
-    x[28] = m->x.k28;
-    x[29] = m->x.k29;
-    x[30] = m->x.k30;
-    x[31] = m->x.k31;
-    x[32] = m->x.k32;
-    x[33] = m->x.k33;
-    x[34] = m->x.k34;
-    x[35] = m->x.k35;
-    x[36] = m->x.k36;
-    x[37] = m->x.k37;
-    x[38] = m->x.k38;
-    x[39] = m->x.flap1_prev_rad;
-    x[40] = m->x.flap2_prev_rad;
-    x[41] = m->x.flap3_prev_rad;
-    x[42] = m->x.flap4_prev_rad;
-    x[43] = m->x.ctrl_fade;
-    x[44] = m->x.gla_fade;
+    x[9] = m->x.flap1_prev_rad;
+    x[10] = m->x.flap2_prev_rad;
+    x[11] = m->x.flap3_prev_rad;
+    x[12] = m->x.flap4_prev_rad;
+    x[13] = m->x.ctrl_fade;
+    x[14] = m->x.gla_fade;
     p[0] = m->p.flap_limit_rad;
     p[1] = m->p.flap_rate_limit_rad_s;
     p[2] = m->p.engage_fade_s;
@@ -139,42 +79,12 @@ static void sewt_inner_loop_unpack(sewt_inner_loop_t *m, const casadi_real *x_ne
     m->x.k6 = x_next[6];
     m->x.k7 = x_next[7];
     m->x.k8 = x_next[8];
-    m->x.k9 = x_next[9];
-    m->x.k10 = x_next[10];
-    m->x.k11 = x_next[11];
-    m->x.k12 = x_next[12];
-    m->x.k13 = x_next[13];
-    m->x.k14 = x_next[14];
-    m->x.k15 = x_next[15];
-    m->x.k16 = x_next[16];
-    m->x.k17 = x_next[17];
-    m->x.k18 = x_next[18];
-    m->x.k19 = x_next[19];
-    m->x.k20 = x_next[20];
-    m->x.k21 = x_next[21];
-    m->x.k22 = x_next[22];
-    m->x.k23 = x_next[23];
-    m->x.k24 = x_next[24];
-    m->x.k25 = x_next[25];
-    m->x.k26 = x_next[26];
-    m->x.k27 = x_next[27];
-    m->x.k28 = x_next[28];
-    m->x.k29 = x_next[29];
-    m->x.k30 = x_next[30];
-    m->x.k31 = x_next[31];
-    m->x.k32 = x_next[32];
-    m->x.k33 = x_next[33];
-    m->x.k34 = x_next[34];
-    m->x.k35 = x_next[35];
-    m->x.k36 = x_next[36];
-    m->x.k37 = x_next[37];
-    m->x.k38 = x_next[38];
-    m->x.flap1_prev_rad = x_next[39];
-    m->x.flap2_prev_rad = x_next[40];
-    m->x.flap3_prev_rad = x_next[41];
-    m->x.flap4_prev_rad = x_next[42];
-    m->x.ctrl_fade = x_next[43];
-    m->x.gla_fade = x_next[44];
+    m->x.flap1_prev_rad = x_next[9];
+    m->x.flap2_prev_rad = x_next[10];
+    m->x.flap3_prev_rad = x_next[11];
+    m->x.flap4_prev_rad = x_next[12];
+    m->x.ctrl_fade = x_next[13];
+    m->x.gla_fade = x_next[14];
     out->flap1_cmd_rad = y[0];
     out->flap2_cmd_rad = y[1];
     out->flap3_cmd_rad = y[2];

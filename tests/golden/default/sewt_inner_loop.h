@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_inner_loop: Inner-loop integrated controller (paper §5.2): K = [K_r K_y] from a design file. (paper §5.2 Fig. 10).
- * Definition: c8ed322ed01a26769d7fdd2b41f2143e7040eb0b2a93f79442b776227475c362. CasADi step function sewt_inner_loop_f: 3950 operations.
+ * Definition: 3046cfc8b86a7a2b6803af32537279f52754744e5c129ad612d3d0d787437172. CasADi step function sewt_inner_loop_f: 358 operations.
  *
  *
  *     x_k+1 = A x_k + B u_k,   δ_raw = C x_k + D u_k,   u = c · [M_x,cmd, M_x, g · acc1..4]
@@ -22,7 +22,7 @@
  *   engaged: switching GLA on (or engaging with it on) fades it in, switching it off fades
  *   it out. smoothstep(f) = 3f² − 2f³, polynomial, bit-exact with any libm.
  *
- * Design: tuned (order 39, sha256 07a2ee016301).
+ * Design: structured (order 9, sha256 e2fa135c7f3c).
  */
 #ifndef SEWT_INNER_LOOP_H
 #define SEWT_INNER_LOOP_H
@@ -32,7 +32,7 @@
 
 #define SEWT_INNER_LOOP_N_IN 8
 #define SEWT_INNER_LOOP_N_OUT 4
-#define SEWT_INNER_LOOP_N_STATE 45
+#define SEWT_INNER_LOOP_N_STATE 15
 #define SEWT_INNER_LOOP_N_PARAM 4
 
 /* Inputs. */
@@ -66,36 +66,6 @@ typedef struct {
     sewt_real_t k6; /* [1] controller state */
     sewt_real_t k7; /* [1] controller state */
     sewt_real_t k8; /* [1] controller state */
-    sewt_real_t k9; /* [1] controller state */
-    sewt_real_t k10; /* [1] controller state */
-    sewt_real_t k11; /* [1] controller state */
-    sewt_real_t k12; /* [1] controller state */
-    sewt_real_t k13; /* [1] controller state */
-    sewt_real_t k14; /* [1] controller state */
-    sewt_real_t k15; /* [1] controller state */
-    sewt_real_t k16; /* [1] controller state */
-    sewt_real_t k17; /* [1] controller state */
-    sewt_real_t k18; /* [1] controller state */
-    sewt_real_t k19; /* [1] controller state */
-    sewt_real_t k20; /* [1] controller state */
-    sewt_real_t k21; /* [1] controller state */
-    sewt_real_t k22; /* [1] controller state */
-    sewt_real_t k23; /* [1] controller state */
-    sewt_real_t k24; /* [1] controller state */
-    sewt_real_t k25; /* [1] controller state */
-    sewt_real_t k26; /* [1] controller state */
-    sewt_real_t k27; /* [1] controller state */
-    sewt_real_t k28; /* [1] controller state */
-    sewt_real_t k29; /* [1] controller state */
-    sewt_real_t k30; /* [1] controller state */
-    sewt_real_t k31; /* [1] controller state */
-    sewt_real_t k32; /* [1] controller state */
-    sewt_real_t k33; /* [1] controller state */
-    sewt_real_t k34; /* [1] controller state */
-    sewt_real_t k35; /* [1] controller state */
-    sewt_real_t k36; /* [1] controller state */
-    sewt_real_t k37; /* [1] controller state */
-    sewt_real_t k38; /* [1] controller state */
     sewt_real_t flap1_prev_rad; /* [rad] previous flap command */
     sewt_real_t flap2_prev_rad; /* [rad] previous flap command */
     sewt_real_t flap3_prev_rad; /* [rad] previous flap command */
@@ -122,9 +92,9 @@ typedef struct {
     casadi_int iw[sewt_inner_loop_f_SZ_IW > 0 ? sewt_inner_loop_f_SZ_IW : 1];
     casadi_real w[sewt_inner_loop_f_SZ_W > 0 ? sewt_inner_loop_f_SZ_W : 1];
     casadi_real u_vec[8];
-    casadi_real x_vec[45];
+    casadi_real x_vec[15];
     casadi_real p_vec[4];
-    casadi_real x_next_vec[45];
+    casadi_real x_next_vec[15];
     casadi_real y_vec[4];
 } sewt_inner_loop_t;
 

@@ -22,36 +22,6 @@ const sewt_model_state_t sewt_model_initial_state = {
     0.0, /* inner_loop_k6 */
     0.0, /* inner_loop_k7 */
     0.0, /* inner_loop_k8 */
-    0.0, /* inner_loop_k9 */
-    0.0, /* inner_loop_k10 */
-    0.0, /* inner_loop_k11 */
-    0.0, /* inner_loop_k12 */
-    0.0, /* inner_loop_k13 */
-    0.0, /* inner_loop_k14 */
-    0.0, /* inner_loop_k15 */
-    0.0, /* inner_loop_k16 */
-    0.0, /* inner_loop_k17 */
-    0.0, /* inner_loop_k18 */
-    0.0, /* inner_loop_k19 */
-    0.0, /* inner_loop_k20 */
-    0.0, /* inner_loop_k21 */
-    0.0, /* inner_loop_k22 */
-    0.0, /* inner_loop_k23 */
-    0.0, /* inner_loop_k24 */
-    0.0, /* inner_loop_k25 */
-    0.0, /* inner_loop_k26 */
-    0.0, /* inner_loop_k27 */
-    0.0, /* inner_loop_k28 */
-    0.0, /* inner_loop_k29 */
-    0.0, /* inner_loop_k30 */
-    0.0, /* inner_loop_k31 */
-    0.0, /* inner_loop_k32 */
-    0.0, /* inner_loop_k33 */
-    0.0, /* inner_loop_k34 */
-    0.0, /* inner_loop_k35 */
-    0.0, /* inner_loop_k36 */
-    0.0, /* inner_loop_k37 */
-    0.0, /* inner_loop_k38 */
     0.0, /* inner_loop_flap1_prev_rad */
     0.0, /* inner_loop_flap2_prev_rad */
     0.0, /* inner_loop_flap3_prev_rad */
@@ -86,11 +56,11 @@ const sewt_model_params_t sewt_model_default_params = {
     2.0, /* omega0_rad_s */
     0.80000000000000004, /* zeta */
     0.52359877559829882, /* ref_accel_limit_rad_s2 */
-    1.5, /* k_rate_1_s */
-    0.75, /* k_angle_1_s2 */
-    0.125, /* k_int_1_s3 */
+    3.0, /* k_rate_1_s */
+    3.0, /* k_angle_1_s2 */
+    1.0, /* k_int_1_s3 */
     2.0, /* integrator_limit_rad_s2 */
-    10.0, /* ideal_omega_rad_s */
+    34.799999999999997, /* ideal_omega_rad_s */
     0.69999999999999996, /* ideal_zeta */
     1.2287999999999999, /* jxx_wt_kgm2 */
     25.0, /* k_wt_ac */
@@ -139,42 +109,12 @@ static void sewt_model_pack(const sewt_model_t *m, const sewt_model_in_t *in, ca
     x[16] = m->x.inner_loop_k6;
     x[17] = m->x.inner_loop_k7;
     x[18] = m->x.inner_loop_k8;
-    x[19] = m->x.inner_loop_k9;
-    x[20] = m->x.inner_loop_k10;
-    x[21] = m->x.inner_loop_k11;
-    x[22] = m->x.inner_loop_k12;
-    x[23] = m->x.inner_loop_k13;
-    x[24] = m->x.inner_loop_k14;
-    x[25] = m->x.inner_loop_k15;
-    x[26] = m->x.inner_loop_k16;
-    x[27] = m->x.inner_loop_k17;
-    x[28] = m->x.inner_loop_k18;
-    x[29] = m->x.inner_loop_k19;
-    x[30] = m->x.inner_loop_k20;
-    x[31] = m->x.inner_loop_k21;
-    x[32] = m->x.inner_loop_k22;
-    x[33] = m->x.inner_loop_k23;
-    x[34] = m->x.inner_loop_k24;
-    x[35] = m->x.inner_loop_k25;
-    x[36] = m->x.inner_loop_k26;
-    x[37] = m->x.inner_loop_k27;
-    x[38] = m->x.inner_loop_k28;
-    x[39] = m->x.inner_loop_k29;
-    x[40] = m->x.inner_loop_k30;
-    x[41] = m->x.inner_loop_k31;
-    x[42] = m->x.inner_loop_k32;
-    x[43] = m->x.inner_loop_k33;
-    x[44] = m->x.inner_loop_k34;
-    x[45] = m->x.inner_loop_k35;
-    x[46] = m->x.inner_loop_k36;
-    x[47] = m->x.inner_loop_k37;
-    x[48] = m->x.inner_loop_k38;
-    x[49] = m->x.inner_loop_flap1_prev_rad;
-    x[50] = m->x.inner_loop_flap2_prev_rad;
-    x[51] = m->x.inner_loop_flap3_prev_rad;
-    x[52] = m->x.inner_loop_flap4_prev_rad;
-    x[53] = m->x.inner_loop_ctrl_fade;
-    x[54] = m->x.inner_loop_gla_fade;
+    x[19] = m->x.inner_loop_flap1_prev_rad;
+    x[20] = m->x.inner_loop_flap2_prev_rad;
+    x[21] = m->x.inner_loop_flap3_prev_rad;
+    x[22] = m->x.inner_loop_flap4_prev_rad;
+    x[23] = m->x.inner_loop_ctrl_fade;
+    x[24] = m->x.inner_loop_gla_fade;
     p[0] = m->p.balance_mx_scale;
     p[1] = m->p.balance_mx_offset;
     p[2] = m->p.acc1_scale;
@@ -235,42 +175,12 @@ static void sewt_model_unpack(sewt_model_t *m, const casadi_real *x_next, const 
     m->x.inner_loop_k6 = x_next[16];
     m->x.inner_loop_k7 = x_next[17];
     m->x.inner_loop_k8 = x_next[18];
-    m->x.inner_loop_k9 = x_next[19];
-    m->x.inner_loop_k10 = x_next[20];
-    m->x.inner_loop_k11 = x_next[21];
-    m->x.inner_loop_k12 = x_next[22];
-    m->x.inner_loop_k13 = x_next[23];
-    m->x.inner_loop_k14 = x_next[24];
-    m->x.inner_loop_k15 = x_next[25];
-    m->x.inner_loop_k16 = x_next[26];
-    m->x.inner_loop_k17 = x_next[27];
-    m->x.inner_loop_k18 = x_next[28];
-    m->x.inner_loop_k19 = x_next[29];
-    m->x.inner_loop_k20 = x_next[30];
-    m->x.inner_loop_k21 = x_next[31];
-    m->x.inner_loop_k22 = x_next[32];
-    m->x.inner_loop_k23 = x_next[33];
-    m->x.inner_loop_k24 = x_next[34];
-    m->x.inner_loop_k25 = x_next[35];
-    m->x.inner_loop_k26 = x_next[36];
-    m->x.inner_loop_k27 = x_next[37];
-    m->x.inner_loop_k28 = x_next[38];
-    m->x.inner_loop_k29 = x_next[39];
-    m->x.inner_loop_k30 = x_next[40];
-    m->x.inner_loop_k31 = x_next[41];
-    m->x.inner_loop_k32 = x_next[42];
-    m->x.inner_loop_k33 = x_next[43];
-    m->x.inner_loop_k34 = x_next[44];
-    m->x.inner_loop_k35 = x_next[45];
-    m->x.inner_loop_k36 = x_next[46];
-    m->x.inner_loop_k37 = x_next[47];
-    m->x.inner_loop_k38 = x_next[48];
-    m->x.inner_loop_flap1_prev_rad = x_next[49];
-    m->x.inner_loop_flap2_prev_rad = x_next[50];
-    m->x.inner_loop_flap3_prev_rad = x_next[51];
-    m->x.inner_loop_flap4_prev_rad = x_next[52];
-    m->x.inner_loop_ctrl_fade = x_next[53];
-    m->x.inner_loop_gla_fade = x_next[54];
+    m->x.inner_loop_flap1_prev_rad = x_next[19];
+    m->x.inner_loop_flap2_prev_rad = x_next[20];
+    m->x.inner_loop_flap3_prev_rad = x_next[21];
+    m->x.inner_loop_flap4_prev_rad = x_next[22];
+    m->x.inner_loop_ctrl_fade = x_next[23];
+    m->x.inner_loop_gla_fade = x_next[24];
     out->flap1_cmd_rad = y[0];
     out->flap2_cmd_rad = y[1];
     out->flap3_cmd_rad = y[2];

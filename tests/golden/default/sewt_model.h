@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_model: The chained 1 kHz step: every block wired as on the target (paper Fig. 6 / Fig. 7). (paper Figs. 6-7).
- * Definition: c8ed322ed01a26769d7fdd2b41f2143e7040eb0b2a93f79442b776227475c362. CasADi step function sewt_model_f: 4172 operations.
+ * Definition: 3046cfc8b86a7a2b6803af32537279f52754744e5c129ad612d3d0d787437172. CasADi step function sewt_model_f: 582 operations.
  *
  *
  *     raw DAQ ─► daq_map ─► M_x,WT, acc ─┬────────────────────────────► inner_loop ─► flaps
@@ -21,7 +21,7 @@
 
 #define SEWT_MODEL_N_IN 8
 #define SEWT_MODEL_N_OUT 22
-#define SEWT_MODEL_N_STATE 55
+#define SEWT_MODEL_N_STATE 25
 #define SEWT_MODEL_N_PARAM 37
 
 /* Inputs. */
@@ -83,36 +83,6 @@ typedef struct {
     sewt_real_t inner_loop_k6; /* [1] controller state */
     sewt_real_t inner_loop_k7; /* [1] controller state */
     sewt_real_t inner_loop_k8; /* [1] controller state */
-    sewt_real_t inner_loop_k9; /* [1] controller state */
-    sewt_real_t inner_loop_k10; /* [1] controller state */
-    sewt_real_t inner_loop_k11; /* [1] controller state */
-    sewt_real_t inner_loop_k12; /* [1] controller state */
-    sewt_real_t inner_loop_k13; /* [1] controller state */
-    sewt_real_t inner_loop_k14; /* [1] controller state */
-    sewt_real_t inner_loop_k15; /* [1] controller state */
-    sewt_real_t inner_loop_k16; /* [1] controller state */
-    sewt_real_t inner_loop_k17; /* [1] controller state */
-    sewt_real_t inner_loop_k18; /* [1] controller state */
-    sewt_real_t inner_loop_k19; /* [1] controller state */
-    sewt_real_t inner_loop_k20; /* [1] controller state */
-    sewt_real_t inner_loop_k21; /* [1] controller state */
-    sewt_real_t inner_loop_k22; /* [1] controller state */
-    sewt_real_t inner_loop_k23; /* [1] controller state */
-    sewt_real_t inner_loop_k24; /* [1] controller state */
-    sewt_real_t inner_loop_k25; /* [1] controller state */
-    sewt_real_t inner_loop_k26; /* [1] controller state */
-    sewt_real_t inner_loop_k27; /* [1] controller state */
-    sewt_real_t inner_loop_k28; /* [1] controller state */
-    sewt_real_t inner_loop_k29; /* [1] controller state */
-    sewt_real_t inner_loop_k30; /* [1] controller state */
-    sewt_real_t inner_loop_k31; /* [1] controller state */
-    sewt_real_t inner_loop_k32; /* [1] controller state */
-    sewt_real_t inner_loop_k33; /* [1] controller state */
-    sewt_real_t inner_loop_k34; /* [1] controller state */
-    sewt_real_t inner_loop_k35; /* [1] controller state */
-    sewt_real_t inner_loop_k36; /* [1] controller state */
-    sewt_real_t inner_loop_k37; /* [1] controller state */
-    sewt_real_t inner_loop_k38; /* [1] controller state */
     sewt_real_t inner_loop_flap1_prev_rad; /* [rad] previous flap command */
     sewt_real_t inner_loop_flap2_prev_rad; /* [rad] previous flap command */
     sewt_real_t inner_loop_flap3_prev_rad; /* [rad] previous flap command */
@@ -148,11 +118,11 @@ typedef struct {
     sewt_real_t omega0_rad_s; /* [rad/s] default 2.0, range [0.001, 50.0] */
     sewt_real_t zeta; /* [1] default 0.80000000000000004, range [0.001, 2.0] */
     sewt_real_t ref_accel_limit_rad_s2; /* [rad/s^2] default 0.52359877559829882, range [0.001, 20.0] */
-    sewt_real_t k_rate_1_s; /* [1/s] default 1.5, range [0.0, 1000.0] */
-    sewt_real_t k_angle_1_s2; /* [1/s^2] default 0.75, range [0.0, 10000.0] */
-    sewt_real_t k_int_1_s3; /* [1/s^3] default 0.125, range [0.0, 100000.0] */
+    sewt_real_t k_rate_1_s; /* [1/s] default 3.0, range [0.0, 1000.0] */
+    sewt_real_t k_angle_1_s2; /* [1/s^2] default 3.0, range [0.0, 10000.0] */
+    sewt_real_t k_int_1_s3; /* [1/s^3] default 1.0, range [0.0, 100000.0] */
     sewt_real_t integrator_limit_rad_s2; /* [rad/s^2] default 2.0, range [0.0, 100.0] */
-    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 10.0, range [0.10000000000000001, 200.0] */
+    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 34.799999999999997, range [0.10000000000000001, 200.0] */
     sewt_real_t ideal_zeta; /* [1] default 0.69999999999999996, range [0.10000000000000001, 2.0] */
     sewt_real_t jxx_wt_kgm2; /* [kg*m^2] default 1.2287999999999999, range [1.0000000000000001e-09, 1000000000000.0] */
     sewt_real_t k_wt_ac; /* [1] default 25.0, range [1.0000000000000001e-09, 1000000000.0] */
@@ -172,9 +142,9 @@ typedef struct {
     casadi_int iw[sewt_model_f_SZ_IW > 0 ? sewt_model_f_SZ_IW : 1];
     casadi_real w[sewt_model_f_SZ_W > 0 ? sewt_model_f_SZ_W : 1];
     casadi_real u_vec[8];
-    casadi_real x_vec[55];
+    casadi_real x_vec[25];
     casadi_real p_vec[37];
-    casadi_real x_next_vec[55];
+    casadi_real x_next_vec[25];
     casadi_real y_vec[22];
 } sewt_model_t;
 

@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_sim_interface: Simulation interface (paper §4.3): balance roll moment, tunnel scale → aircraft scale. (paper §4.3).
- * Definition: c8ed322ed01a26769d7fdd2b41f2143e7040eb0b2a93f79442b776227475c362. CasADi step function sewt_sim_interface_f: 6 operations.
+ * Definition: 3046cfc8b86a7a2b6803af32537279f52754744e5c129ad612d3d0d787437172. CasADi step function sewt_sim_interface_f: 6 operations.
  *
  *
  *     M_x,AC = n_wings · k_M · M_x,WT

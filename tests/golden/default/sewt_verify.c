@@ -29,42 +29,12 @@ void sewt_model_get_state(const sewt_model_t *m, double *x)
     x[16] = m->x.inner_loop_k6;
     x[17] = m->x.inner_loop_k7;
     x[18] = m->x.inner_loop_k8;
-    x[19] = m->x.inner_loop_k9;
-    x[20] = m->x.inner_loop_k10;
-    x[21] = m->x.inner_loop_k11;
-    x[22] = m->x.inner_loop_k12;
-    x[23] = m->x.inner_loop_k13;
-    x[24] = m->x.inner_loop_k14;
-    x[25] = m->x.inner_loop_k15;
-    x[26] = m->x.inner_loop_k16;
-    x[27] = m->x.inner_loop_k17;
-    x[28] = m->x.inner_loop_k18;
-    x[29] = m->x.inner_loop_k19;
-    x[30] = m->x.inner_loop_k20;
-    x[31] = m->x.inner_loop_k21;
-    x[32] = m->x.inner_loop_k22;
-    x[33] = m->x.inner_loop_k23;
-    x[34] = m->x.inner_loop_k24;
-    x[35] = m->x.inner_loop_k25;
-    x[36] = m->x.inner_loop_k26;
-    x[37] = m->x.inner_loop_k27;
-    x[38] = m->x.inner_loop_k28;
-    x[39] = m->x.inner_loop_k29;
-    x[40] = m->x.inner_loop_k30;
-    x[41] = m->x.inner_loop_k31;
-    x[42] = m->x.inner_loop_k32;
-    x[43] = m->x.inner_loop_k33;
-    x[44] = m->x.inner_loop_k34;
-    x[45] = m->x.inner_loop_k35;
-    x[46] = m->x.inner_loop_k36;
-    x[47] = m->x.inner_loop_k37;
-    x[48] = m->x.inner_loop_k38;
-    x[49] = m->x.inner_loop_flap1_prev_rad;
-    x[50] = m->x.inner_loop_flap2_prev_rad;
-    x[51] = m->x.inner_loop_flap3_prev_rad;
-    x[52] = m->x.inner_loop_flap4_prev_rad;
-    x[53] = m->x.inner_loop_ctrl_fade;
-    x[54] = m->x.inner_loop_gla_fade;
+    x[19] = m->x.inner_loop_flap1_prev_rad;
+    x[20] = m->x.inner_loop_flap2_prev_rad;
+    x[21] = m->x.inner_loop_flap3_prev_rad;
+    x[22] = m->x.inner_loop_flap4_prev_rad;
+    x[23] = m->x.inner_loop_ctrl_fade;
+    x[24] = m->x.inner_loop_gla_fade;
 }
 
 void sewt_model_set_state(sewt_model_t *m, const double *x)
@@ -88,42 +58,12 @@ void sewt_model_set_state(sewt_model_t *m, const double *x)
     m->x.inner_loop_k6 = x[16];
     m->x.inner_loop_k7 = x[17];
     m->x.inner_loop_k8 = x[18];
-    m->x.inner_loop_k9 = x[19];
-    m->x.inner_loop_k10 = x[20];
-    m->x.inner_loop_k11 = x[21];
-    m->x.inner_loop_k12 = x[22];
-    m->x.inner_loop_k13 = x[23];
-    m->x.inner_loop_k14 = x[24];
-    m->x.inner_loop_k15 = x[25];
-    m->x.inner_loop_k16 = x[26];
-    m->x.inner_loop_k17 = x[27];
-    m->x.inner_loop_k18 = x[28];
-    m->x.inner_loop_k19 = x[29];
-    m->x.inner_loop_k20 = x[30];
-    m->x.inner_loop_k21 = x[31];
-    m->x.inner_loop_k22 = x[32];
-    m->x.inner_loop_k23 = x[33];
-    m->x.inner_loop_k24 = x[34];
-    m->x.inner_loop_k25 = x[35];
-    m->x.inner_loop_k26 = x[36];
-    m->x.inner_loop_k27 = x[37];
-    m->x.inner_loop_k28 = x[38];
-    m->x.inner_loop_k29 = x[39];
-    m->x.inner_loop_k30 = x[40];
-    m->x.inner_loop_k31 = x[41];
-    m->x.inner_loop_k32 = x[42];
-    m->x.inner_loop_k33 = x[43];
-    m->x.inner_loop_k34 = x[44];
-    m->x.inner_loop_k35 = x[45];
-    m->x.inner_loop_k36 = x[46];
-    m->x.inner_loop_k37 = x[47];
-    m->x.inner_loop_k38 = x[48];
-    m->x.inner_loop_flap1_prev_rad = x[49];
-    m->x.inner_loop_flap2_prev_rad = x[50];
-    m->x.inner_loop_flap3_prev_rad = x[51];
-    m->x.inner_loop_flap4_prev_rad = x[52];
-    m->x.inner_loop_ctrl_fade = x[53];
-    m->x.inner_loop_gla_fade = x[54];
+    m->x.inner_loop_flap1_prev_rad = x[19];
+    m->x.inner_loop_flap2_prev_rad = x[20];
+    m->x.inner_loop_flap3_prev_rad = x[21];
+    m->x.inner_loop_flap4_prev_rad = x[22];
+    m->x.inner_loop_ctrl_fade = x[23];
+    m->x.inner_loop_gla_fade = x[24];
 }
 
 void sewt_model_get_params(const sewt_model_t *m, double *p)
@@ -248,7 +188,7 @@ void sewt_model_run(sewt_model_t *m, long n_steps, const double *u, double *y, d
         y[k * 22 + 19] = out.p_rad_s;
         y[k * 22 + 20] = out.pdot_rad_s2;
         y[k * 22 + 21] = out.correction_rad_s2;
-        sewt_model_get_state(m, x + k * 55);
+        sewt_model_get_state(m, x + k * 25);
     }
 }
 
@@ -639,42 +579,12 @@ void sewt_inner_loop_get_state(const sewt_inner_loop_t *m, double *x)
     x[6] = m->x.k6;
     x[7] = m->x.k7;
     x[8] = m->x.k8;
-    x[9] = m->x.k9;
-    x[10] = m->x.k10;
-    x[11] = m->x.k11;
-    x[12] = m->x.k12;
-    x[13] = m->x.k13;
-    x[14] = m->x.k14;
-    x[15] = m->x.k15;
-    x[16] = m->x.k16;
-    x[17] = m->x.k17;
-    x[18] = m->x.k18;
-    x[19] = m->x.k19;
-    x[20] = m->x.k20;
-    x[21] = m->x.k21;
-    x[22] = m->x.k22;
-    x[23] = m->x.k23;
-    x[24] = m->x.k24;
-    x[25] = m->x.k25;
-    x[26] = m->x.k26;
-    x[27] = m->x.k27;
-    x[28] = m->x.k28;
-    x[29] = m->x.k29;
-    x[30] = m->x.k30;
-    x[31] = m->x.k31;
-    x[32] = m->x.k32;
-    x[33] = m->x.k33;
-    x[34] = m->x.k34;
-    x[35] = m->x.k35;
-    x[36] = m->x.k36;
-    x[37] = m->x.k37;
-    x[38] = m->x.k38;
-    x[39] = m->x.flap1_prev_rad;
-    x[40] = m->x.flap2_prev_rad;
-    x[41] = m->x.flap3_prev_rad;
-    x[42] = m->x.flap4_prev_rad;
-    x[43] = m->x.ctrl_fade;
-    x[44] = m->x.gla_fade;
+    x[9] = m->x.flap1_prev_rad;
+    x[10] = m->x.flap2_prev_rad;
+    x[11] = m->x.flap3_prev_rad;
+    x[12] = m->x.flap4_prev_rad;
+    x[13] = m->x.ctrl_fade;
+    x[14] = m->x.gla_fade;
 }
 
 void sewt_inner_loop_set_state(sewt_inner_loop_t *m, const double *x)
@@ -688,42 +598,12 @@ void sewt_inner_loop_set_state(sewt_inner_loop_t *m, const double *x)
     m->x.k6 = x[6];
     m->x.k7 = x[7];
     m->x.k8 = x[8];
-    m->x.k9 = x[9];
-    m->x.k10 = x[10];
-    m->x.k11 = x[11];
-    m->x.k12 = x[12];
-    m->x.k13 = x[13];
-    m->x.k14 = x[14];
-    m->x.k15 = x[15];
-    m->x.k16 = x[16];
-    m->x.k17 = x[17];
-    m->x.k18 = x[18];
-    m->x.k19 = x[19];
-    m->x.k20 = x[20];
-    m->x.k21 = x[21];
-    m->x.k22 = x[22];
-    m->x.k23 = x[23];
-    m->x.k24 = x[24];
-    m->x.k25 = x[25];
-    m->x.k26 = x[26];
-    m->x.k27 = x[27];
-    m->x.k28 = x[28];
-    m->x.k29 = x[29];
-    m->x.k30 = x[30];
-    m->x.k31 = x[31];
-    m->x.k32 = x[32];
-    m->x.k33 = x[33];
-    m->x.k34 = x[34];
-    m->x.k35 = x[35];
-    m->x.k36 = x[36];
-    m->x.k37 = x[37];
-    m->x.k38 = x[38];
-    m->x.flap1_prev_rad = x[39];
-    m->x.flap2_prev_rad = x[40];
-    m->x.flap3_prev_rad = x[41];
-    m->x.flap4_prev_rad = x[42];
-    m->x.ctrl_fade = x[43];
-    m->x.gla_fade = x[44];
+    m->x.flap1_prev_rad = x[9];
+    m->x.flap2_prev_rad = x[10];
+    m->x.flap3_prev_rad = x[11];
+    m->x.flap4_prev_rad = x[12];
+    m->x.ctrl_fade = x[13];
+    m->x.gla_fade = x[14];
 }
 
 void sewt_inner_loop_get_params(const sewt_inner_loop_t *m, double *p)
@@ -764,7 +644,7 @@ void sewt_inner_loop_run(sewt_inner_loop_t *m, long n_steps, const double *u, do
         y[k * 4 + 1] = out.flap2_cmd_rad;
         y[k * 4 + 2] = out.flap3_cmd_rad;
         y[k * 4 + 3] = out.flap4_cmd_rad;
-        sewt_inner_loop_get_state(m, x + k * 45);
+        sewt_inner_loop_get_state(m, x + k * 15);
     }
 }
 
