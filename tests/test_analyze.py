@@ -46,7 +46,8 @@ def _sil(wing, stick, gust, ctrl: float, duration: float):
 def test_linear_loop_follows_the_sil_stick_response(loop, wing) -> None:
     """Small stick step through the real blocks (CasADi evaluation, PWM latch, DAQ
     quantisation, 3 kHz wing) against the lifted linear loop from the same input
-    (measured: 0.09 %, 0.016 %, 0.2 %, 0.28 % of the peaks)."""
+    (measured with the structured default design: 0.08 %, 0.005 %, 0.15 %, 0.49 % of the
+    peaks; with the H∞ design 0.09 %, 0.016 %, 0.2 %, 0.28 %)."""
     # the stick after the engagement fades (2 s): the linear loop is the faded-in one
     tr = _sil(wing, lambda t: 3 * DEG if 2.5 <= t < 4.5 else 0.0, lambda t: 0.0, 1.0, 6.0)
     w = np.zeros((len(tr.t_s), 6))
@@ -54,11 +55,11 @@ def test_linear_loop_follows_the_sil_stick_response(loop, wing) -> None:
     z = cl.simulate(loop, w)
     flaps = np.stack([tr[f"flap{i}_cmd_rad"] for i in range(1, 5)], axis=1)
     # tolerances of a fraction of the peak; the PWM latch taken as no delay at all would
-    # miss each of them (0.25 %, 0.04 %, 0.53 %, 0.69 % measured)
+    # miss each of them (0.22 %, 0.014 %, 0.41 %, 1.23 % measured)
     for sil, linear, tol in ((tr["p_rad_s"], z[:, cl.Loop.Z_P], 0.0015),
-                             (tr["phi_rad"], z[:, cl.Loop.Z_PHI], 0.0003),
-                             (flaps, z[:, cl.Loop.Z_FLAP], 0.004),
-                             (tr["mx_wt_nm"], z[:, cl.Loop.Z_MX], 0.004)):
+                             (tr["phi_rad"], z[:, cl.Loop.Z_PHI], 0.0001),
+                             (flaps, z[:, cl.Loop.Z_FLAP], 0.003),
+                             (tr["mx_wt_nm"], z[:, cl.Loop.Z_MX], 0.008)):
         assert np.max(np.abs(sil - linear)) <= tol * np.max(np.abs(sil))
 
 

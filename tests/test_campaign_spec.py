@@ -110,7 +110,7 @@ bounds = [8.0, 9.0]
     ("[campaign]\nscenario = 3\n\n[[vary]]\nkey = \"flow.velocity_m_s\"\nvalues = [1.0]\n",
      ":5: 'flow.velocity_m_s': unknown parameter; allowed: config.<section>.<key>"),
     ("[campaign]\nscenario = 3\n\n[[vary]]\nkey = \"config.inner_loop.design_file\"\n"
-     "values = [1.0]\n", ":5: config.inner_loop.design_file: is str 'robust', not a number"),
+     "values = [1.0]\n", ":5: config.inner_loop.design_file: is str 'structured', not a number"),
     ("[campaign]\nscenario = 3\n\n[[vary]]\nkey = \"wing.flow\"\nvalues = [1.0]\n",
      ":5: wing.flow: is a table, not a number; allowed below it: velocity_m_s"),
     ("[campaign]\nscenario = 3\n\n[[vary]]\nkey = \"scenario.frequency_hz\"\n"

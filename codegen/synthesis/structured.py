@@ -45,6 +45,7 @@ from sewt.codegen.synthesis import analysis
 from sewt.codegen.synthesis import loop_tuning as lt
 from sewt.codegen.synthesis.generalized_plant import B_ALLOC
 from sewt.codegen.synthesis.lti import SS, series, tf_ss, tustin
+from sewt.codegen.synthesis.run import _shown_path
 from sewt.host.wing.model import WingModel
 
 V_TRACK = np.array([1.0, 1.0, 0.5, 0.5])
@@ -138,7 +139,7 @@ def design(wing: WingModel, p: StructuredParams, ts_s: float = 0.001, name: str 
         "allocation": "structural: tracking 1:1:1/2:1/2, GLA on the outer flaps (0:0:1:1)",
         "order_full": kd.n, "order_reduced": kd.n,
         "plant_sha256": wing.digest(), "plant_delay_s": wing.delay_s,
-        "plant_source": wing.source.rsplit("/", 1)[-1],
+        "plant_source": _shown_path(wing.source),
         "track_gain_nm_per_rad": track_gain(wing),
     }
     out = Design(name=name, a=kd.a, b=kd.b, c=kd.c, d=kd.d, ts_s=ts_s, placeholder=False,

@@ -22,7 +22,7 @@
  *   engaged: switching GLA on (or engaging with it on) fades it in, switching it off fades
  *   it out. smoothstep(f) = 3f² − 2f³, polynomial, bit-exact with any libm.
  *
- * Design: structured (order 9, sha256 e2fa135c7f3c).
+ * Design: structured (order 9, sha256 9a4d9176b22d).
  */
 #ifndef SEWT_INNER_LOOP_H
 #define SEWT_INNER_LOOP_H
