@@ -9,7 +9,7 @@ import control
 import numpy as np
 import pytest
 
-from sewt.codegen.blocks.error_controller import error_gains
+from sewt.codegen.blocks.error_controller import error_gains, ideal_reference
 from sewt.codegen.config import DEG, Config
 from sewt.codegen.design_file import load_design
 
@@ -231,7 +231,8 @@ def test_error_controller_paths_share_one_integrator(default_lib) -> None:
     inst = default_lib.instance("error_controller")
     cfg = Config()
     g = SimpleNamespace(**error_gains(cfg, load_design(cfg.inner_loop.design_file,
-                                                       cfg.timing.ts_s)))
+                                                       cfg.timing.ts_s)),
+                        integrator_limit_rad_s2=cfg.error_controller.integrator_limit_rad_s2)
     on = {"ctrl_enable": 1.0}
     # Constant angle error: z grows by Ts * k_int * e each step.
     y = _run(inst, {"phi_rad": np.full(3, -0.1)} | on)
@@ -249,15 +250,19 @@ def test_error_controller_paths_share_one_integrator(default_lib) -> None:
 
 
 def test_error_controller_compares_against_w_ref_of_the_reference(default_lib) -> None:
-    """A reference-angle step: Φ_id follows it through W_ref (10 rad/s, ζ 0.7), as
-    python-control's step response of ω²/(s² + 2ζωs + ω²); p_id is its rate."""
+    """A reference-angle step: Φ_id follows it through W_ref (the default design's: 34.8
+    rad/s, ζ 0.7), as python-control's step response of ω²/(s² + 2ζωs + ω²); p_id is its
+    rate."""
     inst = default_lib.instance("error_controller")
+    cfg = Config()
+    w, z = ideal_reference(cfg, load_design(cfg.inner_loop.design_file, cfg.timing.ts_s))
     n = 400
     _, x = inst.run_with_states(_columns(inst, n, phi_ref_rad=0.2, phi_rad=0.2, ctrl_enable=1.0))
-    t = np.arange(1, n + 1) * TS
-    ref = control.step_response(control.tf([100.0], [1, 14.0, 100.0]), t)
-    # semi-implicit Euler leads the continuous filter by about a step: 1 % of the step
-    np.testing.assert_allclose(x[:, 2], 0.2 * ref.outputs, atol=1e-2 * 0.2)
+    t = np.arange(0, n + 2) * TS
+    ref = control.step_response(control.tf([w * w], [1, 2 * z * w, w * w]), t).outputs
+    # x[k] is the state after step k + 1; semi-implicit Euler leads the continuous filter by
+    # about one more step (measured 0.43 % of the step at 34.8 rad/s, 0.12 % at 10)
+    np.testing.assert_allclose(x[:, 2], 0.2 * ref[2:], atol=1e-2 * 0.2)
     np.testing.assert_allclose(x[1:, 3], np.diff(x[:, 2]) / TS, rtol=1e-6, atol=1e-9)
     # an aircraft that follows the ideal response exactly gets no correction at all
     start = np.vstack([np.zeros((1, x.shape[1])), x[:-1]])  # the state at each step's start
