@@ -46,7 +46,7 @@ def _sil(wing, stick, gust, ctrl: float, duration: float):
 def test_linear_loop_follows_the_sil_stick_response(loop, wing) -> None:
     """Small stick step through the real blocks (CasADi evaluation, PWM latch, DAQ
     quantisation, 3 kHz wing) against the lifted linear loop from the same input
-    (measured with the structured default design: 0.08 %, 0.005 %, 0.15 %, 0.49 % of the
+    (measured with the structured default design: 0.08 %, 0.008 %, 0.09 %, 0.49 % of the
     peaks; with the H∞ design 0.09 %, 0.016 %, 0.2 %, 0.28 %)."""
     # the stick after the engagement fades (2 s): the linear loop is the faded-in one
     tr = _sil(wing, lambda t: 3 * DEG if 2.5 <= t < 4.5 else 0.0, lambda t: 0.0, 1.0, 6.0)
@@ -55,10 +55,10 @@ def test_linear_loop_follows_the_sil_stick_response(loop, wing) -> None:
     z = cl.simulate(loop, w)
     flaps = np.stack([tr[f"flap{i}_cmd_rad"] for i in range(1, 5)], axis=1)
     # tolerances of a fraction of the peak; the PWM latch taken as no delay at all would
-    # miss each of them (0.22 %, 0.014 %, 0.41 %, 1.23 % measured)
+    # miss each of them (0.22 %, 0.021 %, 0.23 %, 1.34 % measured)
     for sil, linear, tol in ((tr["p_rad_s"], z[:, cl.Loop.Z_P], 0.0015),
-                             (tr["phi_rad"], z[:, cl.Loop.Z_PHI], 0.0001),
-                             (flaps, z[:, cl.Loop.Z_FLAP], 0.003),
+                             (tr["phi_rad"], z[:, cl.Loop.Z_PHI], 0.00015),
+                             (flaps, z[:, cl.Loop.Z_FLAP], 0.0015),
                              (tr["mx_wt_nm"], z[:, cl.Loop.Z_MX], 0.008)):
         assert np.max(np.abs(sil - linear)) <= tol * np.max(np.abs(sil))
 
@@ -69,9 +69,10 @@ def test_gla_sweep_matches_the_sil_at_the_design_frequency(lin, wing) -> None:
     def gust(t: float) -> float:
         return 0.3 * math.sin(2 * math.pi * 8.5 * t)
 
-    k = slice(1500, 3000)
-    on = _sil(wing, lambda t: 0.0, gust, 1.0, 3.0)["mx_wt_nm"][k]
-    off = _sil(wing, lambda t: 0.0, gust, 0.0, 3.0)["mx_wt_nm"][k]
+    # steady: after the fades (2 s) and the settling of the default design's resonant GLA
+    k = slice(6000, 9000)
+    on = _sil(wing, lambda t: 0.0, gust, 1.0, 9.0)["mx_wt_nm"][k]
+    off = _sil(wing, lambda t: 0.0, gust, 0.0, 9.0)["mx_wt_nm"][k]
     sil_reduction = 1 - np.std(on) / np.std(off)
     sweep = la.gla_sweep(lin, cl.lift_wing(wing, TS), TS)
     assert sweep["gla_reduction_at_hz"]["8.5"] == pytest.approx(sil_reduction, abs=0.01)
@@ -94,10 +95,11 @@ def test_disk_margin_is_consistent_with_the_common_gain_margin(lin, wing) -> Non
 
 
 def test_envelope_finds_the_unstable_corner_of_a_fast_outer_loop(wing) -> None:
-    """Outer-loop poles at (s + 2)³ leave too little margin: the envelope must flag points
-    (and list their parameters); the grid is the full product of its axes."""
-    cfg = Config(error_controller=ErrorController(k_rate_1_s=6.0, k_angle_1_s2=12.0,
-                                                  k_int_1_s3=8.0))
+    """Outer-loop poles at (s + 4)³ leave too little margin (measured with the structured
+    default: 2 of these 4 points unstable; (s + 2)³ is stable on all of them): the envelope
+    must flag points (and list their parameters); the grid is the full product of its axes."""
+    cfg = Config(error_controller=ErrorController(k_rate_1_s=12.0, k_angle_1_s2=48.0,
+                                                  k_int_1_s3=64.0))
     lin = cl.linearize_chain(build_definitions(cfg))
     env = la.Envelope(airspeed_m_s=(30.0, 40.0), flap_effectiveness=(1.0, 2.0),
                       bending_frequency_factor=(1.0,), damping_factor=(1.0,), delay_s=(0.002,))

@@ -250,7 +250,7 @@ def test_error_controller_paths_share_one_integrator(default_lib) -> None:
 
 
 def test_error_controller_compares_against_w_ref_of_the_reference(default_lib) -> None:
-    """A reference-angle step: Φ_id follows it through W_ref (the default design's: 34.8
+    """A reference-angle step: Φ_id follows it through W_ref (the default design's: 37.08
     rad/s, ζ 0.7), as python-control's step response of ω²/(s² + 2ζωs + ω²); p_id is its
     rate."""
     inst = default_lib.instance("error_controller")
@@ -261,7 +261,7 @@ def test_error_controller_compares_against_w_ref_of_the_reference(default_lib) -
     t = np.arange(0, n + 2) * TS
     ref = control.step_response(control.tf([w * w], [1, 2 * z * w, w * w]), t).outputs
     # x[k] is the state after step k + 1; semi-implicit Euler leads the continuous filter by
-    # about one more step (measured 0.43 % of the step at 34.8 rad/s, 0.12 % at 10)
+    # about one more step (measured ≈ 0.5 % of the step at 35 rad/s, 0.12 % at 10)
     np.testing.assert_allclose(x[:, 2], 0.2 * ref[2:], atol=1e-2 * 0.2)
     np.testing.assert_allclose(x[1:, 3], np.diff(x[:, 2]) / TS, rtol=1e-6, atol=1e-9)
     # an aircraft that follows the ideal response exactly gets no correction at all
@@ -322,7 +322,9 @@ def test_inner_loop_limits_enable_and_gla_switch(default_lib) -> None:
 
 def test_inner_loop_first_engaged_output_is_neutral_and_fades_in(default_lib) -> None:
     inst = default_lib.instance("inner_loop")
-    n = 3000
+    # long enough for the fade's trace to die out in the controller's slowest mode (the
+    # default design's 8.5 Hz resonant GLA filter, ζ 0.008: time constant 2.2 s)
+    n = 12000
     acc = np.sin(2 * np.pi * 8.5 * np.arange(n) * TS) * 20.0
     cols = {"mx_cmd_wt_nm": np.full(n, 5.0), "mx_wt_nm": np.full(n, -3.0),
             "gla_enable": np.ones(n)} | {f"acc{i}_m_s2": acc for i in range(1, 5)}

@@ -42,7 +42,9 @@ def test_transfer_functions_are_the_stated_ones(wing) -> None:
         w8 = 2 * math.pi * 8.5
         ll = (s / (w8 / math.sqrt(p.gla_lead_lag)) + 1) / (s / (w8 * math.sqrt(p.gla_lead_lag))
                                                            + 1)
-        gla = p.gla_gain * bp * lp * ll
+        w2, z2 = 2 * math.pi * p.gla2_center_hz, p.gla2_zeta
+        bp2 = 2 * z2 * w2 * s / (s * s + 2 * z2 * w2 * s + w2 * w2)
+        gla = (p.gla_gain * bp * ll + p.gla2_gain * bp2) * lp
         track = np.array([1.0, 1.0, 0.5, 0.5])
         outer = np.array([0.0, 0.0, 1.0, 1.0])
         np.testing.assert_allclose(kk[:, 0], track * wref * (1 + integ) / g0, rtol=1e-9)
@@ -74,14 +76,14 @@ def test_shipped_file_is_the_documented_parameters(wing) -> None:
 
 @pytest.mark.slow
 def test_default_design_meets_the_envelope_and_margin_checks(wing) -> None:
-    """docs/synthesis.md, measured: 0 of 1080 envelope points unstable, ±7.4 dB simultaneous
-    disk margin, 73 % reduction at 8.5 Hz; the gust amplification 1.53 (at 6.4 Hz) is better
-    than the H∞ design's 3.00 but not within issue 11's 1.2."""
+    """docs/synthesis.md, measured: 0 of 1080 envelope points unstable, ±11.6 dB simultaneous
+    disk margin, 75 % reduction at 8.5 Hz, gust amplification 1.198 (at 1.6 Hz); only the
+    torsion target (+72 %, in conflict with the flap limit) is not met."""
     cfg = default_config()
     assert cfg.inner_loop.design_file == "structured"
     res = la.analyze(build_definitions(cfg), wing)
     assert res["envelope_points"] == 1080 and res["envelope_unstable_points"] == 0
     assert res["disk_margin_simultaneous_db"] >= 6.0
     assert res["gla_reduction_design_hz"] >= 0.66
-    assert res["gla_amplification_max"] < 1.6
-    assert res["checks"]["envelope_stable"] and res["checks"]["disk_margin_simultaneous"]
+    assert res["gla_amplification_max"] <= 1.2
+    assert {k for k, ok in res["checks"].items() if not ok} == {"torsion"}

@@ -15,14 +15,21 @@ parameter that is tuned against the loop `sewt analyze` flies (closed_loop.py):
   roll-moment gain of the direction v_track = (1, 1, ½, ½) (tracking on the inner flaps ≈ 2×
   the outer ones, as in the paper's Table 1 allocation);
 - moment feedback: I(s) = ω_i ω_l / ((s + ε)(s + ω_l)), a (slightly leaky, ε = 0.02 rad/s:
-  the design file needs a stable controller) integral of the tracking error behind a low-pass:
-  it only removes the slow error of flap effectiveness, airspeed and trim, so its crossover
-  (`int_hz`) is far below the bending mode and the loop tolerates a flap gain of ×0.18–×4.7;
-- GLA: F(s) = k · band-pass(f_c, ζ_b) · lead-lag(8.5 Hz, ratio) · low-pass(f_lp, ζ 0.7) on the
-  outer flaps only (v_gla = (0, 0, 1, 1)), fed by the outer accelerometers and a little of
-  the measured moment. The band-pass keeps it away from the tracking band and from the
-  anti-resonance of the gust moment (≈ 19 Hz) where any flap motion changes M_x by a large
-  fraction; the low-pass keeps it off the 31 Hz second bending mode.
+  the design file needs a stable controller) integral of the tracking error behind a
+  low-pass. The tuning drove its crossover `int_hz` to ≈ 0.001 Hz: tracking is feed-forward,
+  and the outer loop's integrator (error controller) removes what the feed-forward gets
+  wrong (flap effectiveness, airspeed); the path is kept for other wings;
+- GLA: F(s) = [k · band-pass(f_c, ζ_b) · lead-lag(8.5 Hz, ratio) + k2 · band-pass(f_2, ζ_2)]
+  · low-pass(f_lp, ζ 0.7) on the outer flaps only (v_gla = (0, 0, 1, 1)), fed by the outer
+  accelerometers and a little of the measured moment. The tuned first band-pass is a narrow
+  resonant filter (ζ_b 0.008, Q ≈ 60) at the 8.5 Hz design gust: a disturbance model of the
+  harmonic gust rather than a damper of the mode (8.6 Hz), so it reduces the gust moment at
+  8.5 Hz by 75 % and leaves it nearly unchanged elsewhere (8 Hz −15 %, 9 Hz +13 %: negative =
+  amplified). A broad-band GLA was tried first: damping the mode over its whole width
+  amplified the gust moment by ≈ 1.5 on both flanks (6.4 and 12.7 Hz), and above the mode the
+  gust moment has an anti-resonance (≈ 19 Hz) where any flap motion changes it by a large
+  fraction. The second band-pass (ζ_2 ≈ 54: nearly flat) is a small broad-band term; the
+  low-pass keeps the GLA off the 31 Hz second bending mode.
 
 The allocation is therefore structural (v_track, v_gla), not a result of weights. The
 parameters are tuned by Nelder–Mead (`tune`) on the cost below, evaluated on the corners of
@@ -54,24 +61,30 @@ LEAK_RAD_S = 0.02
 LP_ZETA = 0.7
 LEAD_LAG_HZ = 8.5
 METHOD = "structured"
+MAX_REF_OMEGA = 40.0   # rad/s: W_ref no faster than this (the paper: 5–10 rad/s)
+MAX_INT_LP_HZ = 4.0    # the integral path's low-pass stays below the first mode
 
 
 @dataclass(frozen=True)
 class StructuredParams:
-    """The shipped values: `sewt design --method structured --tune-loop` from an earlier
-    start (December 2026, docs/synthesis.md), rounded to 3–4 digits and re-checked."""
+    """The shipped values: `sewt design --method structured --tune-loop` (Nelder–Mead, two
+    runs of 500 evaluations with the second band-pass added, December 2026,
+    docs/synthesis.md), rounded to 4 digits (5 for the resonant centre) and re-checked."""
 
-    int_hz: float = 0.494        # integral crossover ω_i / 2π of the moment feedback
-    int_lp_hz: float = 2.10      # low-pass in front of the integral
-    gla_gain: float = -0.00999   # k [rad per m/s²]
-    gla_center_hz: float = 8.37  # band-pass centre
-    gla_zeta: float = 0.240      # band-pass damping (bandwidth)
-    gla_lp_hz: float = 30.3      # GLA low-pass (second order, ζ 0.7)
-    gla_mx_weight: float = 0.1265  # w_mx [(m/s²)/(N·m)]: measured moment in the GLA signal
-    gla_lead_lag: float = 0.716  # zero/pole ratio of the lead-lag at 8.5 Hz (< 1: lag)
-    ref_omega_rad_s: float = 34.8  # W_ref
+    int_hz: float = 0.0008327    # integral crossover ω_i / 2π of the moment feedback
+    int_lp_hz: float = 3.137     # low-pass in front of the integral
+    gla_gain: float = -0.01257   # k [rad per m/s²]
+    gla_center_hz: float = 8.4887  # band-pass centre
+    gla_zeta: float = 0.00836    # band-pass damping: a narrow resonant filter (Q ≈ 60)
+    gla_lp_hz: float = 36.44     # GLA low-pass (second order, ζ 0.7)
+    gla_mx_weight: float = -0.0193  # w_mx [(m/s²)/(N·m)]: measured moment in the GLA signal
+    gla_lead_lag: float = 0.6911  # zero/pole ratio of the lead-lag at 8.5 Hz (< 1: lag)
+    ref_omega_rad_s: float = 37.08  # W_ref
     ref_zeta: float = 0.7
     outer_pole_1_s: float = 1.0  # error controller at (s + a)³: k_rate 3a, k_angle 3a², k_int a³
+    gla2_gain: float = -0.0002269  # second, broad band-pass in parallel with the first (0: none)
+    gla2_center_hz: float = 18.54
+    gla2_zeta: float = 54.48
 
     def error_gains(self) -> dict[str, float]:
         a = self.outer_pole_1_s
@@ -79,8 +92,9 @@ class StructuredParams:
 
 
 TUNED = ("gla_gain", "gla_center_hz", "gla_zeta", "gla_lp_hz", "int_hz", "gla_mx_weight",
-         "gla_lead_lag", "int_lp_hz", "ref_omega_rad_s")
-_SIGNED = ("gla_gain", "gla_mx_weight")
+         "gla_lead_lag", "int_lp_hz", "ref_omega_rad_s", "gla2_gain", "gla2_center_hz",
+         "gla2_zeta")
+_SIGNED = ("gla_gain", "gla_mx_weight", "gla2_gain")
 
 
 def track_gain(wing: WingModel) -> float:
@@ -101,6 +115,13 @@ def continuous(wing: WingModel, p: StructuredParams) -> SS:
     wz = 2 * math.pi * LEAD_LAG_HZ / math.sqrt(p.gla_lead_lag)
     wp = 2 * math.pi * LEAD_LAG_HZ * math.sqrt(p.gla_lead_lag)
     gla = series(gla, tf_ss([wp / wz, wp], [1.0, wp]))
+    if p.gla2_gain:  # k F + k2 band-pass2 · low-pass, one SISO path
+        w2, z2 = 2 * math.pi * p.gla2_center_hz, p.gla2_zeta
+        g2 = series(tf_ss([2 * z2 * w2, 0.0], [1.0, 2 * z2 * w2, w2 * w2]),
+                    tf_ss([wr * wr], [1.0, 2 * LP_ZETA * wr, wr * wr]))
+        r = p.gla2_gain / p.gla_gain
+        gla = SS(np.block([[gla.a, np.zeros((gla.n, g2.n))], [np.zeros((g2.n, gla.n)), g2.a]]),
+                 np.vstack([gla.b, g2.b]), np.hstack([gla.c, r * g2.c]), gla.d + r * g2.d)
     n1, n2 = wref.n, integ.n
     n = n1 + n2 + gla.n
     s1, s2, s3 = slice(0, n1), slice(n1, n1 + n2), slice(n1 + n2, n)
@@ -177,6 +198,8 @@ def cost(o: dict[str, Any]) -> float:
     c += 20.0 * max(0.0, o["gla_amplification_max"] - 1.12)
     c += 300.0 * max(0.0, 0.73 - o["gla_reduction_design_hz"])
     c += 30.0 * max(0.0, o["gla_outer_flap_deg"] - 4.7)
+    # scenario 3 accepts inner/outer GLA flap ≤ 0.05: the inner flaps stay out of the GLA
+    c += 50.0 * max(0.0, o["gla_inner_over_outer"] - 0.03)
     c += 50.0 * max(0.0, o["stick_p_rms_error_deg_s"] - 1.0)
     c += 5.0 * max(0.0, o["stick_p_max_deg_s"] - 17.0)
     c += 0.5 * o["gla_amplification_max"]
@@ -198,7 +221,10 @@ def tune(cfg: Config, wing: WingModel, path: str, start: StructuredParams | None
 
     def f(x: np.ndarray) -> float:
         p = params_of(x)
-        if p.gla_zeta > 2.0 or p.gla_lp_hz > 200.0:
+        # bounds: W_ref not far above the paper's band, the integral's low-pass below the
+        # mode (else the inner flaps join the GLA, which scenario 3 rejects)
+        if (p.gla_zeta > 2.0 or p.gla_lp_hz > 200.0 or p.ref_omega_rad_s > MAX_REF_OMEGA
+                or p.int_lp_hz > MAX_INT_LP_HZ):
             return 1e4
         try:
             d = design(wing, p, cfg.timing.ts_s, figures=False)

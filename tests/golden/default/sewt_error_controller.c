@@ -14,7 +14,7 @@ const sewt_error_controller_params_t sewt_error_controller_default_params = {
     3.0, /* k_angle_1_s2 */
     1.0, /* k_int_1_s3 */
     2.0, /* integrator_limit_rad_s2 */
-    34.799999999999997, /* ideal_omega_rad_s */
+    37.079999999999998, /* ideal_omega_rad_s */
     0.69999999999999996, /* ideal_zeta */
 };
 

@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_error_controller: Error controller (paper §5.1, Fig. 9): PID on the roll angle through one common integrator, (paper §5.1 Fig. 9).
- * Definition: 3046cfc8b86a7a2b6803af32537279f52754744e5c129ad612d3d0d787437172. CasADi step function sewt_error_controller_f: 59 operations.
+ * Definition: 2706c2aa92e68340bb774185e114f9c85ea86ed9f385c69298b9a042b75fe75e. CasADi step function sewt_error_controller_f: 59 operations.
  *
  * against the response the inner loop is designed to give (implicit model following).
  *
@@ -79,7 +79,7 @@ typedef struct {
     sewt_real_t k_angle_1_s2; /* [1/s^2] default 3.0, range [0.0, 10000.0] */
     sewt_real_t k_int_1_s3; /* [1/s^3] default 1.0, range [0.0, 100000.0] */
     sewt_real_t integrator_limit_rad_s2; /* [rad/s^2] default 2.0, range [0.0, 100.0] */
-    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 34.799999999999997, range [0.10000000000000001, 200.0] */
+    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 37.079999999999998, range [0.10000000000000001, 200.0] */
     sewt_real_t ideal_zeta; /* [1] default 0.69999999999999996, range [0.10000000000000001, 2.0] */
 } sewt_error_controller_params_t;
 

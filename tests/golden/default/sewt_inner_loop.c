@@ -12,6 +12,10 @@ const sewt_inner_loop_state_t sewt_inner_loop_initial_state = {
     0.0, /* k6 */
     0.0, /* k7 */
     0.0, /* k8 */
+    0.0, /* k9 */
+    0.0, /* k10 */
+    0.0, /* k11 */
+    0.0, /* k12 */
     0.0, /* flap1_prev_rad */
     0.0, /* flap2_prev_rad */
     0.0, /* flap3_prev_rad */
@@ -56,12 +60,16 @@ static void sewt_inner_loop_pack(const sewt_inner_loop_t *m, const sewt_inner_lo
     x[6] = m->x.k6;
     x[7] = m->x.k7;
     x[8] = m->x.k8;
-    x[9] = m->x.flap1_prev_rad;
-    x[10] = m->x.flap2_prev_rad;
-    x[11] = m->x.flap3_prev_rad;
-    x[12] = m->x.flap4_prev_rad;
-    x[13] = m->x.ctrl_fade;
-    x[14] = m->x.gla_fade;
+    x[9] = m->x.k9;
+    x[10] = m->x.k10;
+    x[11] = m->x.k11;
+    x[12] = m->x.k12;
+    x[13] = m->x.flap1_prev_rad;
+    x[14] = m->x.flap2_prev_rad;
+    x[15] = m->x.flap3_prev_rad;
+    x[16] = m->x.flap4_prev_rad;
+    x[17] = m->x.ctrl_fade;
+    x[18] = m->x.gla_fade;
     p[0] = m->p.flap_limit_rad;
     p[1] = m->p.flap_rate_limit_rad_s;
     p[2] = m->p.engage_fade_s;
@@ -79,12 +87,16 @@ static void sewt_inner_loop_unpack(sewt_inner_loop_t *m, const casadi_real *x_ne
     m->x.k6 = x_next[6];
     m->x.k7 = x_next[7];
     m->x.k8 = x_next[8];
-    m->x.flap1_prev_rad = x_next[9];
-    m->x.flap2_prev_rad = x_next[10];
-    m->x.flap3_prev_rad = x_next[11];
-    m->x.flap4_prev_rad = x_next[12];
-    m->x.ctrl_fade = x_next[13];
-    m->x.gla_fade = x_next[14];
+    m->x.k9 = x_next[9];
+    m->x.k10 = x_next[10];
+    m->x.k11 = x_next[11];
+    m->x.k12 = x_next[12];
+    m->x.flap1_prev_rad = x_next[13];
+    m->x.flap2_prev_rad = x_next[14];
+    m->x.flap3_prev_rad = x_next[15];
+    m->x.flap4_prev_rad = x_next[16];
+    m->x.ctrl_fade = x_next[17];
+    m->x.gla_fade = x_next[18];
     out->flap1_cmd_rad = y[0];
     out->flap2_cmd_rad = y[1];
     out->flap3_cmd_rad = y[2];

@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_inner_loop: Inner-loop integrated controller (paper §5.2): K = [K_r K_y] from a design file. (paper §5.2 Fig. 10).
- * Definition: 3046cfc8b86a7a2b6803af32537279f52754744e5c129ad612d3d0d787437172. CasADi step function sewt_inner_loop_f: 358 operations.
+ * Definition: 2706c2aa92e68340bb774185e114f9c85ea86ed9f385c69298b9a042b75fe75e. CasADi step function sewt_inner_loop_f: 458 operations.
  *
  *
  *     x_k+1 = A x_k + B u_k,   δ_raw = C x_k + D u_k,   u = c · [M_x,cmd, M_x, g · acc1..4]
@@ -22,7 +22,7 @@
  *   engaged: switching GLA on (or engaging with it on) fades it in, switching it off fades
  *   it out. smoothstep(f) = 3f² − 2f³, polynomial, bit-exact with any libm.
  *
- * Design: structured (order 9, sha256 9a4d9176b22d).
+ * Design: structured (order 13, sha256 c45e47e15fa5).
  */
 #ifndef SEWT_INNER_LOOP_H
 #define SEWT_INNER_LOOP_H
@@ -32,7 +32,7 @@
 
 #define SEWT_INNER_LOOP_N_IN 8
 #define SEWT_INNER_LOOP_N_OUT 4
-#define SEWT_INNER_LOOP_N_STATE 15
+#define SEWT_INNER_LOOP_N_STATE 19
 #define SEWT_INNER_LOOP_N_PARAM 4
 
 /* Inputs. */
@@ -66,6 +66,10 @@ typedef struct {
     sewt_real_t k6; /* [1] controller state */
     sewt_real_t k7; /* [1] controller state */
     sewt_real_t k8; /* [1] controller state */
+    sewt_real_t k9; /* [1] controller state */
+    sewt_real_t k10; /* [1] controller state */
+    sewt_real_t k11; /* [1] controller state */
+    sewt_real_t k12; /* [1] controller state */
     sewt_real_t flap1_prev_rad; /* [rad] previous flap command */
     sewt_real_t flap2_prev_rad; /* [rad] previous flap command */
     sewt_real_t flap3_prev_rad; /* [rad] previous flap command */
@@ -92,9 +96,9 @@ typedef struct {
     casadi_int iw[sewt_inner_loop_f_SZ_IW > 0 ? sewt_inner_loop_f_SZ_IW : 1];
     casadi_real w[sewt_inner_loop_f_SZ_W > 0 ? sewt_inner_loop_f_SZ_W : 1];
     casadi_real u_vec[8];
-    casadi_real x_vec[15];
+    casadi_real x_vec[19];
     casadi_real p_vec[4];
-    casadi_real x_next_vec[15];
+    casadi_real x_next_vec[19];
     casadi_real y_vec[4];
 } sewt_inner_loop_t;
 

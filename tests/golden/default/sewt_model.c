@@ -22,6 +22,10 @@ const sewt_model_state_t sewt_model_initial_state = {
     0.0, /* inner_loop_k6 */
     0.0, /* inner_loop_k7 */
     0.0, /* inner_loop_k8 */
+    0.0, /* inner_loop_k9 */
+    0.0, /* inner_loop_k10 */
+    0.0, /* inner_loop_k11 */
+    0.0, /* inner_loop_k12 */
     0.0, /* inner_loop_flap1_prev_rad */
     0.0, /* inner_loop_flap2_prev_rad */
     0.0, /* inner_loop_flap3_prev_rad */
@@ -60,7 +64,7 @@ const sewt_model_params_t sewt_model_default_params = {
     3.0, /* k_angle_1_s2 */
     1.0, /* k_int_1_s3 */
     2.0, /* integrator_limit_rad_s2 */
-    34.799999999999997, /* ideal_omega_rad_s */
+    37.079999999999998, /* ideal_omega_rad_s */
     0.69999999999999996, /* ideal_zeta */
     1.2287999999999999, /* jxx_wt_kgm2 */
     25.0, /* k_wt_ac */
@@ -109,12 +113,16 @@ static void sewt_model_pack(const sewt_model_t *m, const sewt_model_in_t *in, ca
     x[16] = m->x.inner_loop_k6;
     x[17] = m->x.inner_loop_k7;
     x[18] = m->x.inner_loop_k8;
-    x[19] = m->x.inner_loop_flap1_prev_rad;
-    x[20] = m->x.inner_loop_flap2_prev_rad;
-    x[21] = m->x.inner_loop_flap3_prev_rad;
-    x[22] = m->x.inner_loop_flap4_prev_rad;
-    x[23] = m->x.inner_loop_ctrl_fade;
-    x[24] = m->x.inner_loop_gla_fade;
+    x[19] = m->x.inner_loop_k9;
+    x[20] = m->x.inner_loop_k10;
+    x[21] = m->x.inner_loop_k11;
+    x[22] = m->x.inner_loop_k12;
+    x[23] = m->x.inner_loop_flap1_prev_rad;
+    x[24] = m->x.inner_loop_flap2_prev_rad;
+    x[25] = m->x.inner_loop_flap3_prev_rad;
+    x[26] = m->x.inner_loop_flap4_prev_rad;
+    x[27] = m->x.inner_loop_ctrl_fade;
+    x[28] = m->x.inner_loop_gla_fade;
     p[0] = m->p.balance_mx_scale;
     p[1] = m->p.balance_mx_offset;
     p[2] = m->p.acc1_scale;
@@ -175,12 +183,16 @@ static void sewt_model_unpack(sewt_model_t *m, const casadi_real *x_next, const 
     m->x.inner_loop_k6 = x_next[16];
     m->x.inner_loop_k7 = x_next[17];
     m->x.inner_loop_k8 = x_next[18];
-    m->x.inner_loop_flap1_prev_rad = x_next[19];
-    m->x.inner_loop_flap2_prev_rad = x_next[20];
-    m->x.inner_loop_flap3_prev_rad = x_next[21];
-    m->x.inner_loop_flap4_prev_rad = x_next[22];
-    m->x.inner_loop_ctrl_fade = x_next[23];
-    m->x.inner_loop_gla_fade = x_next[24];
+    m->x.inner_loop_k9 = x_next[19];
+    m->x.inner_loop_k10 = x_next[20];
+    m->x.inner_loop_k11 = x_next[21];
+    m->x.inner_loop_k12 = x_next[22];
+    m->x.inner_loop_flap1_prev_rad = x_next[23];
+    m->x.inner_loop_flap2_prev_rad = x_next[24];
+    m->x.inner_loop_flap3_prev_rad = x_next[25];
+    m->x.inner_loop_flap4_prev_rad = x_next[26];
+    m->x.inner_loop_ctrl_fade = x_next[27];
+    m->x.inner_loop_gla_fade = x_next[28];
     out->flap1_cmd_rad = y[0];
     out->flap2_cmd_rad = y[1];
     out->flap3_cmd_rad = y[2];

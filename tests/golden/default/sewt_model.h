@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_model: The chained 1 kHz step: every block wired as on the target (paper Fig. 6 / Fig. 7). (paper Figs. 6-7).
- * Definition: 3046cfc8b86a7a2b6803af32537279f52754744e5c129ad612d3d0d787437172. CasADi step function sewt_model_f: 582 operations.
+ * Definition: 2706c2aa92e68340bb774185e114f9c85ea86ed9f385c69298b9a042b75fe75e. CasADi step function sewt_model_f: 682 operations.
  *
  *
  *     raw DAQ ─► daq_map ─► M_x,WT, acc ─┬────────────────────────────► inner_loop ─► flaps
@@ -21,7 +21,7 @@
 
 #define SEWT_MODEL_N_IN 8
 #define SEWT_MODEL_N_OUT 22
-#define SEWT_MODEL_N_STATE 25
+#define SEWT_MODEL_N_STATE 29
 #define SEWT_MODEL_N_PARAM 37
 
 /* Inputs. */
@@ -83,6 +83,10 @@ typedef struct {
     sewt_real_t inner_loop_k6; /* [1] controller state */
     sewt_real_t inner_loop_k7; /* [1] controller state */
     sewt_real_t inner_loop_k8; /* [1] controller state */
+    sewt_real_t inner_loop_k9; /* [1] controller state */
+    sewt_real_t inner_loop_k10; /* [1] controller state */
+    sewt_real_t inner_loop_k11; /* [1] controller state */
+    sewt_real_t inner_loop_k12; /* [1] controller state */
     sewt_real_t inner_loop_flap1_prev_rad; /* [rad] previous flap command */
     sewt_real_t inner_loop_flap2_prev_rad; /* [rad] previous flap command */
     sewt_real_t inner_loop_flap3_prev_rad; /* [rad] previous flap command */
@@ -122,7 +126,7 @@ typedef struct {
     sewt_real_t k_angle_1_s2; /* [1/s^2] default 3.0, range [0.0, 10000.0] */
     sewt_real_t k_int_1_s3; /* [1/s^3] default 1.0, range [0.0, 100000.0] */
     sewt_real_t integrator_limit_rad_s2; /* [rad/s^2] default 2.0, range [0.0, 100.0] */
-    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 34.799999999999997, range [0.10000000000000001, 200.0] */
+    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 37.079999999999998, range [0.10000000000000001, 200.0] */
     sewt_real_t ideal_zeta; /* [1] default 0.69999999999999996, range [0.10000000000000001, 2.0] */
     sewt_real_t jxx_wt_kgm2; /* [kg*m^2] default 1.2287999999999999, range [1.0000000000000001e-09, 1000000000000.0] */
     sewt_real_t k_wt_ac; /* [1] default 25.0, range [1.0000000000000001e-09, 1000000000.0] */
@@ -142,9 +146,9 @@ typedef struct {
     casadi_int iw[sewt_model_f_SZ_IW > 0 ? sewt_model_f_SZ_IW : 1];
     casadi_real w[sewt_model_f_SZ_W > 0 ? sewt_model_f_SZ_W : 1];
     casadi_real u_vec[8];
-    casadi_real x_vec[25];
+    casadi_real x_vec[29];
     casadi_real p_vec[37];
-    casadi_real x_next_vec[25];
+    casadi_real x_next_vec[29];
     casadi_real y_vec[22];
 } sewt_model_t;
 

@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_pilot_command: Pilot command model (paper §5.1, Fig. 8): RCAH blended into attitude control. (paper §5.1 Fig. 8).
- * Definition: 3046cfc8b86a7a2b6803af32537279f52754744e5c129ad612d3d0d787437172. CasADi step function sewt_pilot_command_f: 71 operations.
+ * Definition: 2706c2aa92e68340bb774185e114f9c85ea86ed9f385c69298b9a042b75fe75e. CasADi step function sewt_pilot_command_f: 71 operations.
  *
  *
  * Within ±rcah_limit the stick roll rate s (limited to ±L = ±stick_rate_limit) passes through

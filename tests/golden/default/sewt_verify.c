@@ -29,12 +29,16 @@ void sewt_model_get_state(const sewt_model_t *m, double *x)
     x[16] = m->x.inner_loop_k6;
     x[17] = m->x.inner_loop_k7;
     x[18] = m->x.inner_loop_k8;
-    x[19] = m->x.inner_loop_flap1_prev_rad;
-    x[20] = m->x.inner_loop_flap2_prev_rad;
-    x[21] = m->x.inner_loop_flap3_prev_rad;
-    x[22] = m->x.inner_loop_flap4_prev_rad;
-    x[23] = m->x.inner_loop_ctrl_fade;
-    x[24] = m->x.inner_loop_gla_fade;
+    x[19] = m->x.inner_loop_k9;
+    x[20] = m->x.inner_loop_k10;
+    x[21] = m->x.inner_loop_k11;
+    x[22] = m->x.inner_loop_k12;
+    x[23] = m->x.inner_loop_flap1_prev_rad;
+    x[24] = m->x.inner_loop_flap2_prev_rad;
+    x[25] = m->x.inner_loop_flap3_prev_rad;
+    x[26] = m->x.inner_loop_flap4_prev_rad;
+    x[27] = m->x.inner_loop_ctrl_fade;
+    x[28] = m->x.inner_loop_gla_fade;
 }
 
 void sewt_model_set_state(sewt_model_t *m, const double *x)
@@ -58,12 +62,16 @@ void sewt_model_set_state(sewt_model_t *m, const double *x)
     m->x.inner_loop_k6 = x[16];
     m->x.inner_loop_k7 = x[17];
     m->x.inner_loop_k8 = x[18];
-    m->x.inner_loop_flap1_prev_rad = x[19];
-    m->x.inner_loop_flap2_prev_rad = x[20];
-    m->x.inner_loop_flap3_prev_rad = x[21];
-    m->x.inner_loop_flap4_prev_rad = x[22];
-    m->x.inner_loop_ctrl_fade = x[23];
-    m->x.inner_loop_gla_fade = x[24];
+    m->x.inner_loop_k9 = x[19];
+    m->x.inner_loop_k10 = x[20];
+    m->x.inner_loop_k11 = x[21];
+    m->x.inner_loop_k12 = x[22];
+    m->x.inner_loop_flap1_prev_rad = x[23];
+    m->x.inner_loop_flap2_prev_rad = x[24];
+    m->x.inner_loop_flap3_prev_rad = x[25];
+    m->x.inner_loop_flap4_prev_rad = x[26];
+    m->x.inner_loop_ctrl_fade = x[27];
+    m->x.inner_loop_gla_fade = x[28];
 }
 
 void sewt_model_get_params(const sewt_model_t *m, double *p)
@@ -188,7 +196,7 @@ void sewt_model_run(sewt_model_t *m, long n_steps, const double *u, double *y, d
         y[k * 22 + 19] = out.p_rad_s;
         y[k * 22 + 20] = out.pdot_rad_s2;
         y[k * 22 + 21] = out.correction_rad_s2;
-        sewt_model_get_state(m, x + k * 25);
+        sewt_model_get_state(m, x + k * 29);
     }
 }
 
@@ -579,12 +587,16 @@ void sewt_inner_loop_get_state(const sewt_inner_loop_t *m, double *x)
     x[6] = m->x.k6;
     x[7] = m->x.k7;
     x[8] = m->x.k8;
-    x[9] = m->x.flap1_prev_rad;
-    x[10] = m->x.flap2_prev_rad;
-    x[11] = m->x.flap3_prev_rad;
-    x[12] = m->x.flap4_prev_rad;
-    x[13] = m->x.ctrl_fade;
-    x[14] = m->x.gla_fade;
+    x[9] = m->x.k9;
+    x[10] = m->x.k10;
+    x[11] = m->x.k11;
+    x[12] = m->x.k12;
+    x[13] = m->x.flap1_prev_rad;
+    x[14] = m->x.flap2_prev_rad;
+    x[15] = m->x.flap3_prev_rad;
+    x[16] = m->x.flap4_prev_rad;
+    x[17] = m->x.ctrl_fade;
+    x[18] = m->x.gla_fade;
 }
 
 void sewt_inner_loop_set_state(sewt_inner_loop_t *m, const double *x)
@@ -598,12 +610,16 @@ void sewt_inner_loop_set_state(sewt_inner_loop_t *m, const double *x)
     m->x.k6 = x[6];
     m->x.k7 = x[7];
     m->x.k8 = x[8];
-    m->x.flap1_prev_rad = x[9];
-    m->x.flap2_prev_rad = x[10];
-    m->x.flap3_prev_rad = x[11];
-    m->x.flap4_prev_rad = x[12];
-    m->x.ctrl_fade = x[13];
-    m->x.gla_fade = x[14];
+    m->x.k9 = x[9];
+    m->x.k10 = x[10];
+    m->x.k11 = x[11];
+    m->x.k12 = x[12];
+    m->x.flap1_prev_rad = x[13];
+    m->x.flap2_prev_rad = x[14];
+    m->x.flap3_prev_rad = x[15];
+    m->x.flap4_prev_rad = x[16];
+    m->x.ctrl_fade = x[17];
+    m->x.gla_fade = x[18];
 }
 
 void sewt_inner_loop_get_params(const sewt_inner_loop_t *m, double *p)
@@ -644,7 +660,7 @@ void sewt_inner_loop_run(sewt_inner_loop_t *m, long n_steps, const double *u, do
         y[k * 4 + 1] = out.flap2_cmd_rad;
         y[k * 4 + 2] = out.flap3_cmd_rad;
         y[k * 4 + 3] = out.flap4_cmd_rad;
-        sewt_inner_loop_get_state(m, x + k * 15);
+        sewt_inner_loop_get_state(m, x + k * 19);
     }
 }
 
