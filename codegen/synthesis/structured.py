@@ -24,7 +24,8 @@ parameter that is tuned against the loop `sewt analyze` flies (closed_loop.py):
   accelerometers and a little of the measured moment. The tuned first band-pass is a narrow
   resonant filter (ζ_b 0.008, Q ≈ 60) at the 8.5 Hz design gust: a disturbance model of the
   harmonic gust rather than a damper of the mode (8.6 Hz), so it reduces the gust moment at
-  8.5 Hz by 75 % and leaves it nearly unchanged elsewhere (8 Hz −15 %, 9 Hz +13 %: negative =
+  8.5 Hz by 75 % and leaves it nearly unchanged elsewhere (reduction −15 % at 8 Hz, +13 % at
+  9 Hz; negative =
   amplified). A broad-band GLA was tried first: damping the mode over its whole width
   amplified the gust moment by ≈ 1.5 on both flanks (6.4 and 12.7 Hz), and above the mode the
   gust moment has an anti-resonance (≈ 19 Hz) where any flap motion changes it by a large
