@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 from test_e2e_host import Rig, rig  # noqa: F401  (a live target and tunnel, for this module)
 
+from sewt.codegen.chain import build_definitions
+from sewt.codegen.config import default_config
 from sewt.errors import UserError
 from sewt.host.recording import COUNTER, Recording, read_mf4, write_csv, write_mf4
 
@@ -165,7 +167,9 @@ def test_a_live_recording_replays_bit_exact(rig: Rig, tmp_path: Path) -> None:  
                          capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stdout + res.stderr
     doc = json.loads(res.stdout)
-    assert doc["line"] == (f"replay bit-exact: {rec.samples - 1} steps, 60 signals, "
+    model = build_definitions(default_config()).model  # outputs + states: the design's order
+    n = len(model.outputs) + len(model.states)
+    assert doc["line"] == (f"replay bit-exact: {rec.samples - 1} steps, {n} signals, "
                            "0 mismatches")
     assert doc["param_writes"] == 2 and doc["resets"] == 1 and doc["gaps"] == 0
     assert doc["params_at_start_default"]  # the target's own hash of the set at the start

@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sewt.codegen.chain import build_definitions
+from sewt.codegen.config import default_config
 from sewt.host.cli import main
 from sewt.host.recording import (
     COUNTER,
@@ -49,8 +51,11 @@ def test_a_sil_recording_replays_bit_exact(sil_rec: tuple[Path, Path],
     rec, build = sil_rec
     rc, out, err = _replay(rec, build, capsys)
     assert (rc, err) == (0, "")
-    # 22 outputs + 38 states compared per step, by CasADi and by the generated library
-    assert out == f"replay bit-exact: {STEPS} steps, 60 signals, 0 mismatches\n"
+    # every output and state compared per step, by CasADi and by the generated library (22
+    # outputs + 29 states with the default design; the count follows the design's order)
+    model = build_definitions(default_config()).model
+    n = len(model.outputs) + len(model.states)
+    assert out == f"replay bit-exact: {STEPS} steps, {n} signals, 0 mismatches\n"
     rc, out, _ = _replay(rec, build, capsys, "--json")
     import json
 
@@ -149,7 +154,8 @@ def test_every_channel_has_a_unit_and_a_comment(sil_rec: tuple[Path, Path]) -> N
                 seen += 1
         assert mdf.get(COUNTER).samples.dtype == np.uint32
         assert mdf.get("ctrl_enable").unit == DIMENSIONLESS
-        assert len(mdf.groups) == 2 and seen > 8 + 22 + 38 + 37
+        n_states = len(build_definitions(default_config()).model.states)  # the design's order
+        assert len(mdf.groups) == 2 and seen > 8 + 22 + n_states + 37
     finally:
         mdf.close()
     back = read_mf4(rec)
