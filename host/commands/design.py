@@ -80,6 +80,9 @@ def run(args: argparse.Namespace) -> int:
             s, design = _structured(args, cfg, wing)
     elif args.base:
         base = load_design(args.base, cfg.timing.ts_s)
+        if base.metadata.get("synthesis_method") == structured.METHOD:
+            raise UserError(f"--from {args.base}: a structured design is tuned with "
+                            "--method structured --tune-loop")
         s = dict(base.metadata)
         design = base
     else:
