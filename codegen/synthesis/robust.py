@@ -29,6 +29,22 @@ def mu_upper(m: np.ndarray) -> tuple[float, np.ndarray]:
     return _sigma(m, x0), x0
 
 
+def mu_upper_peak(mats: list[np.ndarray]) -> tuple[float, int]:
+    """(max over the matrices of `mu_upper`, its index), refining with the local search only
+    where Osborne's bound (an upper bound of the refined one) could still exceed the
+    largest refined value so far: the same maximum as refining every matrix, faster."""
+    osb = sorted(((_sigma(m, _osborne_simple(m)), i) for i, m in enumerate(mats)),
+                 reverse=True)
+    best, at = 0.0, 0
+    for bound, i in osb:
+        if bound <= best:
+            break
+        mu = mu_upper(mats[i])[0]
+        if mu > best:
+            best, at = mu, i
+    return best, at
+
+
 def _osborne_simple(m: np.ndarray, iters: int = 60) -> np.ndarray:
     """Osborne's iteration on |M|: balances row and column i of D M D⁻¹ (Frobenius optimum)."""
     a = np.abs(m) ** 2
@@ -56,11 +72,17 @@ def rp_upper(m: np.ndarray, n_unc: int) -> float:
     nz, nw = m.shape
 
     def sigma(logd: np.ndarray) -> float:
+        # clipped: the search wandered to e^±700 scales for a loop with a large bound and the
+        # SVD of the overflowed matrix failed; any D gives a valid bound, so clipping is safe
+        logd = np.clip(logd, -50.0, 50.0)
         left = np.ones(nz)
         right = np.ones(nw)
         left[:n_unc] = np.exp(logd)
         right[:n_unc] = np.exp(-logd)
-        return float(np.linalg.svd(left[:, None] * m * right[None, :], compute_uv=False)[0])
+        scaled = left[:, None] * m * right[None, :]
+        if not np.all(np.isfinite(scaled)):
+            return float("inf")
+        return float(np.linalg.svd(scaled, compute_uv=False)[0])
 
     x0 = np.zeros(n_unc)
     res = minimize(sigma, x0, method="Nelder-Mead",

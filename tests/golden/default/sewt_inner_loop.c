@@ -16,15 +16,6 @@ const sewt_inner_loop_state_t sewt_inner_loop_initial_state = {
     0.0, /* k10 */
     0.0, /* k11 */
     0.0, /* k12 */
-    0.0, /* k13 */
-    0.0, /* k14 */
-    0.0, /* k15 */
-    0.0, /* k16 */
-    0.0, /* k17 */
-    0.0, /* k18 */
-    0.0, /* k19 */
-    0.0, /* k20 */
-    0.0, /* k21 */
     0.0, /* flap1_prev_rad */
     0.0, /* flap2_prev_rad */
     0.0, /* flap3_prev_rad */
@@ -73,21 +64,12 @@ static void sewt_inner_loop_pack(const sewt_inner_loop_t *m, const sewt_inner_lo
     x[10] = m->x.k10;
     x[11] = m->x.k11;
     x[12] = m->x.k12;
-    x[13] = m->x.k13;
-    x[14] = m->x.k14;
-    x[15] = m->x.k15;
-    x[16] = m->x.k16;
-    x[17] = m->x.k17;
-    x[18] = m->x.k18;
-    x[19] = m->x.k19;
-    x[20] = m->x.k20;
-    x[21] = m->x.k21;
-    x[22] = m->x.flap1_prev_rad;
-    x[23] = m->x.flap2_prev_rad;
-    x[24] = m->x.flap3_prev_rad;
-    x[25] = m->x.flap4_prev_rad;
-    x[26] = m->x.ctrl_fade;
-    x[27] = m->x.gla_fade;
+    x[13] = m->x.flap1_prev_rad;
+    x[14] = m->x.flap2_prev_rad;
+    x[15] = m->x.flap3_prev_rad;
+    x[16] = m->x.flap4_prev_rad;
+    x[17] = m->x.ctrl_fade;
+    x[18] = m->x.gla_fade;
     p[0] = m->p.flap_limit_rad;
     p[1] = m->p.flap_rate_limit_rad_s;
     p[2] = m->p.engage_fade_s;
@@ -109,21 +91,12 @@ static void sewt_inner_loop_unpack(sewt_inner_loop_t *m, const casadi_real *x_ne
     m->x.k10 = x_next[10];
     m->x.k11 = x_next[11];
     m->x.k12 = x_next[12];
-    m->x.k13 = x_next[13];
-    m->x.k14 = x_next[14];
-    m->x.k15 = x_next[15];
-    m->x.k16 = x_next[16];
-    m->x.k17 = x_next[17];
-    m->x.k18 = x_next[18];
-    m->x.k19 = x_next[19];
-    m->x.k20 = x_next[20];
-    m->x.k21 = x_next[21];
-    m->x.flap1_prev_rad = x_next[22];
-    m->x.flap2_prev_rad = x_next[23];
-    m->x.flap3_prev_rad = x_next[24];
-    m->x.flap4_prev_rad = x_next[25];
-    m->x.ctrl_fade = x_next[26];
-    m->x.gla_fade = x_next[27];
+    m->x.flap1_prev_rad = x_next[13];
+    m->x.flap2_prev_rad = x_next[14];
+    m->x.flap3_prev_rad = x_next[15];
+    m->x.flap4_prev_rad = x_next[16];
+    m->x.ctrl_fade = x_next[17];
+    m->x.gla_fade = x_next[18];
     out->flap1_cmd_rad = y[0];
     out->flap2_cmd_rad = y[1];
     out->flap3_cmd_rad = y[2];

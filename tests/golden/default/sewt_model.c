@@ -26,15 +26,6 @@ const sewt_model_state_t sewt_model_initial_state = {
     0.0, /* inner_loop_k10 */
     0.0, /* inner_loop_k11 */
     0.0, /* inner_loop_k12 */
-    0.0, /* inner_loop_k13 */
-    0.0, /* inner_loop_k14 */
-    0.0, /* inner_loop_k15 */
-    0.0, /* inner_loop_k16 */
-    0.0, /* inner_loop_k17 */
-    0.0, /* inner_loop_k18 */
-    0.0, /* inner_loop_k19 */
-    0.0, /* inner_loop_k20 */
-    0.0, /* inner_loop_k21 */
     0.0, /* inner_loop_flap1_prev_rad */
     0.0, /* inner_loop_flap2_prev_rad */
     0.0, /* inner_loop_flap3_prev_rad */
@@ -73,7 +64,7 @@ const sewt_model_params_t sewt_model_default_params = {
     3.0, /* k_angle_1_s2 */
     1.0, /* k_int_1_s3 */
     2.0, /* integrator_limit_rad_s2 */
-    10.0, /* ideal_omega_rad_s */
+    37.079999999999998, /* ideal_omega_rad_s */
     0.69999999999999996, /* ideal_zeta */
     1.2287999999999999, /* jxx_wt_kgm2 */
     25.0, /* k_wt_ac */
@@ -126,21 +117,12 @@ static void sewt_model_pack(const sewt_model_t *m, const sewt_model_in_t *in, ca
     x[20] = m->x.inner_loop_k10;
     x[21] = m->x.inner_loop_k11;
     x[22] = m->x.inner_loop_k12;
-    x[23] = m->x.inner_loop_k13;
-    x[24] = m->x.inner_loop_k14;
-    x[25] = m->x.inner_loop_k15;
-    x[26] = m->x.inner_loop_k16;
-    x[27] = m->x.inner_loop_k17;
-    x[28] = m->x.inner_loop_k18;
-    x[29] = m->x.inner_loop_k19;
-    x[30] = m->x.inner_loop_k20;
-    x[31] = m->x.inner_loop_k21;
-    x[32] = m->x.inner_loop_flap1_prev_rad;
-    x[33] = m->x.inner_loop_flap2_prev_rad;
-    x[34] = m->x.inner_loop_flap3_prev_rad;
-    x[35] = m->x.inner_loop_flap4_prev_rad;
-    x[36] = m->x.inner_loop_ctrl_fade;
-    x[37] = m->x.inner_loop_gla_fade;
+    x[23] = m->x.inner_loop_flap1_prev_rad;
+    x[24] = m->x.inner_loop_flap2_prev_rad;
+    x[25] = m->x.inner_loop_flap3_prev_rad;
+    x[26] = m->x.inner_loop_flap4_prev_rad;
+    x[27] = m->x.inner_loop_ctrl_fade;
+    x[28] = m->x.inner_loop_gla_fade;
     p[0] = m->p.balance_mx_scale;
     p[1] = m->p.balance_mx_offset;
     p[2] = m->p.acc1_scale;
@@ -205,21 +187,12 @@ static void sewt_model_unpack(sewt_model_t *m, const casadi_real *x_next, const 
     m->x.inner_loop_k10 = x_next[20];
     m->x.inner_loop_k11 = x_next[21];
     m->x.inner_loop_k12 = x_next[22];
-    m->x.inner_loop_k13 = x_next[23];
-    m->x.inner_loop_k14 = x_next[24];
-    m->x.inner_loop_k15 = x_next[25];
-    m->x.inner_loop_k16 = x_next[26];
-    m->x.inner_loop_k17 = x_next[27];
-    m->x.inner_loop_k18 = x_next[28];
-    m->x.inner_loop_k19 = x_next[29];
-    m->x.inner_loop_k20 = x_next[30];
-    m->x.inner_loop_k21 = x_next[31];
-    m->x.inner_loop_flap1_prev_rad = x_next[32];
-    m->x.inner_loop_flap2_prev_rad = x_next[33];
-    m->x.inner_loop_flap3_prev_rad = x_next[34];
-    m->x.inner_loop_flap4_prev_rad = x_next[35];
-    m->x.inner_loop_ctrl_fade = x_next[36];
-    m->x.inner_loop_gla_fade = x_next[37];
+    m->x.inner_loop_flap1_prev_rad = x_next[23];
+    m->x.inner_loop_flap2_prev_rad = x_next[24];
+    m->x.inner_loop_flap3_prev_rad = x_next[25];
+    m->x.inner_loop_flap4_prev_rad = x_next[26];
+    m->x.inner_loop_ctrl_fade = x_next[27];
+    m->x.inner_loop_gla_fade = x_next[28];
     out->flap1_cmd_rad = y[0];
     out->flap2_cmd_rad = y[1];
     out->flap3_cmd_rad = y[2];
