@@ -105,7 +105,7 @@ def _finish(xcp: XcpClient) -> None:
     bump(xcp, "cmd_disarm_count")
 
 
-def _wind_down(xcp: XcpClient, vwt: str, amplitude: float, biased: bool) -> None:
+def _wind_down(xcp: XcpClient, vwt: str, amplitude: float, biased: bool = False) -> None:
     """Gust off, the vwt's amplitude back and its sensor bias off, and the target disarmed
     even when the vwt does not answer (the disarm is not skipped by a vwt error)."""
     try:
