@@ -76,8 +76,10 @@ def test_quit_while_active_is_a_clean_stop_with_every_flap_neutral(
         t.set_operator(STICK, 1.0, 1.0)
         _step(t, daq)
         t.command("arm")
-        for _ in range(30):  # past the engagement fade: the flaps are deflected
+        for _ in range(3000):  # past the engagement fade: the flaps are deflected
             r = _step(t, daq)
+            if any(d != NEUTRAL_NS for d in r.pulse_ns):
+                break
         assert r.state == "ACTIVE" and any(d != NEUTRAL_NS for d in _duties(root)), r
         assert t.ask("quit") == "bye"  # no key: the local port's clean stop
         assert t.proc is not None
@@ -368,8 +370,10 @@ def test_the_supervising_hosts_own_disconnect_while_armed_is_host_link(
         _while_ticking(t, host.heartbeat)
         t.set_operator(STICK, 1.0, 1.0)
         t.command("arm")
-        for _ in range(30):
+        for _ in range(3000):  # the engaged controller fades in from neutral
             r = _step(t, daq)
+            if any(d != NEUTRAL_NS for d in r.pulse_ns):
+                break
         assert r.state == "ACTIVE" and any(d != NEUTRAL_NS for d in r.pulse_ns), r
         _while_ticking(t, host.heartbeat)
         _while_ticking(t, host.close)  # AUTH_DISCONNECT: accepted, the session ends

@@ -57,8 +57,10 @@ def active(t: TargetProcess, daq: CanDaq) -> StepResult:
     t.set_operator(STICK, 1.0, 1.0)
     step(t, daq)
     t.command("arm")
-    for _ in range(30):
+    for _ in range(3000):  # the engaged controller fades in from neutral
         r = step(t, daq)
+        if r.pulse_ns != NEUTRAL:
+            break
     assert r.state == "ACTIVE" and r.pulse_ns != NEUTRAL, r
     return r
 

@@ -73,15 +73,18 @@ def step(t: TargetProcess, daq: CanDaq, send: bool = True, **raw: int) -> StepRe
     return t.tick()
 
 
-def make_active(t: TargetProcess, daq: CanDaq, steps: int = 30) -> StepResult:
-    """Arm with the controller on and full stick, until the flaps have left neutral."""
+def make_active(t: TargetProcess, daq: CanDaq, max_steps: int = 3000) -> StepResult:
+    """Arm with the controller on and full stick, until the flaps have left neutral (the
+    engaged controller fades in from neutral: how long that takes is the design's)."""
     t.set_operator(STICK, 1.0, 1.0)
     t.send_frames(frames(daq))
     t.command("arm")
     r = t.tick()
     assert r.state == "ACTIVE", t.status()
-    for _ in range(steps):
+    for _ in range(max_steps):
         r = step(t, daq, balance_mx=300)
+        if r.pulse_ns != NEUTRAL:
+            break
     assert r.state == "ACTIVE" and r.pulse_ns != NEUTRAL
     return r
 
@@ -258,10 +261,13 @@ def test_pwm_write_error_faults_and_stays(target_exe: Path, tmp_path: Path, daq:
     reader = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)  # the "driver" at the other end
     try:
         with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
-            make_active(t, daq)  # the flaps fade in from neutral: 30 steps to leave it
+            make_active(t, daq)  # the flaps fade in from neutral
             os.close(reader)  # the channel goes away under the running target
             reader = -1
-            r = step(t, daq, balance_mx=300)
+            for _ in range(50):  # its next write: on a change, or the 10 ms re-write
+                r = step(t, daq, balance_mx=300)
+                if r.state != "ACTIVE":
+                    break
             assert r.state == "FAULT" and r.pulse_ns == NEUTRAL
             st = t.status()
             assert "PWM_WRITE" in st["faults"] and int(st["pwm_errors"]) >= 1
