@@ -211,7 +211,8 @@ def test_c_vwt_goes_neutral_when_the_pwm_stops(built: tuple[Path, Path]) -> None
         assert v.status()["failsafe"] == "0"
         assert wait_for(lambda: v.status()["failsafe"] == "1", 10.0)
         assert wait_for(lambda: v.status()["flaps_deg"] == "0.000,0.000,0.000,0.000", 10.0)
-        assert float(v.status()["failsafe_silence_ms"]) > 50.0
+        # more than 50 ms of silence, printed to 0.1 ms: 50.04 ms reads "50.0"
+        assert float(v.status()["failsafe_silence_ms"]) >= 50.0
         sock.sendto(b"\x00" * 28, ("127.0.0.1", v.pwm_port))  # wrong magic: rejected
         assert wait_for(lambda: v.status()["pwm_rejected"] == "1", 10.0)
         sock.sendto(off, ("127.0.0.1", v.pwm_port))
