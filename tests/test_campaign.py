@@ -232,7 +232,9 @@ def test_campaign_sigkilled_mid_run_resumes_then_all_cached(tmp_path: Path,
                                                            env: dict[str, str]) -> None:
     p = tmp_path / "spec.toml"
     # 150 m/s: the wing flutters; those cases fail and are rows with their error
-    p.write_text(SHORT.format(rates="8.0, 10.0, 12.0, 15.0", speeds="30.0, 150.0"))
+    # 16 cases: on a quiet machine 8 short ones were all done before the kill could land
+    p.write_text(SHORT.format(rates="8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0",
+                              speeds="30.0, 150.0"))
     n = len(spec.load(p).tasks)
     out = tmp_path / "out"
     args = ("campaign", str(p), "--workers", "1", "--out", str(out), "--json")
@@ -253,8 +255,8 @@ def test_campaign_sigkilled_mid_run_resumes_then_all_cached(tmp_path: Path,
     assert again.returncode == 1, stderr  # cases failed: exit 1, the campaign completed
     doc = json.loads(stdout)
     assert (doc["cases"], doc["cached"], doc["computed"]) == (n, len(before), n - len(before))
-    assert (doc["failed"], doc["engine"], doc["workers"]) == (4, "dask", 1)
-    assert doc["accepted"] + doc["rejected"] == 4
+    assert (doc["failed"], doc["engine"], doc["workers"]) == (n // 2, "dask", 1)
+    assert doc["accepted"] + doc["rejected"] == n // 2
     assert f"{n}/{n} cases ({len(before)} cached, " in stderr
     hashes = [r["case_hash"] for r in Store(out).read().to_pylist()]
     assert len(hashes) == len(set(hashes)) == n
