@@ -148,7 +148,7 @@ def test_vwt_pwm_silence_is_neutral_like_a_servo_failsafe(tmp_path_factory) -> N
         assert wait(lambda: _ask(sock, ctl_port, "status")["failsafe"] == "1")
         after = _ask(sock, ctl_port, "status")
         assert after["flaps_deg"] == "0.000,0.000,0.000,0.000", after
-        assert float(after["failsafe_silence_ms"]) > 20.0, after  # it waited its time
+        assert float(after["failsafe_silence_ms"]) >= 20.0, after  # its time (printed to 0.1 ms)
     finally:
         if target.poll() is None:
             target.kill()

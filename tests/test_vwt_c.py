@@ -190,7 +190,7 @@ def test_c_vwt_streams_can_the_target_decodes_and_goes_neutral_when_the_target_d
         assert wait_for(lambda: v.status()["failsafe"] == "1", 10.0), v.status()
         assert wait_for(lambda: v.status()["flaps_deg"] == "0.000,0.000,0.000,0.000", 10.0)
         silence = float(v.status()["failsafe_silence_ms"])
-        assert silence > 20.0
+        assert silence >= 20.0  # more than 20 ms, printed to 0.1 ms
         assert v.status()["pulse_ns"] == "760000,760000,760000,760000"
 
 
