@@ -14,7 +14,6 @@ pays.
 from __future__ import annotations
 
 import os
-import socket
 import statistics
 import subprocess
 import sys
@@ -24,6 +23,7 @@ from typing import Any
 
 from bench.common import log
 from bench.loop import TARGET_ROOT, target_exe
+from sewt.host.ports import free_udp_port
 
 RUNS = 7
 
@@ -46,12 +46,6 @@ def _median_s(argv: list[str], runs: int = RUNS) -> float:
     return statistics.median(times)
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 def run() -> dict[str, Any]:
     sewt = _sewt()
     python_start = _median_s([sys.executable, "-c", "pass"])
@@ -61,9 +55,9 @@ def run() -> dict[str, Any]:
         f"--help {helps:.3f} s")
     target_exe()
     root = str(TARGET_ROOT)
-    load = [*sewt, "load", "--build-dir", root, "--no-rt", "--xcp-port", str(_free_port()),
-            "--cmd-port", str(_free_port()), "--can", f"udp:127.0.0.1:{_free_port()}",
-            "--pwm", f"udp:127.0.0.1:{_free_port()}"]
+    load = [*sewt, "load", "--build-dir", root, "--no-rt", "--xcp-port", str(free_udp_port()),
+            "--cmd-port", str(free_udp_port()), "--can", f"udp:127.0.0.1:{free_udp_port()}",
+            "--pwm", f"udp:127.0.0.1:{free_udp_port()}"]
     subprocess.run(load, check=True, stdout=subprocess.DEVNULL, timeout=180)
     try:
         status = _median_s([*sewt, "status", "--build-dir", root])

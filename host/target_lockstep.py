@@ -27,16 +27,11 @@ from sewt.codegen.config import Config
 from sewt.codegen.interfaces import CanDaq, build_interfaces
 from sewt.errors import UserError
 from sewt.host.can_udp import UdpCanBus
+from sewt.host.ports import free_udp_port
 
 EXECUTABLE = "sewt-target"
 READY_TIMEOUT_S = 60.0
 _INPUT_NAMES = [s.name for s in MODEL_INPUTS]
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def parse_reply(text: str) -> dict[str, str]:
@@ -117,7 +112,7 @@ class TargetProcess:
             raise RuntimeError(f"sewt-target printed no ready line in {READY_TIMEOUT_S:g} s: "
                                f"{rest}")
         line = self.proc.stdout.readline()
-        if "ready" not in line:
+        if not line.startswith("sewt-target: ready"):  # "already in use" holds "ready" too
             rest = self.proc.communicate(timeout=5)[0]
             raise RuntimeError(f"sewt-target did not start: {line}{rest}")
         self.output = line

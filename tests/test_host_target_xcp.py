@@ -175,7 +175,7 @@ def test_no_allocation_after_init_while_serving_xcp_and_daq(exe: Path, tmp_path:
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         env={**os.environ, "LD_PRELOAD": str(shim)})
     try:
-        assert target.stdout is not None and "ready" in target.stdout.readline()
+        assert target.stdout is not None and "sewt-target: ready" in target.stdout.readline()
         a2l = A2l.load(exe.parent / "sewt-target.a2l")
         a2l.port = port
         with XcpClient(a2l, bytes.fromhex("cd" * 32)) as x:

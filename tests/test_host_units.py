@@ -140,7 +140,7 @@ def live_target(default_lib: ModelLibrary, default_layout: Layout,
          f"udp:127.0.0.1:{free_udp_port()}", "--cmd", f"127.0.0.1:{cmd}", "--duration", "120"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        assert target.stdout is not None and "ready" in target.stdout.readline()
+        assert target.stdout is not None and "sewt-target: ready" in target.stdout.readline()
         a2l = A2l.load(exe.parent / "sewt-target.a2l")
         a2l.port = port
         with XcpClient(a2l, secret) as x:

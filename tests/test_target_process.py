@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import socket
 import struct
 import subprocess
 from collections.abc import Iterator
@@ -129,6 +130,23 @@ def test_help_documents_every_option(target_exe: Path) -> None:
         assert re.search(rf"^\s+{re.escape(option)}\b", out, re.M), f"{option} not in --help"
     res = subprocess.run([str(target_exe), "--bogus"], capture_output=True, text=True)
     assert res.returncode == 2 and "--bogus" in res.stderr
+
+
+def test_ports_are_never_handed_out_twice_nor_from_the_ephemeral_range() -> None:
+    low = int(Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
+    ports = [free_udp_port() for _ in range(300)]
+    assert len(set(ports)) == len(ports)
+    assert max(ports) < low
+
+
+def test_a_port_in_use_is_a_start_error_not_a_timeout(target_exe: Path, tmp_path: Path) -> None:
+    # "Address already in use" holds the word "ready": it once passed for the ready line
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
+        taken.bind(("127.0.0.1", 0))
+        t = TargetProcess(target_exe, f"sysfs:{make_sysfs_tree(tmp_path / 'pwm')}",
+                          cmd_port=taken.getsockname()[1])
+        with pytest.raises(RuntimeError, match=r"did not start: .*Address already in use"):
+            t.start()
 
 
 def test_starts_disarmed_with_period_before_neutral_duty(target_exe: Path, tmp_path: Path,

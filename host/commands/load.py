@@ -111,7 +111,7 @@ def _wait_ready(read_log: object, timeout_s: float = 10.0) -> tuple[int, str]:
         m = READY.search(text)
         if m:
             return int(m.group(1)), m.group(2)
-        if "sewt-target: " in text and "ready" not in text and "warning" not in text:
+        if "sewt-target: " in text and "sewt-target: ready" not in text and "warning" not in text:
             break  # an initialization error: the first line says why
         time.sleep(0.1)
     last = (text.strip().splitlines() or ["no output"])[-1]
