@@ -120,8 +120,10 @@ def test_send_waits_its_timeout_for_a_full_buffer_then_raises() -> None:
                 while True:
                     peer.recv(100)
 
-        threading.Timer(0.05, drain).start()
+        drainer = threading.Timer(0.05, drain)
+        drainer.start()
         bus.send(msg, timeout=30.0)
+        drainer.join()  # before the finally closes the peer it reads from
     finally:
         bus.shutdown()
         udp.close()

@@ -18,8 +18,8 @@ from sewt.codegen.library import ModelLibrary
 from sewt.codegen.pipeline import Layout
 from sewt.errors import UserError
 from sewt.host.commands.load import READY
-from sewt.host.commands.scenario import gla_metrics
 from sewt.host.link import Session, fault_names, state_name
+from sewt.host.live_scenario import gla_metrics
 from sewt.host.monitor import SIGNALS, frame, horizon
 from sewt.host.recording import COUNTER, LiveCount, Recording, read_mf4, write_csv, write_mf4
 from sewt.host.target_lockstep import free_udp_port

@@ -15,6 +15,7 @@ pytest.importorskip("aiohttp")
 
 from aiohttp.test_utils import TestClient, TestServer
 
+from sewt.errors import UserError
 from sewt.host.cli import main
 from sewt.host.station import vendor
 from sewt.host.station.server import STATIC, Station
@@ -244,23 +245,28 @@ class _Target(_FlakyDaq):
         pass
 
 
+@pytest.mark.parametrize("number", [3, 4])
 def test_a_station_scenario_whose_vwt_goes_away_disarms_and_keeps_its_samples(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+        number: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     import socket
     import threading
     from types import SimpleNamespace
 
     from sewt.host.recording import read_mf4
+    from sewt.host.sil import scenarios
     from sewt.host.station import jobs as station_jobs
 
     monkeypatch.setattr(station_jobs, "_SilRun", lambda root, number: None)  # no SIL here
     vwt = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     vwt.bind(("127.0.0.1", 0))
     answered = threading.Event()
+    heard: list[str] = []
+    setup = 5 if number == 4 else 4  # gust off, hz, amp 0, (4: the sensor bias), gust on
 
-    def tunnel() -> None:  # gust off, gust hz, gust amp 0, gust on: then it goes away
-        for _ in range(4):
-            _, peer = vwt.recvfrom(256)
+    def tunnel() -> None:  # the set-up is answered: then it goes away
+        for _ in range(setup):
+            data, peer = vwt.recvfrom(256)
+            heard.append(data.decode())
             vwt.sendto(b"ok", peer)
         answered.set()
 
@@ -269,17 +275,34 @@ def test_a_station_scenario_whose_vwt_goes_away_disarms_and_keeps_its_samples(
     op = SimpleNamespace(client=target, target=SimpleNamespace(host="127.0.0.1", xcp_port=1))
     jobs = station_jobs.Jobs(tmp_path, op, vwt=f"127.0.0.1:{vwt.getsockname()[1]}")  # type: ignore[arg-type]
     try:
-        jobs.scenario(3)
+        jobs.scenario(number)
         assert jobs._thread is not None
         jobs._thread.join(timeout=60.0)
     finally:
         vwt.close()
     assert answered.is_set()
-    path = tmp_path / "scenario3.mf4"
+    if number == 4:  # the sensors biased as `sewt sil 4`, in exact hex floats
+        bias = scenarios.get(4, 0.5).sensor_bias
+        assert heard[3] == "bias " + ",".join(float(b).hex() for b in bias)
+    assert heard[-1] == "gust on"
+    path = tmp_path / f"scenario{number}.mf4"
     error = jobs.result["error"]
     assert error.startswith("virtual wind tunnel at 127.0.0.1:") and error.endswith(
         f"; the 500 samples taken are in {path}"), error
     assert target.values["cmd_disarm_count"] == 1.0 and target.values["tm.state"] == 1.0
     rec = read_mf4(path)
     assert rec.samples == 500 and rec.meta["stopped_early"] == "1"
-    assert rec.meta["scenario"] == "3"
+    assert rec.meta["scenario"] == str(number)
+
+
+def test_the_station_runs_the_four_paper_scenarios_and_no_other(tmp_path: Path) -> None:
+    from types import SimpleNamespace
+
+    from sewt.host.station.jobs import Jobs
+
+    op = SimpleNamespace(client=None, target=SimpleNamespace(host="127.0.0.1", xcp_port=1))
+    with pytest.raises(UserError, match=r"scenario 5: 1, 2, 3 or 4"):
+        Jobs(tmp_path, op).scenario(5)  # type: ignore[arg-type]
+    buttons = {n for html in STATIC.glob("*.html")
+               for n in re.findall(r'class="scn" data-n="(\d)"', html.read_text())}
+    assert buttons == {"1", "2", "3", "4"}

@@ -1,6 +1,6 @@
 """The station's long-running jobs, one at a time: an MDF4 recording started and stopped from
 the page (host/recording.py, every measurement at 1 kHz from the live stream), and a paper
-scenario run live with the logic of `sewt scenario run` (host/commands/scenario.py), its
+scenario run live with the logic of `sewt scenario run` (host/live_scenario.py), its
 figures of merit shown beside the SIL's (`sewt sil N --json`)."""
 
 from __future__ import annotations
@@ -137,63 +137,45 @@ class Jobs:
     # -- scenarios ---------------------------------------------------------------------------------
 
     def scenario(self, number: int) -> str:
-        if number not in (1, 2, 3):
-            raise UserError(f"scenario {number}: 1, 2 or 3")
+        if number not in (1, 2, 3, 4):
+            raise UserError(f"scenario {number}: 1, 2, 3 or 4")
         self._busy()
         self._start("scenario", f"scenario {number}", lambda: self._scenario(number))
         return f"scenario {number} started"
 
     def _scenario(self, number: int) -> None:
-        from sewt.codegen.config import Config
-        from sewt.host.commands import scenario as live
-        from sewt.host.link import fault_names, state_name
-        from sewt.host.recording import measurements, record, run_metadata, write_mf4
-        from sewt.host.sil import metrics, scenarios
+        from sewt.host import live_scenario as live
+        from sewt.host.recording import run_metadata, write_mf4
+        from sewt.host.sil import scenarios
         from sewt.host.wing import load_wing
 
-        client = self.op.client
         amplitude = load_wing(None).gust_amplitude_m_s
         sc = scenarios.get(number, amplitude)
         out = self.root / f"scenario{number}.mf4"
         sil = _SilRun(self.root, number)  # meanwhile, in its own process
-        live.vwt_command(self.vwt, "gust off")
-        if number == 3:
-            live.vwt_command(self.vwt, f"gust hz {sc.gust_frequency_hz:g}")
-            live.vwt_command(self.vwt, "gust amp 0")
         meta = run_metadata(self.root, scenario=str(number), title=sc.title,
                             t_switch_s=f"{sc.t_switch_s:g}", gust_hz=f"{sc.gust_frequency_hz:g}")
-        live._prepare(client, number)  # type: ignore[arg-type]
-        kept: list[Any] = []
+        flight = live.Flight()
 
         def tick(t: float) -> None:
             if self._stop.is_set():
                 raise _Stop
             self.detail = f"scenario {number}: {t:.1f} / {sc.duration_s:g} s"
-            ticker(t)
 
         try:
-            try:
-                if number == 3:
-                    live.vwt_command(self.vwt, "gust on")
-                ticker = live._ticker(client, sc, self.vwt, amplitude)  # type: ignore[arg-type]
-                rec = record(client, measurements(client), sc.duration_s, on_tick=tick,
-                             on_interrupt=kept.append)
-                kept[:] = [rec, "complete"]
-            finally:  # the tunnel and the target safe first (disarmed even if the vwt fails)
-                live._wind_down(client, self.vwt, amplitude)  # type: ignore[arg-type]
+            live.fly(self.op.client, sc, self.vwt, amplitude, tick,  # type: ignore[arg-type]
+                     flight)
         except Exception as exc:
-            _keep_partial(kept, out, meta, exc, complete=len(kept) == 2)
+            _keep_partial([flight.rec] if flight.rec else [], out, meta, exc, flight.complete)
             raise
+        rec = flight.rec
         rec.meta = meta
         write_mf4(rec, out)
-        m = live.metrics_of(rec, sc)
-        states = {state_name(s) for s in np.unique(rec.data["tm.state"])}
-        lost = rec.gaps()[1]
-        ok = metrics.accepted(number, m, Config()) and "FAULT" not in states and lost == 0
-        faults = fault_names(int(np.bitwise_or.reduce(rec.data["tm.faults"].astype(np.int64))))
-        self.result = {"scenario": number, "title": sc.title, "accepted": bool(ok),
-                       "live": _plain(m), "sil": sil.result(), "samples_lost": lost,
-                       "faults": faults, "recording": str(out)}
+        v = live.verdict(rec, sc)
+        self.result = {"scenario": number, "title": sc.title, "accepted": v["accepted"],
+                       "live": _plain(v["metrics"]), "sil": sil.result(),
+                       "samples_lost": v["samples_lost"], "faults": v["faults"],
+                       "recording": str(out)}
 
 
 class _SilRun:
