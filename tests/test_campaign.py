@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import struct
 import subprocess
@@ -29,9 +28,9 @@ from sewt.host.campaign import case, spec
 from sewt.host.campaign.report import reproduce
 from sewt.host.campaign.store import Store
 
-# the `dask` CLI beside this Python (a venv), else on PATH (a venv over system packages)
-DASK = (shutil.which("dask", path=str(Path(sys.executable).parent)) or shutil.which("dask")
-        or "dask")
+# the `dask` CLI of this very Python: a `dask` found on PATH may belong to another Python
+# (a venv over system packages has no script of its own), whose workers cannot import sewt
+DASK = [sys.executable, "-m", "dask"]
 
 # short scenario 1 cases (stick on 0.5-2 s, 3 s in all): a fraction of a second each
 SHORT = """\
@@ -149,7 +148,7 @@ def dask_cluster(tmp_path: Path) -> Iterator[tuple[str, list[subprocess.Popen[by
     sched_file = tmp_path / "scheduler.json"
     try:
         started.append(subprocess.Popen(
-            [DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+            [*DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
              "--scheduler-file", str(sched_file)], cwd=tmp_path, env=env,
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         deadline = time.monotonic() + 60
@@ -160,7 +159,7 @@ def dask_cluster(tmp_path: Path) -> Iterator[tuple[str, list[subprocess.Popen[by
             home = tmp_path / name
             home.mkdir()
             started.append(subprocess.Popen(
-                [DASK, "worker", address, "--name", name, "--nthreads", "1", "--no-nanny",
+                [*DASK, "worker", address, "--name", name, "--nthreads", "1", "--no-nanny",
                  "--no-dashboard", "--host", "127.0.0.1", "--local-directory", str(home)],
                 cwd=home, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         from distributed import Client
@@ -205,7 +204,10 @@ def test_external_cluster_worker_killed_mid_run(tmp_path: Path, env: dict[str, s
         if any(r["worker"] == a_addr for r in done):
             break
         time.sleep(0.05)
-    assert run.poll() is None, "the campaign ended before worker A finished a case"
+    if run.poll() is not None:
+        stdout, stderr = run.communicate()
+        raise AssertionError(f"the campaign ended (exit {run.returncode}) before worker A "
+                             f"finished a case: {stderr[-2000:]}")
     done_at_kill = len(rows_in(out))
     os.kill(worker_a.pid, signal.SIGKILL)
     worker_a.wait()

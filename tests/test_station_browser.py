@@ -83,6 +83,8 @@ def test_fly_from_the_page_and_disarm_with_escape(live: Rig,
         assert wait_for(lambda: agent.read("host_cmd.stick_roll_rate_rad_s") > 0.0, 5.0)
         time.sleep(2.0)
         sent = page.inner_text("#stick-sent")
+        # while rolling: in attitude hold after the release the flaps may settle to 0.000°
+        flying = live.tunnel()["flaps_deg"]
         page.keyboard.up("ArrowRight")
         assert float(sent) > 0.0  # the page shows the command it sent
         assert wait_for(lambda: agent.read("host_cmd.stick_roll_rate_rad_s") == 0.0, 5.0)
@@ -94,7 +96,7 @@ def test_fly_from_the_page_and_disarm_with_escape(live: Rig,
         assert before > 3.0 and phi_xcp > 3.0, (before, phi_xcp)
         assert min(before, after) - 0.5 <= phi_xcp <= max(before, after) + 0.5, \
             (before, phi_xcp, after)
-        assert live.tunnel()["flaps_deg"] != "0.000,0.000,0.000,0.000"  # flying
+        assert flying != "0.000,0.000,0.000,0.000", flying
 
         attempts = [_escape_to_disarmed(live, agent, page)]
         while attempts[-1] > 100 and len(attempts) < 3:  # a load spike: arm, fly, again
