@@ -72,7 +72,7 @@ class Engagement(_Section):
         description="the inner-loop inputs fade in over this time after engagement (smoothstep)",
     )
     stick_fade_s: float = Field(
-        2.0, ge=0.001, le=10,
+        3.0, ge=0.001, le=10,
         description="the stick authority fades in over this time after engagement (smoothstep)",
     )
     gla_fade_s: float = Field(

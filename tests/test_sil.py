@@ -123,11 +123,10 @@ def test_scenario4_engagement_is_bumpless(results: dict[int, session.SilResult])
 @pytest.mark.parametrize(("bias_sign", "stick_sign"), [(1, -1), (-1, 1), (-1, -1)])
 def test_engagement_is_bumpless_whatever_the_signs_of_bias_and_stick(
         cfg: Config, instances, bias_sign: int, stick_sign: int) -> None:
-    """Scenario 4 with the sensor bias and the stick in the other directions: the engagement
-    is as continuous (jump ≤ 0.5°, neutral in the first engaged step). The 2 s peak is not
-    asserted here: with bias and stick opposed it is 5.7-5.9° against the goal's 5° (the
-    flaps the loop needs to roll at full stick against a balance reading 1 N·m off, with half
-    the gust running; docs/control_law.md)."""
+    """Scenario 4 with the sensor bias and the stick in the other directions: as continuous
+    (jump ≤ 0.5°, neutral in the first engaged step) and within the 5° peak. With bias and
+    stick opposed the loop rolls against a balance reading 1 N·m off: with a 2 s stick fade
+    that took the flaps to 5.7-5.9°, with 3 s (the default) 4.1° (docs/control_law.md)."""
     import dataclasses
 
     from sewt.host.sil import metrics, scenarios
@@ -138,7 +137,7 @@ def test_engagement_is_bumpless_whatever_the_signs_of_bias_and_stick(
         stick=lambda t: stick_sign * base.stick(t))
     tr = runner.run(cfg, load_wing(), sc, instances)
     m = metrics.compute(tr, sc, cfg)
-    assert m["engage_flap_jump_deg"] <= 0.5, m
+    assert m["engage_flap_jump_deg"] <= 0.5 and m["engage_flap_peak_deg"] <= 5.0, m
     k = int(np.searchsorted(tr.t_s, m["t_engage_s"]))
     assert all(tr[f"flap{i}_cmd_rad"][k] == 0.0 for i in range(1, 5))
 

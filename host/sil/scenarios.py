@@ -42,7 +42,7 @@ def _zero(_: float) -> float:
 
 
 # The controller is engaged at t = 0; the maneuvers start once its fade-in (at most
-# engagement.stick_fade_s, 2 s) is over, as a test engineer engages and waits.
+# engagement.stick_fade_s, 3 s) is over, as a test engineer engages and waits.
 MANEUVER_START_S = 3.0
 
 

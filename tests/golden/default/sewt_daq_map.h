@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_daq_map: DAQ map (paper §6): raw DAQ counts → SI, one scale and offset per channel. (paper §6).
- * Definition: 2706c2aa92e68340bb774185e114f9c85ea86ed9f385c69298b9a042b75fe75e. CasADi step function sewt_daq_map_f: 30 operations.
+ * Definition: fdf118a2defbf515fe5786113d953ff179b532d89fdf2e29c8d43ccb55989b7a. CasADi step function sewt_daq_map_f: 30 operations.
  *
  *
  *     value = raw · scale + offset

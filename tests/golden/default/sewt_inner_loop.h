@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_inner_loop: Inner-loop integrated controller (paper §5.2): K = [K_r K_y] from a design file. (paper §5.2 Fig. 10).
- * Definition: 2706c2aa92e68340bb774185e114f9c85ea86ed9f385c69298b9a042b75fe75e. CasADi step function sewt_inner_loop_f: 458 operations.
+ * Definition: fdf118a2defbf515fe5786113d953ff179b532d89fdf2e29c8d43ccb55989b7a. CasADi step function sewt_inner_loop_f: 458 operations.
  *
  *
  *     x_k+1 = A x_k + B u_k,   δ_raw = C x_k + D u_k,   u = c · [M_x,cmd, M_x, g · acc1..4]

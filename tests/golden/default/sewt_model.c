@@ -56,7 +56,7 @@ const sewt_model_params_t sewt_model_default_params = {
     1.0471975511965976, /* bank_limit_rad */
     0.26179938779914941, /* stick_rate_limit_rad_s */
     0.034906585039886591, /* blend_band_rad */
-    2.0, /* stick_fade_s */
+    3.0, /* stick_fade_s */
     2.0, /* omega0_rad_s */
     0.80000000000000004, /* zeta */
     0.52359877559829882, /* ref_accel_limit_rad_s2 */

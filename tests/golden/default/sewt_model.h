@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_model: The chained 1 kHz step: every block wired as on the target (paper Fig. 6 / Fig. 7). (paper Figs. 6-7).
- * Definition: 2706c2aa92e68340bb774185e114f9c85ea86ed9f385c69298b9a042b75fe75e. CasADi step function sewt_model_f: 682 operations.
+ * Definition: fdf118a2defbf515fe5786113d953ff179b532d89fdf2e29c8d43ccb55989b7a. CasADi step function sewt_model_f: 682 operations.
  *
  *
  *     raw DAQ ─► daq_map ─► M_x,WT, acc ─┬────────────────────────────► inner_loop ─► flaps
@@ -118,7 +118,7 @@ typedef struct {
     sewt_real_t bank_limit_rad; /* [rad] default 1.0471975511965976, range [0.0, 1.5] */
     sewt_real_t stick_rate_limit_rad_s; /* [rad/s] default 0.26179938779914941, range [0.001, 1.6000000000000001] */
     sewt_real_t blend_band_rad; /* [rad] default 0.034906585039886591, range [0.0001, 0.20000000000000001] */
-    sewt_real_t stick_fade_s; /* [s] default 2.0, range [0.001, 10.0] */
+    sewt_real_t stick_fade_s; /* [s] default 3.0, range [0.001, 10.0] */
     sewt_real_t omega0_rad_s; /* [rad/s] default 2.0, range [0.001, 50.0] */
     sewt_real_t zeta; /* [1] default 0.80000000000000004, range [0.001, 2.0] */
     sewt_real_t ref_accel_limit_rad_s2; /* [rad/s^2] default 0.52359877559829882, range [0.001, 20.0] */

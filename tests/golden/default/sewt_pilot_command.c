@@ -12,7 +12,7 @@ const sewt_pilot_command_params_t sewt_pilot_command_default_params = {
     1.0471975511965976, /* bank_limit_rad */
     0.26179938779914941, /* stick_rate_limit_rad_s */
     0.034906585039886591, /* blend_band_rad */
-    2.0, /* stick_fade_s */
+    3.0, /* stick_fade_s */
 };
 
 int sewt_pilot_command_initialize(sewt_pilot_command_t *m)

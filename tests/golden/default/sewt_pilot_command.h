@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_pilot_command: Pilot command model (paper §5.1, Fig. 8): RCAH blended into attitude control. (paper §5.1 Fig. 8).
- * Definition: 2706c2aa92e68340bb774185e114f9c85ea86ed9f385c69298b9a042b75fe75e. CasADi step function sewt_pilot_command_f: 71 operations.
+ * Definition: fdf118a2defbf515fe5786113d953ff179b532d89fdf2e29c8d43ccb55989b7a. CasADi step function sewt_pilot_command_f: 71 operations.
  *
  *
  * Within ±rcah_limit the stick roll rate s (limited to ±L = ±stick_rate_limit) passes through
@@ -63,7 +63,7 @@ typedef struct {
     sewt_real_t bank_limit_rad; /* [rad] default 1.0471975511965976, range [0.0, 1.5] */
     sewt_real_t stick_rate_limit_rad_s; /* [rad/s] default 0.26179938779914941, range [0.001, 1.6000000000000001] */
     sewt_real_t blend_band_rad; /* [rad] default 0.034906585039886591, range [0.0001, 0.20000000000000001] */
-    sewt_real_t stick_fade_s; /* [s] default 2.0, range [0.001, 10.0] */
+    sewt_real_t stick_fade_s; /* [s] default 3.0, range [0.001, 10.0] */
 } sewt_pilot_command_params_t;
 
 /* One instance: state, parameters and the static work arrays of the CasADi function.

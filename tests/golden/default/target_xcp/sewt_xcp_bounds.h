@@ -1,7 +1,7 @@
 /* generated from template xcp_bounds.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * XCP calibration bounds of the model parameters (sewt_model_params_t), from the
- * definitions (manifest 2706c2aa92e68340bb774185e114f9c85ea86ed9f385c69298b9a042b75fe75e).
+ * definitions (manifest fdf118a2defbf515fe5786113d953ff179b532d89fdf2e29c8d43ccb55989b7a).
  * The XCP slave refuses any DOWNLOAD whose value is outside [lo, hi] or NaN.
  */
 #ifndef SEWT_XCP_BOUNDS_H
