@@ -48,8 +48,11 @@ def test_linear_loop_follows_the_sil_stick_response(loop, wing) -> None:
     quantisation, 3 kHz wing) against the lifted linear loop from the same input
     (measured with the structured default design: 0.08 %, 0.008 %, 0.09 %, 0.49 % of the
     peaks; with the H∞ design 0.09 %, 0.016 %, 0.2 %, 0.28 %)."""
-    # the stick after the engagement fades (2 s): the linear loop is the faded-in one
-    tr = _sil(wing, lambda t: 3 * DEG if 2.5 <= t < 4.5 else 0.0, lambda t: 0.0, 1.0, 6.0)
+    # the stick after the engagement fades (engagement.stick_fade_s): the linear loop is the
+    # faded-in one
+    t_on = Config().engagement.stick_fade_s + 0.5
+    tr = _sil(wing, lambda t: 3 * DEG if t_on <= t < t_on + 2.0 else 0.0, lambda t: 0.0, 1.0,
+              t_on + 3.5)
     w = np.zeros((len(tr.t_s), 6))
     w[:, cl.Loop.W_STICK] = tr.stick_rad_s
     z = cl.simulate(loop, w)
@@ -69,7 +72,7 @@ def test_gla_sweep_matches_the_sil_at_the_design_frequency(lin, wing) -> None:
     def gust(t: float) -> float:
         return 0.3 * math.sin(2 * math.pi * 8.5 * t)
 
-    # steady: after the fades (2 s) and the settling of the default design's resonant GLA
+    # steady: after the fades (1 s) and the settling of the default design's resonant GLA
     k = slice(6000, 9000)
     on = _sil(wing, lambda t: 0.0, gust, 1.0, 9.0)["mx_wt_nm"][k]
     off = _sil(wing, lambda t: 0.0, gust, 0.0, 9.0)["mx_wt_nm"][k]
