@@ -89,9 +89,12 @@ def live(built: tuple[Path, Config], tmp_path: Path) -> Iterator[Live]:
     pwm = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     pwm.bind(("127.0.0.1", 0))
     pwm.settimeout(5.0)
+    # real-time scheduling where permitted (as the README session and the UDP flood test): the
+    # flood test's TET then measures the target's own work, not its preemption by the
+    # flooder and the rest of a loaded machine
     t = TargetProcess(exe, f"udp:127.0.0.1:{pwm.getsockname()[1]}", lockstep=False,
                       extra_args=["--xcp", f"tcp:127.0.0.1:{port}", "--key", str(key),
-                                  "--no-rt", "--overrun-limit", "0",
+                                  "--overrun-limit", "0",
                                   "--max-step-gap-ms", "1000", "--watchdog-ms", "1000"])
     t.start()
     frames = daq_frames(build_interfaces(cfg).can, dict.fromkeys(CHANNELS, 100))
