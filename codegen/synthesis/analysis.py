@@ -50,6 +50,42 @@ def rp_mu(g: GeneralizedPlant, k: SS, omega: np.ndarray = OMEGA) -> tuple[float,
     return float(mu[i]), float(omega[i])
 
 
+def rp_mu_peak(g: GeneralizedPlant, k: SS, omega: np.ndarray = OMEGA, zooms: int = 3,
+               peaks: int = 3) -> tuple[float, float]:
+    """(peak robust-performance μ upper bound, its frequency) on a grid that covers the peak:
+    `omega` plus the damped frequencies of the closed loop's lightly damped poles, then
+    `zooms` times a 9-point grid between the neighbours of each of the `peaks` highest local
+    maxima. At each frequency the bound is σ̄(D M D⁻¹) of the unscaled closed loop for the
+    best D found by two searches (dk.d_scales: BFGS with the exact gradient, warm-started;
+    robust.rp_upper: Nelder–Mead from D = I, at the maxima): any D gives a valid bound."""
+    from sewt.codegen.synthesis import dk  # dk imports hinf; keep analysis importable alone
+
+    cl = lft_lower(g.p, k, g.nmeas, g.ncon)
+    n = g.n_unc
+
+    def bound(w: np.ndarray) -> np.ndarray:
+        mus, _ = dk.d_step(cl.freqresp(w), n)
+        return mus
+
+    grid = dk.grid_with_resonances(cl, omega)
+    mus = bound(grid)
+    for _ in range(zooms):
+        inner = np.nonzero((mus[1:-1] >= mus[:-2]) & (mus[1:-1] >= mus[2:]))[0] + 1
+        cands = sorted({int(i) for i in inner} | {int(np.argmax(mus))}, key=lambda i: -mus[i])
+        new = [np.linspace(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)], 9)
+               for i in cands[:peaks]]
+        extra = np.setdiff1d(np.concatenate(new), grid)
+        grid = np.concatenate([grid, extra])
+        mus = np.concatenate([mus, bound(extra)])
+        order = np.argsort(grid)
+        grid, mus = grid[order], mus[order]
+    top = np.argsort(mus)[::-1][:peaks]
+    for i in top:  # a second search where it matters; the smaller bound is the valid one
+        mus[i] = min(mus[i], robust.rp_upper(cl.freqresp(grid[i:i + 1])[0], n))
+    i = int(np.argmax(mus))
+    return float(mus[i]), float(grid[i])
+
+
 def discrete_loop(wing: WingModel, kd: SS, compute_delay_samples: int = 1,
                   gla: bool = True) -> tuple[bool, float]:
     """The 1 kHz loop: wing ZOH at kd.dt, flap delay in whole samples, one extra sample for

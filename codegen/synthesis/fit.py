@@ -26,7 +26,9 @@ from sewt.codegen.synthesis.lti import SS, series, tf_ss
 class Fit:
     ss: SS
     order: int
-    rms_log_error: float  # RMS of ln|H| − ln(target) over the fitted frequencies
+    rms_log_error: float  # RMS of ln|H| − ln(target) over the fitted frequencies (weighted
+    # by `weight` when one is given)
+    x: np.ndarray | None = None  # the parameters (log gain, log corners, log dampings)
 
 
 def _sections(x: np.ndarray, order: int) -> tuple[float, list[tuple[list[float], list[float]]]]:
@@ -52,6 +54,39 @@ def _log_mag(x: np.ndarray, order: int, omega: np.ndarray) -> np.ndarray:
     return out
 
 
+def response(x: np.ndarray, order: int, omega: np.ndarray) -> np.ndarray:
+    """H(jω) (complex) of the parameters x."""
+    k, secs = _sections(x, order)
+    s = 1j * omega
+    out = np.full(len(omega), k, dtype=complex)
+    for num, den in secs:
+        out *= np.polyval(num, s) / np.polyval(den, s)
+    return out
+
+
+def n_params(order: int) -> int:
+    return 1 + 4 * (order // 2) + 2 * (order % 2)
+
+
+def bounds(order: int, corner_range: tuple[float, float] | None = None,
+           zeta_min: float = 1e-3, zeta_max: float = 5.0) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of the parameters x (log gain free)."""
+    n_par = n_params(order)
+    lo = np.full(n_par, -np.inf)
+    hi = np.full(n_par, np.inf)
+    corners_at = [1 + j * 4 + off for j in range(order // 2) for off in (0, 2)]
+    if order % 2:
+        corners_at += [n_par - 2, n_par - 1]
+    if corner_range is not None:
+        lo[corners_at] = math.log(corner_range[0])
+        hi[corners_at] = math.log(corner_range[1])
+    for j in range(order // 2):
+        for off in (2, 4):
+            lo[j * 4 + off] = math.log(zeta_min)
+            hi[j * 4 + off] = math.log(zeta_max)
+    return lo, hi
+
+
 def to_ss(x: np.ndarray, order: int) -> SS:
     k, secs = _sections(x, order)
     sys = SS(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[k]]))
@@ -61,58 +96,74 @@ def to_ss(x: np.ndarray, order: int) -> SS:
 
 
 def fit_magnitude(omega: np.ndarray, mag: np.ndarray, order: int,
-                  weight: np.ndarray | None = None, zeta_max: float = 5.0) -> Fit:
-    """Fit |H(jω)| ≈ mag (> 0) with a stable minimum-phase biproper H of `order`."""
+                  weight: np.ndarray | None = None, zeta_max: float = 5.0,
+                  corner_range: tuple[float, float] | None = None,
+                  x_start: np.ndarray | None = None, random_starts: int = 5,
+                  zeta_min: float = 1e-3) -> Fit:
+    """Fit |H(jω)| ≈ mag (> 0) with a stable minimum-phase biproper H of `order`.
+
+    `weight` (≥ 0 per frequency) weights the squared log error; `corner_range` (rad/s)
+    bounds every corner frequency (no corner far outside the data: a D scale's pole at
+    1e-6 or 1e6 rad/s only worsens the conditioning of the scaled plant); `x_start` (the
+    `x` of an earlier fit of the same order) is tried first, then `random_starts` more.
+    Dampings lie in [zeta_min, zeta_max]: a D scale's resonance narrower than the grid's
+    spacing would be fitted between the points and seen by the H∞ step."""
     logm = np.log(np.maximum(mag, 1e-300))
     wts = np.ones_like(omega) if weight is None else weight
-    k0 = float(np.exp(np.mean(logm)))
+    wn = wts / np.sum(wts)
+
+    def error(lm: np.ndarray) -> float:
+        return float(np.sqrt(np.sum(wn * (lm - logm) ** 2)))
+
+    k0 = float(np.exp(np.sum(wn * logm)))
     if order == 0:
         k = float(np.exp(np.sum(wts * logm) / np.sum(wts)))
-        err = float(np.sqrt(np.mean((logm - math.log(k)) ** 2)))
         return Fit(SS(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[k]])),
-                   0, err)
+                   0, error(np.full(len(omega), math.log(k))), np.array([math.log(k)]))
     lo, hi = math.log(omega[0]), math.log(omega[-1])
-    n_par = 1 + 4 * (order // 2) + 2 * (order % 2)
-    bounds_lo = np.full(n_par, -np.inf)
-    bounds_hi = np.full(n_par, np.inf)
-    for j in range(order // 2):  # dampings in [1e-3, zeta_max]
-        for off in (2, 4):
-            bounds_lo[j * 4 + off] = math.log(1e-3)
-            bounds_hi[j * 4 + off] = math.log(zeta_max)
+    n_par = n_params(order)
+    bounds_lo, bounds_hi = bounds(order, corner_range, zeta_min, zeta_max)
     best: Fit | None = None
     best_x: np.ndarray | None = None
     rng = np.random.default_rng(1)
     starts = [np.linspace(lo, hi, 2 * order + 2)[1:-1]] + [
-        np.sort(rng.uniform(lo, hi, 2 * order)) for _ in range(5)]
+        np.sort(rng.uniform(lo, hi, 2 * order)) for _ in range(random_starts)]
+    x0s: list[np.ndarray] = [] if x_start is None else [np.asarray(x_start, dtype=float)]
     for corners in starts:
         x0 = np.zeros(n_par)
         x0[0] = math.log(k0)
         i, c = 1, 0
         for _ in range(order // 2):
-            x0[i:i + 4] = [corners[c], math.log(0.5), corners[c + 1], math.log(0.5)]
+            z0 = math.log(max(0.5, zeta_min))
+            x0[i:i + 4] = [corners[c], z0, corners[c + 1], z0]
             i, c = i + 4, c + 2
         if order % 2:
             x0[i:i + 2] = [corners[c], corners[c + 1]]
+        x0s.append(x0)
+
+    def resid(x: np.ndarray) -> np.ndarray:
+        return np.sqrt(wts) * (_log_mag(x, order, omega) - logm)
+
+    for x0 in x0s:
         x0 = np.clip(x0, bounds_lo + 1e-9, bounds_hi - 1e-9)
-
-        def resid(x: np.ndarray) -> np.ndarray:
-            return np.sqrt(wts) * (_log_mag(x, order, omega) - logm)
-
         res = least_squares(resid, x0, bounds=(bounds_lo, bounds_hi), max_nfev=400 * n_par)
-        err = float(np.sqrt(np.mean((_log_mag(res.x, order, omega) - logm) ** 2)))
+        err = error(_log_mag(res.x, order, omega))
         if best is None or err < best.rms_log_error:
             best, best_x = Fit(SS(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)),
                                   np.zeros((1, 1))), order, err), res.x
     assert best is not None and best_x is not None
     best.ss = to_ss(best_x, order)
+    best.x = best_x
     return best
 
 
 def fit_auto(omega: np.ndarray, mag: np.ndarray, max_order: int = 4, rel_gain: float = 0.25,
-             weight: np.ndarray | None = None) -> Fit:
+             weight: np.ndarray | None = None,
+             corner_range: tuple[float, float] | None = None, zeta_min: float = 1e-3) -> Fit:
     """The lowest order (0 … max_order) whose RMS log error is no more than the best one's
     plus `rel_gain` (in ln units, 0.25 ≈ 28 %): more states only where they buy accuracy."""
-    fits = [fit_magnitude(omega, mag, n, weight) for n in range(max_order + 1)]
+    fits = [fit_magnitude(omega, mag, n, weight, corner_range=corner_range, zeta_min=zeta_min)
+            for n in range(max_order + 1)]
     best = min(f.rms_log_error for f in fits)
     return next(f for f in fits if f.rms_log_error <= best + rel_gain)
 

@@ -23,6 +23,17 @@ from sewt.paths import ROOT
 METHOD_HINF = "hinf"
 METHOD_MU = "mu"
 METHODS = (METHOD_HINF, METHOD_MU)
+WEIGHTS_FIG10 = "fig10"  # Weights(): the Fig. 10 plant of the H∞ design (allocation matrix)
+WEIGHTS_FREE = "free"    # FreeWeights(): free_allocation.py, four flap commands
+WEIGHT_SETS = (WEIGHTS_FIG10, WEIGHTS_FREE)
+
+
+def weights_of(name: str) -> Weights:
+    if name == WEIGHTS_FIG10:
+        return Weights()
+    if name == WEIGHTS_FREE:
+        return free_allocation.FreeWeights()
+    raise ValueError(f"weights {name!r}: expected one of {WEIGHT_SETS}")
 
 
 def _shown_path(source: str) -> str:
@@ -88,20 +99,26 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
                max_order: int | None = None, mu_grid: np.ndarray | None = None,
                ) -> SynthesisReport:
     t0 = time.perf_counter()
-    w = weights or (free_allocation.FreeWeights() if method == METHOD_MU else Weights())
+    w = weights or Weights()
     g = build_plant(wing, w)
     grid = np.logspace(-2, 4, 200)
     nmeas = g.nmeas
     extra: dict[str, Any] = {}
     if method == METHOD_MU:
-        # the K-step's γ is on the D-scaled plant; the nominal γ is recomputed below
+        # iteration 0 is the H∞ design on the same plant (performance channels only), so
+        # D-K starts at its μ_RP and keeps a controller only if it lowers it; the K-step's γ
+        # is on the D-scaled plant, the nominal γ is recomputed below
         pn = nominal_plant(g)
+        h0 = hinf.synthesize(pn, g.nmeas, g.ncon, grid, margin=gamma_margin)
         res = dk.iterate(g.p, g.nmeas, g.ncon, g.n_unc, dk_iterations, gamma_margin,
-                         omega=dk_grid)
+                         omega=dk_grid, k0=h0.k, gamma_lo=h0.gamma_min / 1.02)
         kv = res.k
         gamma = gamma_min = float("nan")
         extra = {"dk_history": res.history, "dk_best_iteration": res.iteration,
-                 "dk_d_orders": res.d_orders, "dk_mu_rp_upper": res.mu_rp}
+                 "dk_d_orders": res.d_orders, "dk_mu_rp_upper": res.mu_rp,
+                 "dk_start": "H-infinity controller of the nominal plant (iteration 0), "
+                             f"gamma {h0.gamma:.4g}, smallest found {h0.gamma_min:.4g}",
+                 "dk_nominal_gamma_min": h0.gamma_min}
     elif method == METHOD_HINF:
         pn = nominal_plant(g)
         h = hinf.synthesize(pn, g.nmeas, g.ncon, grid, margin=gamma_margin)
@@ -129,13 +146,16 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
     alloc = analysis.allocation(wing, kc)
     mu_disc, mu_w_disc, _ = analysis.rs_mu(g, analysis.inverse_tustin(kd_v), mu_grid)
     rp_grid = mu_grid[:: max(1, len(mu_grid) // 80)]
-    mu_rp, mu_rp_w = analysis.rp_mu(g, analysis.inverse_tustin(kd_v), rp_grid)
+    # D-scaled bound on the unscaled closed loop of the discrete controller's continuous
+    # equivalent, on rp_grid plus the loop's resonances, zoomed in on the peaks
+    mu_rp, mu_rp_w = analysis.rp_mu_peak(g, analysis.inverse_tustin(kd_v), rp_grid)
 
     summary: dict[str, Any] = {
         "method": ("H-infinity (SLICOT SB10FD, own gamma bisection) on the Fig. 10 plant; "
                    "robust stability by a D-scaled mu upper bound" if method == METHOD_HINF else
                    "mu-synthesis: D-K iteration with dynamic D scales (stable minimum-phase "
-                   "fits, order 0-4 chosen per block) around SB10FD"),
+                   "fits, order 0-4 chosen per block) around SB10FD, from the H-infinity "
+                   "controller"),
         "synthesis_method": method,
         "gamma": gamma,
         "gamma_min_found": gamma_min,
@@ -168,6 +188,8 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
         "allocation": ("fixed tracking direction 1:1:1/2:1/2 + outer-flap GLA directions"
                        if g.alloc.shape[1] < 4 else "from the per-flap weights (no matrix)"),
         "weights": w.as_dict(),
+        "weights_set": (WEIGHTS_FREE if isinstance(w, free_allocation.FreeWeights)
+                        else WEIGHTS_FIG10),
         "uncertainty": "Eq. 9: multiplicative input (4 flaps) and output (M_x, acc1..4) "
                        "complex diagonal uncertainty, weights W_i, W_o in weights.py",
         "synthesis_time_s": round(time.perf_counter() - t0, 1),

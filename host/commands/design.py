@@ -15,7 +15,14 @@ from sewt.codegen.config import Config
 from sewt.codegen.design_file import Design, load_design
 from sewt.codegen.synthesis import loop_tuning as lt
 from sewt.codegen.synthesis import structured
-from sewt.codegen.synthesis.run import METHOD_HINF, METHODS, synthesize
+from sewt.codegen.synthesis.run import (
+    METHOD_HINF,
+    METHODS,
+    WEIGHT_SETS,
+    WEIGHTS_FIG10,
+    synthesize,
+    weights_of,
+)
 from sewt.errors import UserError
 from sewt.host.commands._common import Progress, add_config, config_of
 from sewt.host.wing.model import WingModel, load_wing
@@ -51,6 +58,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "re-tuned on the whole closed loop")
     p.add_argument("--iterations", type=int, default=3, metavar="N",
                    help="D-K iterations for --method mu (default 3)")
+    p.add_argument("--weights", choices=WEIGHT_SETS, default=None,
+                   help="generalised plant for --method hinf|mu: fig10 (default; Table 1 "
+                   "weights with the allocation matrix, the H∞ design's plant) or free "
+                   "(free_allocation.py: four flap commands, allocation from the weights)")
     p.add_argument("--tune-loop", action="store_true",
                    help="then tune the outer-loop poles, the moment and GLA input shaping and "
                    "a flap roll-off against the whole closed loop of `sewt analyze` "
@@ -69,6 +80,8 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--iterations {args.iterations}: must be at least 1")
     if args.base and not args.tune_loop:
         raise UserError(f"--from {args.base}: only with --tune-loop")
+    if args.weights and args.method not in METHODS:
+        raise UserError(f"--weights {args.weights}: only with --method hinf or mu")
     if args.tune_evaluations < 1:
         raise UserError(f"--tune-evaluations {args.tune_evaluations}: must be at least 1")
     cfg = config_of(args)
@@ -87,7 +100,8 @@ def run(args: argparse.Namespace) -> int:
         design = base
     else:
         with Progress(f"sewt design: synthesising ({args.method})"):
-            rep = synthesize(wing, ts_s=cfg.timing.ts_s, method=args.method, name=args.name,
+            rep = synthesize(wing, weights_of(args.weights or WEIGHTS_FIG10),
+                             ts_s=cfg.timing.ts_s, method=args.method, name=args.name,
                              dk_iterations=args.iterations)
         s, design = rep.summary, rep.design
     if args.tune_loop and design.metadata.get("synthesis_method") != structured.METHOD:
