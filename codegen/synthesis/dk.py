@@ -48,6 +48,7 @@ FIT_ORDER_GAIN = 0.0    # the order of the lowest weighted RMS: a coarser choice
 # of the best) left the scaled peak ×4 above μ on the wing's plant
 MIN_GAIN = 0.005        # a K-step must lower the peak by 0.5 % to go on
 HSV_TOL = 1e-9
+GAMMA_TRIES = (1.003, 1.01, 1.03)  # K-step: controllers also tried at these × γ_min
 ZETA_MIN = 0.2          # no D-scale resonance narrower than ≈ the grid's spacing (×1.14)
 
 
@@ -225,23 +226,22 @@ def k_step(ps: SS, nmeas: int, ncon: int, k: SS, omega: np.ndarray, gamma_lo: fl
     """H∞ on the scaled plant: bisection on γ between gamma_lo (the nominal optimum, a lower
     bound) and the current controller's scaled norm; a γ counts only if SB10FD's controller
     gives a stable loop with a recomputed AB13DD norm ≤ γ (on D-scaled plants SB10FD returned
-    controllers well above their γ). Returns (the verified controller of lowest scaled norm
-    among those found and SB10FD's at margin × γ_min; its scaled norm; γ_min). The lowest
-    norm, not margin × γ_min: μ ≤ the scaled norm, and D-K's steps are small (1.5124 → 1.5102
-    on the wing), so a 2 % margin alone already lost the step."""
+    controllers well above their γ). Returns (of every stabilising controller SB10FD gave in
+    the search and at GAMMA_TRIES and margin × γ_min, the one of lowest recomputed scaled
+    norm; that norm; γ_min). The lowest norm, not margin × γ_min: μ ≤ the scaled norm, and
+    D-K's steps are small (1.5124 → 1.5102 on the wing), so a 2 % margin already lost one."""
     ok, current, _ = hinf.check(ps, k, nmeas, ncon, omega)
     hi = current * 1.02 if ok else float("inf")
-    verified: dict[float, tuple[SS, float]] = {}
+    verified: dict[float, tuple[SS, float]] = {}  # every stabilising controller, its norm
 
     def feasible(gam: float) -> bool:
         kk = hinf.controller_at(ps, nmeas, ncon, gam)
         if kk is None:
             return False
         good, norm, _ = hinf.check(ps, kk, nmeas, ncon, omega)
-        if good and norm <= gam * 1.0001:
+        if good:  # a candidate even when it misses γ (1.4841 at γ = 1.4825 on the wing)
             verified[gam] = (kk, norm)
-            return True
-        return False
+        return good and norm <= gam * 1.0001
 
     if not np.isfinite(hi) or not feasible(hi):
         hi = max(gamma_lo, 1.0) * 2
@@ -259,7 +259,8 @@ def k_step(ps: SS, nmeas: int, ncon: int, k: SS, omega: np.ndarray, gamma_lo: fl
         else:
             lo = mid
     gamma_min = hi
-    feasible(margin * gamma_min)
+    for factor in (*GAMMA_TRIES, margin):  # SB10FD's norm near γ_min varies from γ to γ
+        feasible(factor * gamma_min)
     kk, norm = min(verified.values(), key=lambda v: v[1])
     return kk, norm, gamma_min
 
@@ -319,7 +320,7 @@ def iterate(p: SS, nmeas: int, ncon: int, n_unc: int, iterations: int = 3,
         if best is None or mus[peak] < best.mu_rp:
             best = DkResult(k, float(mus[peak]), float(grid[peak]), it, used)
         if not improved:
-            history[-1]["stopped"] = "K-step did not lower the peak"
+            history[-1]["stopped"] = f"K-step lowered the peak by less than {MIN_GAIN:.1%}"
             break
     assert best is not None
     best.history = history
