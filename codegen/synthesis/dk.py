@@ -87,10 +87,17 @@ def minimal_balanced(sys: SS, tol: float = HSV_TOL) -> SS:
     if not sys.n or not sys.is_stable():
         return balance(sys)
     cs = ct.ss(sys.a, sys.b, sys.c, sys.d)
-    hsv = np.abs(np.asarray(ct.hsvd(cs)))
+    with np.errstate(invalid="ignore"):  # hsvd takes √ of eigenvalues that round below 0
+        hsv = np.real(np.asarray(ct.hsvd(cs)))
+    hsv = np.where(np.isfinite(hsv), np.abs(hsv), 0.0)
     n = max(1, int(np.sum(hsv > tol * np.max(hsv))))
     red = ct.balred(cs, n, method="truncate")
-    return SS(np.asarray(red.A), np.asarray(red.B), np.asarray(red.C), np.asarray(red.D))
+    out = SS(np.asarray(red.A), np.asarray(red.B), np.asarray(red.C), np.asarray(red.D))
+    w = np.logspace(-3, 4, 15)
+    ref = sys.freqresp(w)
+    if np.max(np.abs(out.freqresp(w) - ref)) > 1e-6 * np.max(np.abs(ref)):
+        return balance(sys)  # truncation went wrong (ill-conditioned gramians): keep all
+    return out
 
 
 def scaled_plant(p: SS, scales: list[SS], nmeas: int, ncon: int) -> SS:
