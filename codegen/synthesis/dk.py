@@ -46,8 +46,9 @@ FIT_ROUNDS = 15
 FIT_WEIGHT_STEP = 10.0
 FIT_ORDER_GAIN = 0.0    # the order of the lowest weighted RMS: a coarser choice (within 0.1 ln
 # of the best) left the scaled peak ×4 above μ on the wing's plant
-MIN_GAIN = 0.005        # a K-step must lower the peak by 0.5 % to go on
+MIN_GAIN = 0.002        # a K-step must lower the peak by 0.2 % to go on
 HSV_TOL = 1e-9
+BALANCE_TOL = 1e-4
 GAMMA_TRIES = (1.003, 1.01, 1.03)  # K-step: controllers also tried at these × γ_min
 ZETA_MIN = 0.2          # no D-scale resonance narrower than ≈ the grid's spacing (×1.14)
 
@@ -83,7 +84,8 @@ def minimal_balanced(sys: SS, tol: float = HSV_TOL) -> SS:
     norm). D P D⁻¹ is nearly non-minimal (the scales' poles and zeros meet P's feedthrough
     channels) and SB10FD's central controller on the raw series connection missed its own γ
     (‖F_l‖ 2.61 at γ = 1.59 on the wing); on the balanced minimal one it meets it. An
-    unstable system is only state-balanced (`balance`)."""
+    unstable system, or one whose truncation moved the response by more than BALANCE_TOL, is
+    only state-balanced (`balance`)."""
     if not sys.n or not sys.is_stable():
         return balance(sys)
     cs = ct.ss(sys.a, sys.b, sys.c, sys.d)
@@ -95,8 +97,11 @@ def minimal_balanced(sys: SS, tol: float = HSV_TOL) -> SS:
     out = SS(np.asarray(red.A), np.asarray(red.B), np.asarray(red.C), np.asarray(red.D))
     w = np.logspace(-3, 4, 15)
     ref = sys.freqresp(w)
-    if np.max(np.abs(out.freqresp(w) - ref)) > 1e-6 * np.max(np.abs(ref)):
-        return balance(sys)  # truncation went wrong (ill-conditioned gramians): keep all
+    # balancing with ill-conditioned gramians moves the response by ≈ 4e-6 (relative) on the
+    # wing; the K-step only needs the scaled plant to that accuracy (μ is recomputed on the
+    # unscaled plant), and SB10FD does far better on this realisation than on the raw one
+    if np.max(np.abs(out.freqresp(w) - ref)) > BALANCE_TOL * np.max(np.abs(ref)):
+        return balance(sys)  # truncation went wrong: keep all states
     return out
 
 
