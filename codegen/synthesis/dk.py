@@ -9,20 +9,23 @@ complex block closing the performance channels (robust performance). One iterati
           neighbouring frequency). That minimum is the μ upper bound of this controller: valid
           for any d, so it does not depend on the fit;
   fit     each d_i(ω) by a stable, minimum-phase, biproper D_i(s) of order 0 … 4 (fit.py; the
-          lowest order within 0.25 (ln) weighted RMS of the best, corners within a decade of
-          the grid), so D_i⁻¹ is stable too. The log error is weighted by (μ(ω)/μ_peak)⁶,
-          then re-weighted where σ̄(D(jω) M D(jω)⁻¹) of the *fitted* D still exceeds the peak,
-          until the fitted scaling keeps the peak within FIT_TOL: only then is the current
-          controller a point of the next K-step at γ ≈ μ_peak, so the K-step cannot lose;
+          order of lowest weighted log error, corners within a decade of the grid, dampings
+          ≥ ZETA_MIN), so D_i⁻¹ is stable too; re-fitted (fit_scales) until σ̄(D(jω) M D(jω)⁻¹)
+          of the *fitted* D keeps the peak within FIT_TOL: only then is the current controller
+          a point of the next K-step at γ ≈ μ_peak (the γ the K-step has to beat);
   K-step  H∞ (SB10FD at fixed γ, own bisection between the nominal optimum and the current
-          controller's scaled norm, every γ checked by the closed-loop poles and a recomputed
-          AB13DD norm: hinf.py) on D P D⁻¹, D = diag(D_1(s) … D_9(s), I), state-balanced.
+          controller's scaled norm, every controller checked by the closed-loop poles and a
+          recomputed AB13DD norm: hinf.py) on D P D⁻¹, D = diag(D_1(s) … D_9(s), I), minimal
+          and balanced; the stabilising controller of lowest scaled norm is kept.
+
+The grid is OMEGA plus the damped frequencies of the loop's lightly damped poles (a resonance
+between grid points is invisible to the D-step and gets fitted between the points).
 
 Iteration 0 is either an H∞ step on the unscaled plant or a given controller k0 (`sewt design
 --method mu` starts from the H∞ design's controller, so D-K can only improve on it). The
 iteration stops when a K-step does not lower the peak (D-K is not monotonic once fits are
-involved); the controller with the lowest peak is returned. The performance block's scale is
-fixed at 1 (only ratios matter).
+involved) or lowers it by less than MIN_GAIN; the controller with the lowest peak is
+returned. The performance block's scale is fixed at 1 (only ratios matter).
 """
 
 from __future__ import annotations
