@@ -53,7 +53,8 @@ def rp_mu(g: GeneralizedPlant, k: SS, omega: np.ndarray = OMEGA) -> tuple[float,
 def rp_mu_peak(g: GeneralizedPlant, k: SS, omega: np.ndarray = OMEGA, zooms: int = 3,
                peaks: int = 3) -> tuple[float, float]:
     """(peak robust-performance μ upper bound, its frequency) on a grid that covers the peak:
-    `omega` plus the damped frequencies of the closed loop's lightly damped poles, then
+    `omega`, 4 points a decade beyond it out to 1e-4 and 1e7 rad/s, the damped frequencies
+    of the closed loop's lightly damped poles, then
     `zooms` times a 9-point grid between the neighbours of each of the `peaks` highest local
     maxima. At each frequency the bound is σ̄(D M D⁻¹) of the unscaled closed loop for the
     best D found by two searches (dk.d_scales: BFGS with the exact gradient, warm-started;
@@ -67,7 +68,11 @@ def rp_mu_peak(g: GeneralizedPlant, k: SS, omega: np.ndarray = OMEGA, zooms: int
         mus, _ = dk.d_step(cl.freqresp(w), n)
         return mus
 
-    grid = dk.grid_with_resonances(cl, omega)
+    # the ends: 4 points a decade out to 1e-4 and 1e7 rad/s (≈ DC and the feedthrough: the
+    # free-allocation plant's bound was largest at 1e6 rad/s, beyond the 4000 of the grid)
+    ends = np.logspace(-4, 7, 45)
+    wide = np.union1d(omega, ends[(ends < omega[0]) | (ends > omega[-1])])
+    grid = dk.grid_with_resonances(cl, wide)
     mus = bound(grid)
     for _ in range(zooms):
         inner = np.nonzero((mus[1:-1] >= mus[:-2]) & (mus[1:-1] >= mus[2:]))[0] + 1

@@ -19,7 +19,8 @@ complex block closing the performance channels (robust performance). One iterati
           and balanced; the stabilising controller of lowest scaled norm is kept.
 
 The grid is OMEGA plus the damped frequencies of the loop's lightly damped poles (a resonance
-between grid points is invisible to the D-step and gets fitted between the points).
+between grid points is invisible to the D-step and gets fitted between the points), extended
+by a decade at a time (to OMEGA_LIMITS) while the bound peaks at one of its ends.
 
 Iteration 0 is either an H∞ step on the unscaled plant or a given controller k0 (`sewt design
 --method mu` starts from the H∞ design's controller, so D-K can only improve on it). The
@@ -44,6 +45,7 @@ from sewt.codegen.synthesis.lti import SS, append, lft_lower, series
 
 MAX_D_ORDER = 4
 OMEGA = np.logspace(-2, 3.6, 100)  # D-step grid (rad/s): the μ check's range
+OMEGA_LIMITS = (1e-4, 1e6)  # the grid is extended by decades up to these when μ peaks at an end
 FIT_TOL = 0.01          # fitted-D peak within 1 % of the μ peak
 FIT_ROUNDS = 15
 FIT_WEIGHT_STEP = 10.0
@@ -312,10 +314,17 @@ def iterate(p: SS, nmeas: int, ncon: int, n_unc: int, iterations: int = 3,
         cl = lft_lower(p, k, nmeas, ncon)
         if not cl.is_stable():
             raise RuntimeError(f"D-K iteration {it}: controller does not stabilise the plant")
-        grid = grid_with_resonances(cl, omega)
-        g = cl.freqresp(grid)
-        mus, logd = d_step(g, n_unc)
-        peak = int(np.argmax(mus))
+        while True:  # a peak at an end of the grid: extend the grid by a decade there
+            grid = grid_with_resonances(cl, omega)
+            g = cl.freqresp(grid)
+            mus, logd = d_step(g, n_unc)
+            peak = int(np.argmax(mus))
+            if peak == 0 and omega[0] > OMEGA_LIMITS[0] * 1.0001:
+                omega = np.concatenate([omega[0] * np.logspace(-1, 0, 6)[:-1], omega])
+            elif peak == len(grid) - 1 and omega[-1] < OMEGA_LIMITS[1] / 1.0001:
+                omega = np.concatenate([omega, omega[-1] * np.logspace(0, 1, 6)[1:]])
+            else:
+                break
         entry: dict[str, float | int | str | list[int]] = {
             "iteration": it, "gamma_scaled": gamma, "mu_rp_upper": float(mus[peak]),
             "mu_rp_frequency_rad_s": float(grid[peak]), "controller_order": k.n,
