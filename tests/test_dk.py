@@ -126,6 +126,7 @@ def test_d_scales_is_the_rp_bound_on_known_matrices() -> None:
     m = s @ m0 @ np.linalg.inv(s)
     mu, _ = dk.d_scales(m, 2, np.zeros(2))
     assert mu == pytest.approx(max(abs(a[0]), abs(a[1]), np.linalg.norm(b, 2)), rel=1e-4)
+    assert robust.rp_lower(m, 2) == pytest.approx(mu, rel=1e-4)  # exact: both bounds meet
     for _ in range(5):  # general matrices: the same bound as Nelder–Mead, never above σ̄
         full = rng.normal(size=(5, 4)) + 1j * rng.normal(size=(5, 4))
         mu, x = dk.d_scales(full, 2, np.zeros(2))
@@ -133,6 +134,19 @@ def test_d_scales_is_the_rp_bound_on_known_matrices() -> None:
         assert mu == pytest.approx(robust.rp_upper(full, 2), rel=2e-3)
         assert mu == pytest.approx(dk.scaled_sigma(full[None], np.exp(x)[None], 2)[0],
                                    rel=1e-9)
+        lower = robust.rp_lower(full, 2)
+        assert 0 < lower <= mu * (1 + 1e-9)
+
+
+def test_lower_bound_meets_the_upper_one_at_the_dk_peak(plant, result) -> None:
+    """At the D-K controller's peak the perturbation built from the D-scaled singular vectors
+    reaches the upper bound (here μ is exact: no conservatism in the reported figure)."""
+    cl = lft_lower(plant, result.k, 2, 2)
+    m = cl.freqresp(np.array([result.mu_rp_frequency_rad_s]))[0]
+    upper, _ = dk.d_scales(m, N_UNC, np.zeros(N_UNC))
+    lower = robust.rp_lower(m, N_UNC, starts=2)
+    assert lower <= upper * (1 + 1e-9)
+    assert lower >= 0.95 * upper
 
 
 def test_scaled_plant_is_d_p_d_inverse(plant) -> None:

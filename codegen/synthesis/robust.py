@@ -93,3 +93,55 @@ def rp_upper(m: np.ndarray, n_unc: int) -> float:
 def rp_bound_curve(cl: SS, n_unc: int, omega: np.ndarray) -> np.ndarray:
     """Robust-performance μ upper bound of the whole closed loop at each frequency."""
     return np.array([rp_upper(m, n_unc) for m in cl.freqresp(omega)])
+
+
+def rp_lower(m: np.ndarray, n_unc: int, starts: int = 4, seed: int = 0) -> float:
+    """Robust-performance μ *lower* bound: max ρ(Δ M) over Δ = diag(e^{jθ_1} … e^{jθ_n_unc},
+    v uᴴ) with unit complex vectors u, v (σ̄(Δ) = 1, so any Δ found gives a valid bound:
+    1/ρ is the size of a destabilising perturbation of the structure). Searched by BFGS over
+    θ, u, v from the alignment of the leading singular vectors of the D-scaled M at the
+    upper bound's optimum (where the two bounds meet when the upper one is exact) and from
+    `starts` random points."""
+    nz, nw = m.shape
+    pz, pw = nz - n_unc, nw - n_unc
+
+    def delta(x: np.ndarray) -> np.ndarray:
+        u = x[n_unc:n_unc + pz] + 1j * x[n_unc + pz:n_unc + 2 * pz]
+        v = x[n_unc + 2 * pz:n_unc + 2 * pz + pw] + 1j * x[n_unc + 2 * pz + pw:]
+        out = np.zeros((nw, nz), dtype=complex)
+        out[:n_unc, :n_unc] = np.diag(np.exp(1j * x[:n_unc]))
+        out[n_unc:, n_unc:] = np.outer(v / max(np.linalg.norm(v), 1e-300),
+                                       (u / max(np.linalg.norm(u), 1e-300)).conj())
+        return out
+
+    def rho(x: np.ndarray) -> float:
+        return float(np.max(np.abs(np.linalg.eigvals(delta(x) @ m))))
+
+    # upper-bound optimum: D M D⁻¹ y = σ̄ z; Δ mapping z back to y (blockwise, unit gain)
+    logd = np.zeros(n_unc)
+    from scipy.optimize import minimize as _min
+
+    def sig(x: np.ndarray) -> float:
+        left = np.ones(nz)
+        right = np.ones(nw)
+        left[:n_unc] = np.exp(np.clip(x, -50, 50))
+        right[:n_unc] = np.exp(-np.clip(x, -50, 50))
+        return float(np.linalg.svd(left[:, None] * m * right[None, :], compute_uv=False)[0])
+
+    logd = _min(sig, logd, method="Nelder-Mead", options={"maxiter": 2000}).x
+    left = np.ones(nz)
+    right = np.ones(nw)
+    left[:n_unc] = np.exp(logd)
+    right[:n_unc] = np.exp(-logd)
+    uu, _, vh = np.linalg.svd(left[:, None] * m * right[None, :])
+    z, y = uu[:, 0], vh[0].conj()
+    x0 = np.concatenate([np.angle(y[:n_unc]) - np.angle(z[:n_unc]),
+                         z[n_unc:].real, z[n_unc:].imag, y[n_unc:].real, y[n_unc:].imag])
+    rng = np.random.default_rng(seed)
+    cands = [x0] + [np.concatenate([rng.uniform(0, 2 * np.pi, n_unc),
+                                    rng.normal(size=2 * (pz + pw))]) for _ in range(starts)]
+    best = 0.0
+    for x in cands:
+        res = _min(lambda q: -rho(q), x, method="BFGS", options={"maxiter": 200})
+        best = max(best, rho(x), rho(res.x))
+    return best

@@ -13,9 +13,9 @@ import control as ct
 import numpy as np
 
 from sewt.codegen.design_file import Design
-from sewt.codegen.synthesis import analysis, dk, free_allocation, hinf
+from sewt.codegen.synthesis import analysis, dk, free_allocation, hinf, robust
 from sewt.codegen.synthesis import generalized_plant as gp
-from sewt.codegen.synthesis.lti import SS, tustin
+from sewt.codegen.synthesis.lti import SS, lft_lower, tustin
 from sewt.codegen.synthesis.weights import Weights
 from sewt.host.wing.model import WingModel
 from sewt.paths import ROOT
@@ -149,6 +149,11 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
     # D-scaled bound on the unscaled closed loop of the discrete controller's continuous
     # equivalent, on rp_grid plus the loop's resonances, zoomed in on the peaks
     mu_rp, mu_rp_w = analysis.rp_mu_peak(g, analysis.inverse_tustin(kd_v), rp_grid)
+    # a perturbation of the structure (σ̄ = 1) achieving ρ(Δ M) there: how much of the upper
+    # bound is real
+    mu_rp_lo = robust.rp_lower(
+        lft_lower(g.p, analysis.inverse_tustin(kd_v), g.nmeas, g.ncon).freqresp(
+            np.array([mu_rp_w]))[0], g.n_unc, starts=2)
 
     summary: dict[str, Any] = {
         "method": ("H-infinity (SLICOT SB10FD, own gamma bisection) on the Fig. 10 plant; "
@@ -169,6 +174,7 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
         "mu_rp_upper_bound": mu_rp,
         "mu_rp_upper": mu_rp,
         "mu_rp_peak_frequency_rad_s": mu_rp_w,
+        "mu_rp_lower": mu_rp_lo,
         "robust_performance": bool(mu_rp < 1.0),
         "mu_grid": {"from_rad_s": float(mu_grid[0]), "to_rad_s": float(mu_grid[-1]),
                     "points": len(mu_grid), "rp_points": len(rp_grid)},

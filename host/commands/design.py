@@ -33,7 +33,7 @@ _SHOWN = [
     "mu_rs_upper_bound_discrete", "robustly_stable", "mu_rp_upper_bound", "order_full",
     "order_reduced",
     "discrete_loop_stable", "discrete_loop_stable_gla_off", "track_inner_over_outer",
-    "gla_inner_over_outer", "synthesis_time_s",
+    "gla_inner_over_outer", "synthesis_time_s", "mu_rp_lower",
 ]
 
 
