@@ -38,6 +38,7 @@ import control as ct
 import numpy as np
 from scipy.linalg import matrix_balance
 from scipy.optimize import minimize
+from slycot.exceptions import SlycotError
 
 from sewt.codegen.synthesis import hinf
 from sewt.codegen.synthesis.fit import Fit, fit_auto, fit_magnitude, invert
@@ -94,11 +95,15 @@ def minimal_balanced(sys: SS, tol: float = HSV_TOL) -> SS:
     if not sys.n or not sys.is_stable():
         return balance(sys)
     cs = ct.ss(sys.a, sys.b, sys.c, sys.d)
-    with np.errstate(invalid="ignore"):  # hsvd takes √ of eigenvalues that round below 0
-        hsv = np.real(np.asarray(ct.hsvd(cs)))
-    hsv = np.where(np.isfinite(hsv), np.abs(hsv), 0.0)
-    n = max(1, int(np.sum(hsv > tol * np.max(hsv))))
-    red = ct.balred(cs, n, method="truncate")
+    try:
+        with np.errstate(invalid="ignore"):  # hsvd takes √ of eigenvalues that round below 0
+            hsv = np.real(np.asarray(ct.hsvd(cs)))
+        hsv = np.where(np.isfinite(hsv), np.abs(hsv), 0.0)
+        n = max(1, int(np.sum(hsv > tol * np.max(hsv))))
+        red = ct.balred(cs, n, method="truncate")
+    except (SlycotError, ValueError, np.linalg.LinAlgError):
+        # the Lyapunov solver gave up (SB03MD INFO 129 on a D-K run from D = I on the wing)
+        return balance(sys)
     out = SS(np.asarray(red.A), np.asarray(red.B), np.asarray(red.C), np.asarray(red.D))
     w = np.logspace(-3, 4, 15)
     ref = sys.freqresp(w)
