@@ -174,10 +174,12 @@ def test_grid_with_resonances_adds_a_lightly_damped_mode() -> None:
     assert np.min(np.abs(grid - wd)) < 1e-9 and np.all(np.diff(grid) > 0)
 
 
-def test_weights_flag_is_for_hinf_and_mu_only(tmp_path: Path, monkeypatch, capsys) -> None:
+@pytest.mark.parametrize("argv", [["--method", "structured", "--weights", "free"],
+                                  ["--method", "hinf", "--dk-start", "identity"]])
+def test_weights_and_dk_start_flags_are_refused_elsewhere(argv: list[str], tmp_path: Path,
+                                                         monkeypatch, capsys) -> None:
     monkeypatch.chdir(tmp_path)
-    code = main(["design", "--method", "structured", "--weights", "free",
-                 "--out", str(tmp_path / "x.json")])
+    code = main(["design", *argv, "--out", str(tmp_path / "x.json")])
     assert code == 2
-    assert "--weights" in capsys.readouterr().err
+    assert argv[2] in capsys.readouterr().err
     assert not (tmp_path / "x.json").exists()

@@ -26,6 +26,10 @@ METHODS = (METHOD_HINF, METHOD_MU)
 WEIGHTS_FIG10 = "fig10"  # Weights(): the Fig. 10 plant of the H∞ design (allocation matrix)
 WEIGHTS_FREE = "free"    # FreeWeights(): free_allocation.py, four flap commands
 WEIGHT_SETS = (WEIGHTS_FIG10, WEIGHTS_FREE)
+DK_FROM_HINF = "hinf"      # D-K iteration 0: the H∞ controller of the nominal plant
+DK_FROM_IDENTITY = "identity"  # D-K iteration 0: H∞ on the whole plant, D = I
+DK_BOTH = "both"
+DK_STARTS = (DK_FROM_HINF, DK_FROM_IDENTITY, DK_BOTH)
 
 
 def weights_of(name: str) -> Weights:
@@ -94,7 +98,7 @@ def reduce(kv: SS, g: gp.GeneralizedPlant, tol: float = 1e-5, max_order: int | N
 
 def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.001,
                method: str = METHOD_HINF, dk_iterations: int = 3, name: str = "robust",
-               dk_grid: np.ndarray | None = None,
+               dk_grid: np.ndarray | None = None, dk_start: str = "both",
                gamma_margin: float = 1.1, reduce_tol: float = 1e-5,
                max_order: int | None = None, mu_grid: np.ndarray | None = None,
                ) -> SynthesisReport:
@@ -105,20 +109,42 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
     nmeas = g.nmeas
     extra: dict[str, Any] = {}
     if method == METHOD_MU:
-        # iteration 0 is the H∞ design on the same plant (performance channels only), so
-        # D-K starts at its μ_RP and keeps a controller only if it lowers it; the K-step's γ
-        # is on the D-scaled plant, the nominal γ is recomputed below
+        # two starts, the lower peak wins: the H∞ design on the same plant (performance
+        # channels only; D-K keeps a controller only if it lowers its μ_RP, so the result is
+        # never worse than H∞) and D = I (an H∞ step with the uncertainty channels unscaled:
+        # far worse at first, 41.9 on the Fig. 10 plant, but a lower fixed point, 1.470 after
+        # 3 iterations against 1.478). The K-step's γ is on the D-scaled plant; the nominal
+        # γ is recomputed below
+        if dk_start not in DK_STARTS:
+            raise ValueError(f"D-K start {dk_start!r}: expected one of {DK_STARTS}")
         pn = nominal_plant(g)
         h0 = hinf.synthesize(pn, g.nmeas, g.ncon, grid, margin=gamma_margin)
-        res = dk.iterate(g.p, g.nmeas, g.ncon, g.n_unc, dk_iterations, gamma_margin,
-                         omega=dk_grid, k0=h0.k, gamma_lo=h0.gamma_min / 1.02)
+        runs: dict[str, dk.DkResult | str] = {}
+        for start in (DK_STARTS[:2] if dk_start == DK_BOTH else (dk_start,)):
+            try:
+                runs[start] = dk.iterate(g.p, g.nmeas, g.ncon, g.n_unc, dk_iterations,
+                                         gamma_margin, omega=dk_grid,
+                                         k0=h0.k if start == DK_FROM_HINF else None,
+                                         gamma_lo=h0.gamma_min / 1.02)
+            except RuntimeError as exc:  # e.g. no verified H∞ controller for D = I
+                runs[start] = str(exc)
+        done = {k: r for k, r in runs.items() if isinstance(r, dk.DkResult)}
+        if not done:
+            raise RuntimeError(f"D-K iteration failed from every start: {runs}")
+        chosen = min(done, key=lambda k: done[k].mu_rp)
+        res = done[chosen]
         kv = res.k
         gamma = gamma_min = float("nan")
         extra = {"dk_history": res.history, "dk_best_iteration": res.iteration,
                  "dk_d_orders": res.d_orders, "dk_mu_rp_upper": res.mu_rp,
-                 "dk_start": "H-infinity controller of the nominal plant (iteration 0), "
-                             f"gamma {h0.gamma:.4g}, smallest found {h0.gamma_min:.4g}",
-                 "dk_nominal_gamma_min": h0.gamma_min}
+                 "dk_start": (f"H-infinity controller of the nominal plant (iteration 0), "
+                              f"gamma {h0.gamma:.4g}, smallest found {h0.gamma_min:.4g}"
+                              if chosen == DK_FROM_HINF else
+                              "D = I (H-infinity on the plant with its uncertainty channels)"),
+                 "dk_nominal_gamma_min": h0.gamma_min,
+                 "dk_starts": {k: (r.mu_rp if isinstance(r, dk.DkResult) else r)
+                               for k, r in runs.items()},
+                 "dk_histories": {k: r.history for k, r in done.items()}}
     elif method == METHOD_HINF:
         pn = nominal_plant(g)
         h = hinf.synthesize(pn, g.nmeas, g.ncon, grid, margin=gamma_margin)

@@ -16,7 +16,10 @@ from sewt.codegen.design_file import Design, load_design
 from sewt.codegen.synthesis import loop_tuning as lt
 from sewt.codegen.synthesis import structured
 from sewt.codegen.synthesis.run import (
+    DK_BOTH,
+    DK_STARTS,
     METHOD_HINF,
+    METHOD_MU,
     METHODS,
     WEIGHT_SETS,
     WEIGHTS_FIG10,
@@ -62,6 +65,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="generalised plant for --method hinf|mu: fig10 (default; Table 1 "
                    "weights with the allocation matrix, the H∞ design's plant) or free "
                    "(free_allocation.py: four flap commands, allocation from the weights)")
+    p.add_argument("--dk-start", choices=DK_STARTS, default=None,
+                   help="--method mu: start the D-K iteration from the H∞ controller (hinf: "
+                   "never worse than --method hinf), from D = I (identity), or from both "
+                   "and keep the lower μ_RP (both, the default; twice the time)")
     p.add_argument("--tune-loop", action="store_true",
                    help="then tune the outer-loop poles, the moment and GLA input shaping and "
                    "a flap roll-off against the whole closed loop of `sewt analyze` "
@@ -82,6 +89,8 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--from {args.base}: only with --tune-loop")
     if args.weights and args.method not in METHODS:
         raise UserError(f"--weights {args.weights}: only with --method hinf or mu")
+    if args.dk_start and args.method != METHOD_MU:
+        raise UserError(f"--dk-start {args.dk_start}: only with --method mu")
     if args.tune_evaluations < 1:
         raise UserError(f"--tune-evaluations {args.tune_evaluations}: must be at least 1")
     cfg = config_of(args)
@@ -102,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         with Progress(f"sewt design: synthesising ({args.method})"):
             rep = synthesize(wing, weights_of(args.weights or WEIGHTS_FIG10),
                              ts_s=cfg.timing.ts_s, method=args.method, name=args.name,
-                             dk_iterations=args.iterations)
+                             dk_iterations=args.iterations, dk_start=args.dk_start or DK_BOTH)
         s, design = rep.summary, rep.design
     if args.tune_loop and design.metadata.get("synthesis_method") != structured.METHOD:
         with tempfile.TemporaryDirectory() as tmp, Progress("sewt design: tuning the loop"):
