@@ -166,7 +166,8 @@ class Jobs:
             live.fly(self.op.client, sc, self.vwt, amplitude, tick,  # type: ignore[arg-type]
                      flight)
         except Exception as exc:
-            _keep_partial([flight.rec] if flight.rec else [], out, meta, exc, flight.complete)
+            _keep_partial([flight.rec] if flight.rec is not None else [], out, meta, exc,
+                          flight.complete)
             raise
         rec = flight.rec
         rec.meta = meta
