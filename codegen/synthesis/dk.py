@@ -273,14 +273,7 @@ def k_step(ps: SS, nmeas: int, ncon: int, k: SS, omega: np.ndarray, gamma_lo: fl
             hi *= 2
         else:
             raise RuntimeError("D-K K-step: no verified controller on the scaled plant")
-    lo = gamma_lo
-    while hi - lo > rel_tol * hi:
-        mid = 0.5 * (lo + hi)
-        if feasible(mid):
-            hi = mid
-        else:
-            lo = mid
-    gamma_min = hi
+    gamma_min = hinf.bisect_gamma(feasible, gamma_lo, hi, rel_tol)
     for factor in (*GAMMA_TRIES, margin):  # SB10FD's norm near γ_min varies from γ to γ
         feasible(factor * gamma_min)
     kk, norm = min(verified.values(), key=lambda v: v[1])

@@ -8,6 +8,7 @@ gain is below γ. The returned controller is synthesised at `margin` × the smal
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import control as ct
@@ -51,6 +52,19 @@ def hinf_norm(sys: SS) -> float:
     return float(ct.norm(ct.ss(sys.a, sys.b, sys.c, sys.d), "inf"))
 
 
+def bisect_gamma(feasible: Callable[[float], bool], lo: float, hi: float,
+                 rel_tol: float) -> float:
+    """The smallest γ found feasible, to `rel_tol`, between an infeasible `lo` and a
+    feasible `hi`."""
+    while hi - lo > rel_tol * hi:
+        mid = 0.5 * (lo + hi)
+        if feasible(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
 def synthesize(
     p: SS, nmeas: int, ncon: int, omega: np.ndarray, margin: float = 1.1,
     rel_tol: float = 0.01, max_iter: int = 40,
@@ -75,13 +89,7 @@ def synthesize(
     else:
         raise RuntimeError("H∞ synthesis: no stabilising controller found up to γ = "
                            f"{hi:g}; check the generalised plant's assumptions")
-    lo = 0.0
-    while hi - lo > rel_tol * hi:
-        mid = 0.5 * (lo + hi)
-        if feasible(mid):
-            hi = mid
-        else:
-            lo = mid
+    hi = bisect_gamma(feasible, 0.0, hi, rel_tol)
     gamma = margin * hi
     k = controller_at(p, nmeas, ncon, gamma)
     ok, norm, cl = check(p, k, nmeas, ncon, omega) if k is not None else (False, 0.0, None)
