@@ -45,11 +45,13 @@ _TYPES: dict[str, tuple[str, str]] = {
 }
 RESOURCE_CAL_PAG = 0x01
 CMD_USER = 0xF1
+PID_ERR = 0xFE
 USER_AUTH_DOWNLOAD, USER_HEARTBEAT, USER_AUTH_DISCONNECT = 0x01, 0x02, 0x03
-USER_DISARM, USER_HELLO, USER_PREEMPT = 0x04, 0x05, 0x06
+USER_DISARM, USER_HELLO, USER_PREEMPT, USER_AUTH_UPLOAD = 0x04, 0x05, 0x06, 0x07
 TAG_BYTES = 16
 SESSION_LABEL = b"sewt-xcp-session-v1"
 PREEMPT_LABEL = b"sewt-xcp-preempt-v1"
+ANSWER_LABEL = b"sewt-xcp-answer-v1"
 HEARTBEAT_S = 0.1
 MIN_MAX_CTO = 8  # the smallest MAX_CTO XCP allows: SHORT_UPLOAD of 7 bytes always fits
 MERGE_GAP_BYTES = 16  # neighbours this close share one SHORT_UPLOAD (the gap is read, dropped)
@@ -247,6 +249,12 @@ def auth_packet(key: bytes, sub: int, body: bytes, counter: int) -> bytes:
     return head + auth_tag(key, head)
 
 
+def answer_tag(key: bytes, counter: int, answer: bytes) -> bytes:
+    """The tag the target appends to its answer (FF… or FE code) to the authenticated
+    command with `counter`: HMAC-SHA256(K, label ‖ counter:u32 ‖ answer)[0:16]."""
+    return _hmac_sha256(key, ANSWER_LABEL + struct.pack("<I", counter) + answer)[:TAG_BYTES]
+
+
 def auth_download(key: bytes, address: int, data: bytes, counter: int) -> bytes:
     """The authenticated write of `data` at `address` (the address travels in the packet)."""
     return auth_packet(key, USER_AUTH_DOWNLOAD,
@@ -423,6 +431,8 @@ class XcpClient:
         self._heartbeat: threading.Thread | None = None
         self.heartbeats_failed = 0
         self.heartbeats_failed_in_a_row = 0
+        self.foreign_answers = 0  # answers without this session's tag, skipped
+        self._timeout_s = timeout_s
 
     def __enter__(self) -> XcpClient:
         self.master.transport.connect()  # the socket (pyxcp's Master.__enter__ does this)
@@ -513,20 +523,47 @@ class XcpClient:
             self._heartbeat.start()
 
     def _authenticated(self, sub: int, body: bytes) -> bytes:
-        """USER_CMD `sub`: F1 sub body[0:2] counter:u32 body[2:] tag[16]."""
-        from pyxcp.types import XcpResponseError
-
+        """USER_CMD `sub`: F1 sub body[0:2] counter:u32 body[2:] tag[16]. The answer is the
+        first whose tag binds it to this counter (`answer_tag`); every other answer that
+        arrives meanwhile (a forger's refusal, a late one) is counted in `foreign_answers`
+        and skipped. Returns the answer's bytes after FF, without the tag."""
         assert self._session_key is not None
         with self._lock:
             self._counter += 1
             packet = auth_packet(self._session_key, sub, body, self._counter)
             self._drop_stale_responses()
-            try:
-                return bytes(self.master.transport.request(_user_command(), *packet[1:]))
-            except XcpResponseError as exc:
-                code = exc.get_error_code()
-                raise XcpTargetError(int(code), getattr(code, "name", str(code)),
-                                     f"USER_CMD {sub:#04x}") from None
+            transport = self.master.transport
+            with transport.command_lock:
+                transport.send(transport._prepare_request(_user_command(), *packet[1:]))
+                answer = self._tagged_answer(self._session_key, self._counter)
+        if answer[0] == PID_ERR:
+            from pyxcp.types import XcpError
+
+            code = answer[1] if len(answer) > 1 else 0
+            raise XcpTargetError(code, str(XcpError.parse(bytes([code]))), f"USER_CMD {sub:#04x}")
+        return answer[1:]
+
+    def _tagged_answer(self, key: bytes, counter: int) -> bytes:
+        """The answer (tag removed) to the command sent with `counter`, within the timeout."""
+        import hmac
+
+        from pyxcp.types import XcpTimeoutError
+
+        transport = self.master.transport
+        deadline = time.monotonic() + self._timeout_s
+        with transport.resQueue_condition:
+            while True:
+                while transport.resQueue:
+                    pdu = bytes(transport.resQueue.popleft())
+                    body, tag = pdu[:-TAG_BYTES], pdu[-TAG_BYTES:]
+                    if len(body) >= 1 and hmac.compare_digest(tag, answer_tag(key, counter,
+                                                                                body)):
+                        return body
+                    self.foreign_answers += 1
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise XcpTimeoutError(f"no tagged answer to authenticated command {counter}")
+                transport.resQueue_condition.wait(timeout=min(left, 0.1))
 
     def heartbeat(self) -> None:
         """One authenticated heartbeat: the target's supervision is fresh again."""
@@ -544,7 +581,13 @@ class XcpClient:
     # -- memory ------------------------------------------------------------------------------
 
     def read_raw(self, address: int, size: int) -> bytes:
-        data = bytes(self._call("SHORT_UPLOAD", self.master.shortUpload, size, address, 0))
+        """In a keyed session an AUTH_UPLOAD, whose tagged answer cannot be a forger's;
+        otherwise SHORT_UPLOAD."""
+        if self._session_key is not None:
+            data = self._authenticated(USER_AUTH_UPLOAD,
+                                       bytes([size, 0]) + struct.pack("<I", address))
+        else:
+            data = bytes(self._call("SHORT_UPLOAD", self.master.shortUpload, size, address, 0))
         if len(data) < size:  # a stray answer (to a packet sent in this session's name)
             raise XcpClientError(f"SHORT_UPLOAD of {size} bytes answered with {len(data)}")
         return data
@@ -554,9 +597,11 @@ class XcpClient:
         return sig.unpack(self.read_raw(sig.address, sig.size))
 
     def max_upload(self) -> int:
-        """The most bytes one SHORT_UPLOAD carries: MAX_CTO (from CONNECT) − 1."""
+        """The most bytes one read carries: MAX_CTO (from CONNECT) − 1, less the answer's
+        tag in a keyed session."""
         cto = getattr(getattr(self.master, "slaveProperties", None), "maxCto", None)
-        return (int(cto) if isinstance(cto, int) and cto >= MIN_MAX_CTO else MIN_MAX_CTO) - 1
+        most = (int(cto) if isinstance(cto, int) and cto >= MIN_MAX_CTO else MIN_MAX_CTO) - 1
+        return most - TAG_BYTES if self._session_key is not None else most
 
     def read_many(self, names: Sequence[str]) -> dict[str, float]:
         """Several signals in as few SHORT_UPLOADs as their addresses allow (`upload_spans`):

@@ -36,6 +36,7 @@ from sewt.host.link import Session, parse_status
 from sewt.host.target_lockstep import free_udp_port
 
 GLA_MARGIN = 0.05  # |live − SIL| of gla_rms_reduction (measured: 0.719 live vs 0.721 SIL)
+LOST_TIME_S = 0.028  # 0.2 % of scenario 3's 14 s: what a live run may lose and be judged
 
 
 @dataclass
@@ -282,23 +283,24 @@ def test_killed_host_while_armed_goes_neutral_and_latches(
             host.wait()
 
 
-@pytest.mark.slow
 def _count_delta(after: dict[str, str], before: dict[str, str], keys: tuple[str, ...],
                  prefix: str) -> dict[str, int]:
     return {f"{prefix}{k}": int(after[k]) - int(before[k]) for k in keys}
 
 
+@pytest.mark.slow
 def test_scenario3_live_gla_reduction_agrees_with_sil(
         rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """The live loop is the SIL's when both processes keep their time: judged on a run in
-    which the target skipped at most 10 of its 14,000 periods, the tunnel never stalled
-    (a wake-up over 1 ms late) and the DAQ age the target recorded stayed within 3 steps.
-    The GLA is a narrow resonant filter at 8.5 Hz (Q ≈ 60, docs/synthesis.md): a target
-    that skips 1.5 % of its periods (205, on this VM under load) runs it 1.5 % slow, off its
-    band, and the live reduction fell to 0.56 against the SIL's 0.75. Such a run is repeated,
-    up to three runs, as the station test repeats a disarm timed under a load spike; the
-    lockstep co-simulation (tests/test_vwt_c.py) proves the live processes are the SIL
-    whatever the load."""
+    which neither the target (skipped periods) nor the tunnel (skipped samples: a wake-up
+    over 1 ms late skips the samples it missed) lost more than LOST_TIME_S of the 14 s, and
+    the DAQ age the target recorded stayed within 3 steps. The GLA is a narrow resonant
+    filter at 8.5 Hz (Q ≈ 60, docs/synthesis.md): a loop that loses 1.5 % of its time (205
+    target periods, on this VM under load) runs it 1.5 % slow, off its band, and the live
+    reduction fell to 0.56 against the SIL's 0.75, about 0.13 per 1 %; 0.2 % costs ≈ 0.03,
+    within GLA_MARGIN. A disturbed run is repeated, up to three runs, as the station test
+    repeats a disarm timed under a load spike; the lockstep co-simulation
+    (tests/test_vwt_c.py) proves the live processes are the SIL whatever the load."""
     from sewt.host.recording import read_mf4
 
     rc, out, _ = _run(["sil", "3", "--json", "--config", str(rig.config), "--build-dir",
@@ -319,15 +321,15 @@ def test_scenario3_live_gla_reduction_agrees_with_sil(
         kept = read_mf4(rec)
         timing: dict[str, float] = {
             **_count_delta(rig.target(), target0, ("skipped",), "target_"),
-            **_count_delta(rig.tunnel(), tunnel0, ("stalls",), "tunnel_"),
+            **_count_delta(rig.tunnel(), tunnel0, ("skipped", "stalls"), "tunnel_"),
             "daq_age_max": float(kept.data["tm.daq_age_steps"][kept.t_s >= 2.0].max()),
             "gla_rms_reduction": live["gla_rms_reduction"]}
-        if (timing["target_skipped"] <= 10 and timing["tunnel_stalls"] == 0
-                and timing["daq_age_max"] <= 3):
+        lost_s = max(timing["target_skipped"] * 1e-3, timing["tunnel_skipped"] / 3000.0)
+        if lost_s <= LOST_TIME_S and timing["daq_age_max"] <= 3:
             break
         disturbed.append(timing)
     else:
-        pytest.skip(f"no run kept its time (target periods skipped, tunnel stalls, DAQ age): "
+        pytest.skip(f"no run kept its time (target periods, tunnel samples skipped, DAQ age): "
                     f"{disturbed}: the live GLA figures were not judged")
     assert abs(live["gla_rms_reduction"] - sil["gla_rms_reduction"]) <= GLA_MARGIN, (
         live, sil, timing, disturbed)
@@ -469,14 +471,13 @@ def _frame(packet: bytes) -> bytes:
 
 
 def _agent_read(rig: Rig, name: str) -> float:
-    """Through the agent; an answer can be a forger's (taken as ours): read again."""
+    """Through the agent, whose keyed session reads with AUTH_UPLOAD: a forger's answers
+    reach its socket but are never taken for a read (docs/xcp.md)."""
     from sewt.host.supervising import ask
 
-    for _ in range(5):
-        res = ask(_agent(rig), {"op": "read", "name": name})
-        if res.get("ok"):
-            return float(res["value"])
-    raise AssertionError(f"agent cannot read {name}: {res}")
+    res = ask(_agent(rig), {"op": "read", "name": name})
+    assert res.get("ok"), f"agent cannot read {name}: {res}"
+    return float(res["value"])
 
 
 def _start_agent(rig: Rig) -> None:

@@ -7,7 +7,6 @@ No wall-clock thresholds are asserted: timeouts below only guard against a hung 
 
 from __future__ import annotations
 
-import contextlib
 import itertools
 import json
 import queue
@@ -459,19 +458,42 @@ def test_forged_writes_in_an_unlocked_session_are_refused(slave: Slave) -> None:
         ]
         for datagram in forged:
             _spoof(port, slave.port, datagram)
-        # the refusals (ERR packets) come to the host's socket too, and an answer arriving
-        # while a request waits is taken as its answer: read until all five were counted
-        # (FIFO: then every refusal has arrived, and the next request drops what is left)
+        # the refusals (ERR packets) come to the host's socket too, untagged: a keyed read
+        # (AUTH_UPLOAD) takes only its own tagged answer, so no read fails or lies
         want = (before["plain_writes_refused"] + 2, before["auth_rejected"] + 3)
         got = (-1.0, -1.0)
-        end = time.monotonic() + 10.0  # a guard only
+        end = time.monotonic() + 10.0  # a guard only: the target counts as it handles them
         while got != want and time.monotonic() < end:
-            with contextlib.suppress(XcpTargetError, XcpClientError):
-                got = (xcp.read("xcp.plain_writes_refused"), xcp.read("xcp.auth_rejected"))
+            got = (xcp.read("xcp.plain_writes_refused"), xcp.read("xcp.auth_rejected"))
         assert got == want
         assert xcp.read("armed") == 0 and xcp.read("cmd.arm_request") == 0.0
         xcp.write("cmd.stick_roll_rate_rad_s", 0.125)  # after them: the host's own write
         assert _wait_value(xcp, "stick_roll_rate_rad_s", 0.125) == 0.125
+
+
+@pytest.mark.skipif(not hasattr(socket, "SOCK_RAW"), reason="raw sockets")
+def test_answers_forged_in_the_hosts_name_are_never_taken_for_its_reads(slave: Slave) -> None:
+    """A forger on the keyed host's address and port sends a plain SHORT_UPLOAD of another
+    signal, and a badly tagged command, just before each of the host's reads: the target
+    answers both to the host's socket. The host takes only the answer tagged for its own
+    read (the XCP-on-UDP CTR is no echo; before the tag, pyxcp paired the first answer to
+    arrive, and a read returned the forger's value)."""
+    with slave.client() as xcp:
+        xcp.unlock()
+        port = xcp.master.transport.sock.getsockname()[1]
+        xcp.write("cmd.stick_roll_rate_rad_s", 0.125)
+        assert _wait_value(xcp, "cmd.stick_roll_rate_rad_s", 0.125) == 0.125
+        other = xcp.a2l["cmd.arm_request"].address  # 0.0: a forged answer shows at once
+        upload = b"\xf4\x08\x00\x00" + struct.pack("<I", other)
+        bad_tag = _auth_download(bytes(32), 10**6, other, struct.pack("<d", 1.0))
+        reads = []
+        for _ in range(200):
+            _spoof(port, slave.port, _frame(upload))
+            _spoof(port, slave.port, _frame(bad_tag))
+            reads.append(xcp.read("cmd.stick_roll_rate_rad_s"))
+        assert reads == [0.125] * 200
+        assert xcp.foreign_answers > 0  # the forged answers did reach the host's reads
+        assert xcp.read("armed") == 0
 
 
 def test_a_forged_disconnect_does_not_end_a_keyed_session(slave: Slave) -> None:

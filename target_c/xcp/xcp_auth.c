@@ -21,7 +21,9 @@ static int tag_valid(const xcp_slave_t *x, const uint8_t *p, size_t size)
 }
 
 /* A valid tag and a counter above every one accepted in this session (replays and
- * reordered duplicates fail). Refused: ERR_ACCESS_DENIED, counted, session unchanged. */
+ * reordered duplicates fail). Refused: ERR_ACCESS_DENIED without a tag (the master takes
+ * only tagged answers, so a forger's refusal never reaches its request), counted, session
+ * unchanged. Accepted: the command's answer is tagged with this counter. */
 static int authentic(xcp_slave_t *x, const uint8_t *p, size_t size)
 {
     const uint32_t counter = size >= AUTH_HEADER ? xcp_get_u32(&p[4]) : 0u;
@@ -32,7 +34,30 @@ static int authentic(xcp_slave_t *x, const uint8_t *p, size_t size)
     }
     x->auth_counter = counter;
     x->stats.auth_accepted++;
+    x->tag_answers = 1u;
     return 1;
+}
+
+/* Answer tag = HMAC-SHA256(K, label || counter:u32 || answer)[0:16]: it binds the answer
+ * to the command that was authenticated with `counter`. A forger's refusal, a late answer
+ * or a reflected one carries no valid tag for the master's current counter, so the master
+ * cannot pair it with its request (the XCP-on-UDP CTR is no echo). The label keeps answer
+ * tags apart from command tags. */
+uint16_t xcp_tag_answer(xcp_slave_t *x, uint16_t size)
+{
+    static const char label[] = "sewt-xcp-answer-v1";
+    uint8_t msg[sizeof label - 1u + 4u + XCP_MAX_CTO];
+    uint8_t mac[XCP_SHA256_BYTES];
+    const size_t head = sizeof label - 1u + 4u;
+    if (size > XCP_MAX_CTO - XCP_TAG_BYTES) {
+        return size; /* no tagged answer is this long (AUTH_UPLOAD's n is bounded) */
+    }
+    memcpy(msg, label, sizeof label - 1u);
+    xcp_put_u32(&msg[sizeof label - 1u], x->auth_counter);
+    memcpy(&msg[head], x->res, size);
+    xcp_hmac_sha256(x->session_key, sizeof x->session_key, msg, head + size, mac);
+    memcpy(&x->res[size], mac, XCP_TAG_BYTES);
+    return (uint16_t)(size + XCP_TAG_BYTES);
 }
 
 static void auth_download(xcp_slave_t *x, const uint8_t *p, size_t size)
@@ -45,6 +70,20 @@ static void auth_download(xcp_slave_t *x, const uint8_t *p, size_t size)
     }
     if (authentic(x, p, size)) {
         xcp_download_to(x, xcp_get_u32(&p[8]), &p[AUTH_DOWNLOAD_HEADER], n);
+    }
+}
+
+/* AUTH_UPLOAD: a read whose answer is tagged, so the keyed master knows it is the answer
+ * to this read (n <= MAX_CTO - 1 - 16). */
+static void auth_upload(xcp_slave_t *x, const uint8_t *p, size_t size)
+{
+    if (size != AUTH_DOWNLOAD_HEADER + XCP_TAG_BYTES || p[3] != 0u) {
+        x->stats.cmd_syntax++;
+        xcp_send_err(x, XCP_ERR_CMD_SYNTAX);
+        return;
+    }
+    if (authentic(x, p, size)) {
+        xcp_upload_from(x, xcp_get_u32(&p[8]), p[2]);
     }
 }
 
@@ -134,11 +173,13 @@ void xcp_user_command(xcp_slave_t *x, const uint8_t *p, size_t size)
     case XCP_USER_AUTH_DOWNLOAD: auth_download(x, p, size); break;
     case XCP_USER_HEARTBEAT: heartbeat(x, p, size); break;
     case XCP_USER_AUTH_DISCONNECT: auth_disconnect(x, p, size); break;
+    case XCP_USER_AUTH_UPLOAD: auth_upload(x, p, size); break;
     default:
         x->stats.cmd_unknown++;
         xcp_send_err(x, XCP_ERR_CMD_UNKNOWN);
         break;
     }
+    x->tag_answers = 0u; /* only the authenticated command's own answer is tagged */
 }
 
 int xcp_handle_foreign(xcp_slave_t *x, const uint8_t *packet, size_t size, uint64_t now_ns)

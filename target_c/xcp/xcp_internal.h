@@ -37,9 +37,14 @@ static inline void xcp_put_u32(uint8_t *p, uint32_t v)
  * xcp_daq.c). */
 #define XCP_PROTECTED_RESOURCES (XCP_RES_CAL_PAG | XCP_RES_DAQ)
 
-/* Send x->res[0..size) as a positive response (res[0] is set to 0xFF here). */
+/* Send x->res[0..size) as a positive response (res[0] is set to 0xFF here). While an
+ * authenticated command is answered (x->tag_answers), RES and ERR carry its tag. */
 void xcp_send_res(xcp_slave_t *x, uint16_t size);
 void xcp_send_err(xcp_slave_t *x, uint8_t code);
+/* Appends the answer tag to x->res[0..size) (xcp_auth.c); the new size. */
+uint16_t xcp_tag_answer(xcp_slave_t *x, uint16_t size);
+/* UPLOAD/SHORT_UPLOAD/AUTH_UPLOAD: n bytes from addr, answered (RES or ERR). */
+void xcp_upload_from(xcp_slave_t *x, uint32_t addr, uint32_t n);
 
 /* Readable bytes at XCP address [addr, addr+size), or NULL if any byte is outside the
  * registered regions and calibration shadows. */

@@ -73,15 +73,16 @@
 /* Event codes (second byte of an EV packet). */
 #define XCP_EV_SESSION_TERMINATED 0x07u
 
-/* USER_CMD sub-commands of this slave (docs/xcp.md, "Authenticated commands"). The first
- * three need the session key of an UNLOCKed session; the last three are answered to any
- * source, connected or not. */
+/* USER_CMD sub-commands of this slave (docs/xcp.md, "Authenticated commands"). 0x01-0x03
+ * and 0x07 need the session key of an UNLOCKed session (their answers carry a tag);
+ * 0x04-0x06 are answered to any source, connected or not. */
 #define XCP_USER_AUTH_DOWNLOAD 0x01u   /* F1 01 n 00 ctr:u32 addr:u32 data[n] tag[16] */
 #define XCP_USER_HEARTBEAT 0x02u       /* F1 02 00 00 ctr:u32 tag[16] */
 #define XCP_USER_AUTH_DISCONNECT 0x03u /* F1 03 00 00 ctr:u32 tag[16] */
 #define XCP_USER_DISARM 0x04u          /* F1 04: no key needed, any source */
 #define XCP_USER_HELLO 0x05u           /* F1 05 -> FF challenge[16] keyed connected */
 #define XCP_USER_PREEMPT 0x06u         /* F1 06 00 00 tag[16], any source */
+#define XCP_USER_AUTH_UPLOAD 0x07u     /* F1 07 n 00 ctr:u32 addr:u32 tag[16] */
 
 /* Resource bits (CONNECT, GET_STATUS, GET_SEED, UNLOCK). */
 #define XCP_RES_CAL_PAG 0x01u

@@ -17,10 +17,18 @@
 
 /* ---- responses ---------------------------------------------------------------------- */
 
+static void send_answer(xcp_slave_t *x, uint16_t size)
+{
+    if (x->tag_answers) {
+        size = xcp_tag_answer(x, size);
+    }
+    (void)x->cfg.send(x->cfg.send_ctx, x->res, size);
+}
+
 void xcp_send_res(xcp_slave_t *x, uint16_t size)
 {
     x->res[0] = XCP_PID_RES;
-    (void)x->cfg.send(x->cfg.send_ctx, x->res, size);
+    send_answer(x, size);
 }
 
 void xcp_send_err(xcp_slave_t *x, uint8_t code)
@@ -28,7 +36,7 @@ void xcp_send_err(xcp_slave_t *x, uint8_t code)
     x->res[0] = XCP_PID_ERR;
     x->res[1] = code;
     x->stats.cmd_errors++;
-    (void)x->cfg.send(x->cfg.send_ctx, x->res, 2u);
+    send_answer(x, 2u);
 }
 
 /* ---- setup -------------------------------------------------------------------------- */
@@ -467,10 +475,11 @@ static void cmd_unlock(xcp_slave_t *x, const uint8_t *p, size_t size)
 
 /* ---- memory commands ---------------------------------------------------------------- */
 
-static void upload_from(xcp_slave_t *x, uint32_t addr, uint32_t n)
+void xcp_upload_from(xcp_slave_t *x, uint32_t addr, uint32_t n)
 {
+    const uint32_t tag_bytes = x->tag_answers ? XCP_TAG_BYTES : 0u;
     const uint8_t *src;
-    if (n == 0u || n > XCP_MAX_CTO - 1u) {
+    if (n == 0u || n > XCP_MAX_CTO - 1u - tag_bytes) {
         xcp_send_err(x, XCP_ERR_OUT_OF_RANGE);
         return;
     }
@@ -538,7 +547,7 @@ static void cmd_set_mta(xcp_slave_t *x, const uint8_t *p)
 static void cmd_short_upload(xcp_slave_t *x, const uint8_t *p)
 {
     if (!bad_extension(x, p[3])) {
-        upload_from(x, xcp_get_u32(&p[4]), p[1]);
+        xcp_upload_from(x, xcp_get_u32(&p[4]), p[1]);
     }
 }
 
@@ -607,7 +616,7 @@ static void dispatch(xcp_slave_t *x, const uint8_t *p, size_t size)
     case XCP_CMD_GET_SEED: cmd_get_seed(x, p); break;
     case XCP_CMD_UNLOCK: cmd_unlock(x, p, size); break;
     case XCP_CMD_SET_MTA: cmd_set_mta(x, p); break;
-    case XCP_CMD_UPLOAD: upload_from(x, x->mta, p[1]); break;
+    case XCP_CMD_UPLOAD: xcp_upload_from(x, x->mta, p[1]); break;
     case XCP_CMD_SHORT_UPLOAD: cmd_short_upload(x, p); break;
     case XCP_CMD_DOWNLOAD: cmd_download(x, p, size); break;
     case XCP_CMD_SHORT_DOWNLOAD: cmd_short_download(x, p, size); break;

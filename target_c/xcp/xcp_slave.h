@@ -197,6 +197,7 @@ typedef struct {
     uint8_t keyed;        /* a session key exists: the scheme is in force */
     uint8_t session_key[32];
     uint32_t auth_counter; /* last accepted counter: the next must be larger */
+    uint8_t tag_answers;   /* 1 while an authenticated command is answered (its RES/ERR) */
     uint64_t last_heartbeat_ns; /* 0 = none in this session */
     uint8_t challenge[XCP_CHALLENGE_BYTES];
     uint8_t preempted;     /* set by a successful PREEMPT; the transport takes it */
