@@ -122,6 +122,8 @@ def fit_magnitude(omega: np.ndarray, mag: np.ndarray, order: int,
                    0, error(np.full(len(omega), math.log(k))), np.array([math.log(k)]))
     lo, hi = math.log(omega[0]), math.log(omega[-1])
     n_par = n_params(order)
+    if corner_range is None:  # unbounded corners let the solver try exp(800): overflow
+        corner_range = (omega[0] * 1e-6, omega[-1] * 1e6)
     bounds_lo, bounds_hi = bounds(order, corner_range, zeta_min, zeta_max)
     best: Fit | None = None
     best_x: np.ndarray | None = None
