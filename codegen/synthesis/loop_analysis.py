@@ -245,8 +245,10 @@ def gla_flap_bound(wing: WingModel, reduction: float, torsion_cap: float,
     """The smallest largest-flap amplitude [°] with which any controller can reduce M_x,WT by
     `reduction` against the gust at `f_hz` while keeping the wing-root torsion within
     `torsion_cap` × the open loop's: at one frequency the closed loop is the open loop plus
-    the flaps' contribution, whatever the controller, so this is a bound for every design
-    (SLSQP over the complex flap amplitudes, several starts)."""
+    the flaps' contribution, whatever the controller, so this is a bound for every design.
+    Minimise t subject to |δ_i| ≤ t and the two moment constraints over the complex flap
+    amplitudes δ: a convex problem (second-order cones), so the local minimum SLSQP finds in
+    this smooth epigraph form is the global one (several starts all the same)."""
     from scipy.optimize import minimize
 
     h = wing.freqresp(np.array([HZ * f_hz]))[0]
@@ -255,15 +257,18 @@ def gla_flap_bound(wing: WingModel, reduction: float, torsion_cap: float,
     n = len(flaps)
 
     def amp(x: np.ndarray) -> np.ndarray:
-        return x[:n] + 1j * x[n:]
+        return x[:n] + 1j * x[n:2 * n]
 
-    cons = [{"type": "ineq", "fun": lambda x: (1 - reduction) * abs(gb) - abs(gb + fb @ amp(x))},
-            {"type": "ineq", "fun": lambda x: torsion_cap * abs(gt) - abs(gt + ft @ amp(x))}]
+    cons = [{"type": "ineq", "fun": lambda x: x[-1] ** 2 - np.abs(amp(x)) ** 2},
+            {"type": "ineq",
+             "fun": lambda x: ((1 - reduction) * abs(gb)) ** 2 - abs(gb + fb @ amp(x)) ** 2},
+            {"type": "ineq",
+             "fun": lambda x: (torsion_cap * abs(gt)) ** 2 - abs(gt + ft @ amp(x)) ** 2}]
     best = math.inf
     for s in range(starts):
-        x0 = np.random.default_rng(s).normal(size=2 * n) * 0.05
-        r = minimize(lambda x: float(np.max(np.abs(amp(x)))), x0, constraints=cons,
-                     method="SLSQP")
-        if r.success and all(c["fun"](r.x) >= -1e-6 for c in cons):
-            best = min(best, float(np.max(np.abs(amp(r.x)))))
+        x0 = np.r_[np.random.default_rng(s).normal(size=2 * n) * 0.1, 0.3]
+        r = minimize(lambda x: float(x[-1]), x0, constraints=cons, method="SLSQP",
+                     options={"maxiter": 500, "ftol": 1e-12})
+        if r.success and all(np.all(c["fun"](r.x) >= -1e-9) for c in cons):
+            best = min(best, float(r.x[-1]))
     return math.degrees(best)
