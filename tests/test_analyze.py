@@ -131,8 +131,12 @@ def test_analyze_json_has_the_contract_keys(capsys: pytest.CaptureFixture[str]) 
     for key in ("disk_margin_simultaneous_db", "disk_margin_loop_at_a_time_db",
                 "common_gain_margin_db", "spectral_radius", "envelope_points",
                 "envelope_unstable_points", "envelope_unstable", "gla_amplification_max",
-                "gla_reduction_at_hz", "torsion_change_design_hz", "accepted"):
+                "gla_reduction_at_hz", "torsion_change_design_hz", "accepted",
+                "torsion_gla_flap_bound_deg", "torsion_target_feasible"):
         assert key in res
+    # the shipped wing: no controller meets the torsion and reduction goals within 8°
+    assert res["torsion_gla_flap_bound_deg"] > res["gla_flap_limit_deg"] == 8.0
+    assert res["torsion_target_feasible"] is False and res["checks"]["torsion"] is False
     assert res["envelope_points"] == 5 * 6 * 3 * 3 * 4
     assert code == (0 if res["accepted"] else 1)
 

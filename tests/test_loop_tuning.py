@@ -109,3 +109,6 @@ def test_torsion_target_conflicts_with_the_gla_flap_limits() -> None:
     assert la.gla_flap_bound(wing, 0.66, 1.2) > 8.0
     assert la.gla_flap_bound(wing, 0.66, 1.2, flaps=(2, 3)) > 15.0
     assert 3.5 < la.gla_flap_bound(wing, 0.66, 100.0, flaps=(2, 3)) < 5.0
+    # linear in the gust: half the gust, half the flaps (the same optimum, found again)
+    full, half = la.gla_flap_bound(wing, 0.66, 1.2), la.gla_flap_bound(wing, 0.66, 1.2, 0.25)
+    assert abs(half / full - 0.5) < 1e-4

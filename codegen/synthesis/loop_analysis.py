@@ -47,6 +47,7 @@ class Acceptance:
     gla_amplification_max: float = 1.2
     gla_reduction_at_design_hz: float = 0.66
     torsion_change_max: float = 0.20
+    gla_flap_limit_deg: float = 8.0  # scenario 3's gla_flap_peak_deg bound
 
 
 GLA_DESIGN_HZ = 8.5
@@ -234,6 +235,13 @@ def analyze(defs: Definitions, wing: WingModel, env: Envelope | None = None,
         >= acc.gla_reduction_at_design_hz,
         "torsion": out.get("torsion_change_design_hz", math.inf) <= acc.torsion_change_max,
     }
+    # whether any controller can meet the reduction and torsion targets together on this
+    # wing within the flap limit (scenario 3's gust): says why a torsion check fails
+    bound = gla_flap_bound(wing, acc.gla_reduction_at_design_hz, 1 + acc.torsion_change_max,
+                           gust_m_s=wing.gust_amplitude_m_s)
+    out["torsion_gla_flap_bound_deg"] = bound
+    out["torsion_target_feasible"] = bound <= acc.gla_flap_limit_deg
+    out["gla_flap_limit_deg"] = acc.gla_flap_limit_deg
     out["checks"] = checks
     out["accepted"] = all(checks.values())
     return out

@@ -61,6 +61,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"  torsion change at 8.5 Hz     {100 * res['torsion_change_design_hz']:+.0f} % "
               f"(max {100 * res['torsion_change_max']:+.0f} % at "
               f"{res['torsion_change_max_at_hz']:.1f} Hz)")
+    bound = res["torsion_gla_flap_bound_deg"]
+    print(f"  torsion and reduction goals  need ≥ {bound:.2f}° of flap on this wing (limit "
+          f"{res['gla_flap_limit_deg']:g}°): "
+          f"{'feasible' if res['torsion_target_feasible'] else 'no controller meets both'}")
     print(f"  envelope                     {res['envelope_points']} points, "
           f"{res['envelope_unstable_points']} unstable")
     for pt in res["envelope_unstable"][:10]:
