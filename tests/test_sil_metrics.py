@@ -108,6 +108,7 @@ def test_scenario3_peak_includes_the_switch_on_and_torsion_change() -> None:
     m = metrics.scenario3(tr, sc, Config())
     assert m["gla_flap_max_deg"] == pytest.approx(4.0, rel=1e-3)
     assert m["gla_flap_peak_deg"] == pytest.approx(12.0)
+    assert m["gla_switch_on_overshoot"] == pytest.approx(12.0 / 4.0 - 1.0, rel=1e-3)
     assert m["inner_flap_gla_peak_deg"] == pytest.approx(1.5)
     assert m["torsion_rms_change"] == pytest.approx(0.5, rel=1e-3)
     assert m["gla_rms_reduction"] == pytest.approx(0.75, rel=1e-3)

@@ -129,6 +129,8 @@ def gla(t: np.ndarray, mx_nm: np.ndarray, flaps_deg: np.ndarray,
     rms_on = float(np.std(mx_nm[on])) if on.any() else 0.0
     outer = float(np.abs(flaps_deg[on, 2:]).max()) if on.any() else 0.0
     inner = float(np.abs(flaps_deg[on, :2]).max()) if on.any() else 0.0
+    steady = max(outer, inner)
+    peak = peak_abs(flaps_deg[switched_on])
     return {
         "gla_rms_reduction": 1.0 - rms_on / rms_off if rms_off > 0 else 0.0,
         "gla_flap_max_deg": outer,
@@ -138,8 +140,10 @@ def gla(t: np.ndarray, mx_nm: np.ndarray, flaps_deg: np.ndarray,
         "mx_gust_rms_on_nm": rms_on,
         "window_off_s": list(off_s),
         "window_on_s": list(on_s),
-        "gla_flap_peak_deg": peak_abs(flaps_deg[switched_on]),
+        "gla_flap_peak_deg": peak,
         "inner_flap_gla_peak_deg": peak_abs(flaps_deg[switched_on, :2]),
+        # the switch-on's flap peak over the steady in-window one, − 1: 0 = no transient
+        "gla_switch_on_overshoot": peak / steady - 1.0 if steady > 0 else math.inf,
     }
 
 
