@@ -15,9 +15,16 @@
  *   key     := SPLIT                the valid key for the current seed (the seed source is
  *              fixed), in two UNLOCK parts if SPLIT is 1..31, else in one
  *
+ *   auth    := SUB N FLAGS address [N data bytes if SUB is AUTH_DOWNLOAD]: an authenticated
+ *              USER_CMD `F1 SUB N 00 ctr [addr] [data] tag` (the address only for AUTH_DOWNLOAD
+ *              and AUTH_UPLOAD), its counter the next one (FLAGS bit 0: the last one sent
+ *              again, a replay), its tag from the session key the slave derived when the op
+ *              is read (bit 1: corrupted)
+ *
  * plus control rows: a raw packet (LEN, bytes: unknown commands and bad lengths), a raw
  * datagram (LEN, bytes: framing errors), a step (send the datagram built so far, then
- * commit, event, link check as the runtime does), and a pause (time jumps, link timeout).
+ * commit, event, link check as the runtime does), a pause (time jumps, link timeout), and
+ * auth_mode (from now on an UNLOCK keys the session: the scheme the runtime runs).
  * Commands are packed into one datagram until a step, as a master may pack them.
  *
  * Checked on every input, besides ASan and UBSan:
@@ -65,7 +72,7 @@ static int print_stats;
 /* ---- the grammar ------------------------------------------------------------------------- */
 
 enum { TAIL_NONE, TAIL_DATA, TAIL_KEY };
-enum { OP_COMMAND, OP_RAW_PACKET, OP_RAW_DATAGRAM, OP_STEP, OP_PAUSE };
+enum { OP_COMMAND, OP_RAW_PACKET, OP_RAW_DATAGRAM, OP_STEP, OP_PAUSE, OP_AUTH, OP_AUTH_MODE };
 
 typedef struct {
     const char *name;
@@ -110,6 +117,8 @@ static const op_t ops[] = {
     {"raw_datagram", OP_RAW_DATAGRAM, 0, 0, 0, TAIL_NONE},
     {"step", OP_STEP, 0, 0, 0, TAIL_NONE},
     {"pause", OP_PAUSE, 0, 0, 0, TAIL_NONE},
+    {"auth", OP_AUTH, 0xF1, 0, 0, TAIL_NONE},
+    {"auth_mode", OP_AUTH_MODE, 0, 0, 0, TAIL_NONE},
 };
 #define N_OPS (sizeof ops / sizeof ops[0])
 
@@ -348,6 +357,36 @@ static void command(xcp_slave_t *x, datagram_t *d, const op_t *op, stream_t *s)
     append_packet(x, d, p, n);
 }
 
+static uint32_t auth_sent; /* the harness's counter, as the host's: 1, 2, 3, ... per input */
+
+/* An authenticated USER_CMD as the keyed host builds it (white box: the session key the
+ * slave derived), so the fuzzer reaches the tagged answers; see `auth` at the top. */
+static void auth(xcp_slave_t *x, datagram_t *d, stream_t *s)
+{
+    enum { HEAD = 8u, AUTH_DOWNLOAD = 0x01u, AUTH_UPLOAD = 0x07u };
+    uint8_t p[XCP_MAX_CTO];
+    uint8_t mac[XCP_SHA256_BYTES];
+    const uint8_t sub = take(s), n = take(s), flags = take(s);
+    const uint32_t addr = take_address(s);
+    size_t size = HEAD;
+    p[0] = 0xF1u;
+    p[1] = sub;
+    p[2] = n;
+    p[3] = 0u;
+    put_u32(&p[4], (flags & 1u) ? auth_sent : ++auth_sent);
+    if (sub == AUTH_DOWNLOAD || sub == AUTH_UPLOAD) {
+        put_u32(&p[size], addr);
+        size += 4u;
+    }
+    for (size_t i = 0u; sub == AUTH_DOWNLOAD && i < n && size < sizeof p - XCP_TAG_BYTES; ++i) {
+        p[size++] = take(s);
+    }
+    xcp_hmac_sha256(x->session_key, sizeof x->session_key, p, size, mac);
+    mac[0] ^= (flags & 2u) ? 0x01u : 0x00u;
+    memcpy(&p[size], mac, XCP_TAG_BYTES);
+    append_packet(x, d, p, size + XCP_TAG_BYTES);
+}
+
 static void raw(xcp_slave_t *x, datagram_t *d, stream_t *s, int framed)
 {
     uint8_t bytes[XCP_UDP_MAX_DATAGRAM];
@@ -369,6 +408,7 @@ static void run(xcp_slave_t *x, stream_t *s)
     datagram_t d;
     d.used = 0u;
     d.ctr = 0u;
+    auth_sent = 0u;
     while (s->n > 0u) {
         const op_t *op = &ops[take(s) % N_OPS];
         switch (op->kind) {
@@ -376,6 +416,8 @@ static void run(xcp_slave_t *x, stream_t *s)
         case OP_RAW_PACKET: raw(x, &d, s, 1); break;
         case OP_RAW_DATAGRAM: raw(x, &d, s, 0); break;
         case OP_STEP: step(x, &d); break;
+        case OP_AUTH: auth(x, &d, s); break;
+        case OP_AUTH_MODE: x->cfg.auth_writes = 1u; break;
         default: now_ns += (uint64_t)take(s) * 10000000u; break; /* pause: 0..2.55 s */
         }
     }
@@ -413,10 +455,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (print_stats) { /* to check that a seed reaches where it should */
         fprintf(stderr, "rx=%u errors=%u unlock_failures=%u writes_accepted=%u "
                 "writes_rejected=%u commits=%u dto=%u dto_dropped=%u protection=%u "
-                "active0=%g\n", x.stats.rx_packets, x.stats.cmd_errors,
-                x.stats.unlock_failures, x.stats.writes_accepted, x.stats.writes_rejected,
-                x.stats.commits, x.stats.dto_sent, x.stats.dto_dropped, x.protection,
-                cal.active[0]);
+                "active0=%g auth_accepted=%u auth_rejected=%u\n", x.stats.rx_packets,
+                x.stats.cmd_errors, x.stats.unlock_failures, x.stats.writes_accepted,
+                x.stats.writes_rejected, x.stats.commits, x.stats.dto_sent,
+                x.stats.dto_dropped, x.protection, cal.active[0], x.stats.auth_accepted,
+                x.stats.auth_rejected);
     }
     xcp_terminate(&x);
     return 0;

@@ -56,6 +56,20 @@ class Op:
 
 
 TAIL_DATA, TAIL_KEY = 1, 2
+AUTH_DOWNLOAD, HEARTBEAT, AUTH_UPLOAD = 0x01, 0x02, 0x07
+
+
+@dataclass(frozen=True)
+class Auth:
+    """An authenticated USER_CMD, tagged by the harness with the slave's session key (the
+    `auth` row: SUB N FLAGS address data); flags bit 0 replays the last counter, bit 1
+    corrupts the tag."""
+
+    sub: int
+    n: int = 0
+    addr: int = 0
+    data: bytes = b""
+    flags: int = 0
 
 
 @dataclass
@@ -89,9 +103,16 @@ class Encoder:
             raise ValueError(f"{op.name}: {len(rest)} bytes the grammar has no place for")
         return out
 
-    def program(self, items: list[bytes | str]) -> bytes:
-        return b"".join(bytes([self.ops[i].index]) if isinstance(i, str) else self.packet(i)
-                        for i in items)
+    def auth(self, a: Auth) -> bytes:
+        return bytes([self.ops["auth"].index, a.sub, a.n, a.flags]) + self.address(a.addr) + a.data
+
+    def item(self, i: bytes | str | Auth) -> bytes:
+        if isinstance(i, str):
+            return bytes([self.ops[i].index])
+        return self.auth(i) if isinstance(i, Auth) else self.packet(i)
+
+    def program(self, items: list[bytes | str | Auth]) -> bytes:
+        return b"".join(self.item(i) for i in items)
 
 
 def unlock(resource: int) -> list[bytes | str]:
@@ -100,9 +121,9 @@ def unlock(resource: int) -> list[bytes | str]:
     return [bytes([0xF8, 0x00, resource]), STEP, bytes([0xF7, 32]) + bytes(32), STEP]
 
 
-def stepped(items: list[bytes | str]) -> list[bytes | str]:
+def stepped(items: list[bytes | str | Auth]) -> list[bytes | str | Auth]:
     """Each command in its own datagram, as pyxcp sends them."""
-    return [x for i in items for x in ([i, STEP] if isinstance(i, bytes) else [i])]
+    return [x for i in items for x in ([i] if isinstance(i, str) else [i, STEP])]
 
 
 def every_command(measure: int, shadow: int) -> list[bytes | str]:
@@ -134,9 +155,23 @@ def daq_setup(measure: int) -> list[bytes | str]:
     ]  # fmt: skip
 
 
-def sessions(measure: int, shadow: int) -> dict[str, list[bytes | str]]:
+def keyed(measure: int, shadow: int) -> list[bytes | str | Auth]:
+    """The runtime's scheme: the UNLOCK keys the session; then what the keyed host sends
+    (heartbeat, write, reads up to the largest tagged answer and one past it), a replay and
+    a corrupted tag (both refused), and a plain write (refused)."""
+    return [
+        "auth_mode", CONNECT, STEP, *unlock(RES_CAL_PAG),
+        Auth(HEARTBEAT), Auth(AUTH_DOWNLOAD, 8, shadow, struct.pack("<d", 0.5)), STEP,
+        Auth(AUTH_UPLOAD, 235, measure), Auth(AUTH_UPLOAD, 236, measure),
+        Auth(HEARTBEAT, flags=1), Auth(HEARTBEAT, flags=2),
+        bytes([0xED, 8, 0, 0]) + struct.pack("<I", shadow + 8) + struct.pack("<d", 0.25), STEP,
+    ]
+
+
+def sessions(measure: int, shadow: int) -> dict[str, list[bytes | str | Auth]]:
     unlocked = [CONNECT, STEP, *unlock(RES_CAL_PAG), *unlock(RES_DAQ)]
     return {
+        "keyed": keyed(measure, shadow),
         "connect": [CONNECT],
         "status": stepped([CONNECT, bytes([0xFD]), bytes([0xFB]), bytes([0xFC]),
                            bytes([0xF4, 8, 0, 0]) + struct.pack("<I", measure), bytes([0xFE])]),

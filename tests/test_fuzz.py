@@ -83,6 +83,10 @@ def test_xcp_seeds_reach_unlocked_calibration_and_daq(default_layout) -> None:
         assert int(_stats(out, "daq" + variant)["dto"]) >= 3
         locked = _stats(out, "issue9" + variant)  # no key: every DAQ command refused
         assert locked["errors"] == "29" and locked["dto"] == "0"
+        k = _stats(out, "keyed" + variant)  # tagged answers, up to the largest (no abort)
+        assert k["auth_accepted"] == "4" and k["auth_rejected"] == "2"  # replay, bad tag
+        assert k["writes_accepted"] == "1" and k["writes_rejected"] == "1"  # plain: refused
+        assert k["active0"] == "0.5"
         s = _stats(out, "issue9_unlocked" + variant)
         # the 19 big WRITE_DAQs refused, the list runs as selected, nothing dropped
         assert int(s["errors"]) >= 19 and int(s["dto"]) >= 2 and s["dto_dropped"] == "0"
