@@ -132,13 +132,28 @@ def test_analyze_json_has_the_contract_keys(capsys: pytest.CaptureFixture[str]) 
                 "common_gain_margin_db", "spectral_radius", "envelope_points",
                 "envelope_unstable_points", "envelope_unstable", "gla_amplification_max",
                 "gla_reduction_at_hz", "torsion_change_design_hz", "accepted",
-                "torsion_gla_flap_bound_deg", "torsion_target_feasible"):
+                "torsion_gla_flap_bound_deg", "torsion_target_feasible", "gla_off_nominal",
+                "gla_reduction_off_nominal_min", "gla_amplification_off_nominal_max"):
         assert key in res
     # the shipped wing: no controller meets the torsion and reduction goals within 8°
     assert res["torsion_gla_flap_bound_deg"] > res["gla_flap_limit_deg"] == 8.0
     assert res["torsion_target_feasible"] is False and res["checks"]["torsion"] is False
     assert res["envelope_points"] == 5 * 6 * 3 * 3 * 4
     assert code == (0 if res["accepted"] else 1)
+
+
+def test_gla_off_nominal_is_the_sweep_of_each_variant_wing(lin, wing) -> None:
+    """The off-nominal GLA report: one row per wing of GLA_OFF_NOMINAL, each the GLA sweep
+    of that wing rebuilt from the parameter file (recomputed here for the stiffer wing)."""
+    res = la.gla_off_nominal(lin, wing, TS)
+    rows = {r["wing"]: r for r in res["gla_off_nominal"]}
+    assert list(rows) == [name for name, _, _ in la.GLA_OFF_NOMINAL]
+    stiff = la.gla_sweep(lin, cl.lift_wing(la._wing_variant(wing, wing.params.flow.velocity_m_s, 1.2, 1.0), TS), TS)
+    assert rows["bending x1.2"]["gla_reduction_design_hz"] == stiff["gla_reduction_design_hz"]
+    assert res["gla_reduction_off_nominal_min"] == min(
+        r["gla_reduction_design_hz"] for r in rows.values())
+    nominal = la.gla_sweep(lin, cl.lift_wing(wing, TS), TS)["gla_reduction_design_hz"]
+    assert rows["bending x1.2"]["gla_reduction_design_hz"] != nominal  # the wing did change
 
 
 def test_free_allocation_trial_design_improves_the_whole_loop(wing) -> None:

@@ -176,6 +176,31 @@ def envelope(lin: cl.ChainLin, wing: WingModel, ts_s: float, env: Envelope | Non
                 "delay_s": list(env.delay_s)}}
 
 
+# the wings off the design point on which the GLA's performance is reported (not accepted:
+# issue 11's GLA checks are the nominal wing's); the first bending mode ±20 % and the ends
+# of the airspeed range, one factor at a time
+GLA_OFF_NOMINAL = (("bending x0.8", None, 0.8), ("bending x1.2", None, 1.2),
+                   ("20 m/s", 20.0, 1.0), ("40 m/s", 40.0, 1.0))
+
+
+def gla_off_nominal(lin: cl.ChainLin, wing: WingModel, ts_s: float) -> dict[str, Any]:
+    """The GLA sweep on the wings of GLA_OFF_NOMINAL (a parameter-file wing only): how
+    much of the 8.5 Hz reduction is left when the wing is not the one it was tuned on."""
+    if wing.params is None:
+        return {}
+    rows = []
+    for name, airspeed, f_bend in GLA_OFF_NOMINAL:
+        v = airspeed if airspeed is not None else wing.params.flow.velocity_m_s
+        sweep = gla_sweep(lin, cl.lift_wing(_wing_variant(wing, v, f_bend, 1.0), ts_s), ts_s)
+        rows.append({"wing": name, "airspeed_m_s": v, "bending_frequency_factor": f_bend,
+                     "gla_reduction_design_hz": sweep["gla_reduction_design_hz"],
+                     "gla_amplification_max": sweep["gla_amplification_max"],
+                     "gla_amplification_max_at_hz": sweep["gla_amplification_max_at_hz"]})
+    return {"gla_off_nominal": rows,
+            "gla_reduction_off_nominal_min": min(r["gla_reduction_design_hz"] for r in rows),
+            "gla_amplification_off_nominal_max": max(r["gla_amplification_max"] for r in rows)}
+
+
 def gla_sweep(lin: cl.ChainLin, lw: cl.LiftedWing, ts_s: float,
               f_lo_hz: float = 1.0, f_hi_hz: float = 20.0, n: int = 300) -> dict[str, Any]:
     """Closed-loop (controller and GLA on, outer loop closed) over open-loop (controller
@@ -223,6 +248,7 @@ def analyze(defs: Definitions, wing: WingModel, env: Envelope | None = None,
         out |= disk_margins(lin, lw, ts)
         out |= common_gain_margin(lin, lw)
         out |= gla_sweep(lin, lw, ts)
+        out |= gla_off_nominal(lin, wing, ts)
     out |= envelope(lin, wing, ts, env)
     checks = {
         "stable": out["stable"],

@@ -58,6 +58,11 @@ def run(args: argparse.Namespace) -> int:
               f"{res['gla_amplification_max_at_hz']:.2f} Hz")
         red = ", ".join(f"{h} Hz {100 * r:+.0f} %" for h, r in res["gla_reduction_at_hz"].items())
         print(f"  GLA reduction                {red}")
+        off = ", ".join(f"{r['wing']} {100 * r['gla_reduction_design_hz']:+.0f} %"
+                        for r in res.get("gla_off_nominal", []))
+        if off:
+            print(f"  GLA at 8.5 Hz off nominal    {off} (amplification up to "
+                  f"{res['gla_amplification_off_nominal_max']:.2f}; reported, not checked)")
         print(f"  torsion change at 8.5 Hz     {100 * res['torsion_change_design_hz']:+.0f} % "
               f"(max {100 * res['torsion_change_max']:+.0f} % at "
               f"{res['torsion_change_max_at_hz']:.1f} Hz)")
