@@ -148,7 +148,8 @@ def test_gla_off_nominal_is_the_sweep_of_each_variant_wing(lin, wing) -> None:
     res = la.gla_off_nominal(lin, wing, TS)
     rows = {r["wing"]: r for r in res["gla_off_nominal"]}
     assert list(rows) == [name for name, _, _ in la.GLA_OFF_NOMINAL]
-    stiff = la.gla_sweep(lin, cl.lift_wing(la._wing_variant(wing, wing.params.flow.velocity_m_s, 1.2, 1.0), TS), TS)
+    stiffer = la._wing_variant(wing, wing.params.flow.velocity_m_s, 1.2, 1.0)
+    stiff = la.gla_sweep(lin, cl.lift_wing(stiffer, TS), TS)
     assert rows["bending x1.2"]["gla_reduction_design_hz"] == stiff["gla_reduction_design_hz"]
     assert res["gla_reduction_off_nominal_min"] == min(
         r["gla_reduction_design_hz"] for r in rows.values())
