@@ -196,6 +196,20 @@ int xcp_handle_foreign(xcp_slave_t *x, const uint8_t *packet, size_t size, uint6
     return 1;
 }
 
+int xcp_is_auth_command(const uint8_t *packet, size_t size)
+{
+    if (size < 2u || packet[0] != XCP_CMD_USER) {
+        return 0;
+    }
+    switch (packet[1]) {
+    case XCP_USER_AUTH_DOWNLOAD:
+    case XCP_USER_HEARTBEAT:
+    case XCP_USER_AUTH_DISCONNECT:
+    case XCP_USER_AUTH_UPLOAD: return 1;
+    default: return 0;
+    }
+}
+
 int xcp_is_key_command(const uint8_t *packet, size_t size)
 {
     if (size == 0u) {

@@ -123,6 +123,7 @@ typedef struct {
     uint32_t key_cmds_dropped; /* a second GET_SEED/UNLOCK/PREEMPT in one datagram */
     uint32_t sessions_terminated; /* EV_SESSION_TERMINATED sent */
     uint32_t rx_locked_cut; /* datagrams cut after their first message: nothing unlocked yet */
+    uint32_t auth_cmds_dropped; /* an authenticated command past XCP_AUTH_PER_DATAGRAM */
 } xcp_stats_t;
 
 typedef struct {
@@ -276,6 +277,13 @@ int xcp_handle_foreign(xcp_slave_t *x, const uint8_t *packet, size_t size, uint6
  * (EV_SESSION_TERMINATED through cfg.send: call it with the old master as destination);
  * the transport then reserves the next CONNECT for the pre-empting source. */
 int xcp_take_preempted(xcp_slave_t *x);
+/* An authenticated USER_CMD (its tag costs an HMAC to check, ≈ 2 µs here): the transport
+ * lets at most XCP_AUTH_PER_DATAGRAM through per datagram, so a forger packing a datagram
+ * with bad tags in the master's name buys 4 checks, not 46 (8 datagrams a step: 32 checks
+ * ≈ 70 µs instead of ≈ 780 µs). The keyed host sends one command per datagram. */
+#define XCP_AUTH_PER_DATAGRAM 4u
+int xcp_is_auth_command(const uint8_t *packet, size_t size);
+
 /* GET_SEED, UNLOCK or PREEMPT: the transport lets at most one through per datagram. */
 int xcp_is_key_command(const uint8_t *packet, size_t size);
 int xcp_is_connected(const xcp_slave_t *x);

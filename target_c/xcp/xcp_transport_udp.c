@@ -35,13 +35,14 @@ typedef void (*packet_fn)(xcp_slave_t *x, const uint8_t *p, size_t size, uint64_
 
 /* Split one datagram into packets for `handle`. At most one GET_SEED/UNLOCK/PREEMPT per
  * datagram: a second one and everything after it are dropped (counted), so guesses cannot
- * be packed. */
+ * be packed; likewise past XCP_AUTH_PER_DATAGRAM authenticated commands (each an HMAC). */
 static int dispatch_frames(xcp_slave_t *x, const uint8_t *dgram, size_t size, uint64_t now_ns,
                            packet_fn handle)
 {
     size_t pos = 0u;
     int n = 0;
     int key_commands = 0;
+    unsigned auth_commands = 0u;
     if (size < XCP_UDP_HEADER) {
         xcp_count_malformed(x);
         return 0;
@@ -55,6 +56,10 @@ static int dispatch_frames(xcp_slave_t *x, const uint8_t *dgram, size_t size, ui
         }
         if (xcp_is_key_command(packet, len) && key_commands++ > 0) {
             x->stats.key_cmds_dropped++;
+            return n;
+        }
+        if (xcp_is_auth_command(packet, len) && auth_commands++ >= XCP_AUTH_PER_DATAGRAM) {
+            x->stats.auth_cmds_dropped++;
             return n;
         }
         if (n > 0 && locked_session(x)) {
