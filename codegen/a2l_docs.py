@@ -69,7 +69,7 @@ _XCP: dict[str, tuple[str, str]] = {
     "key_cmds_dropped": (COUNT, "second GET_SEED/UNLOCK/PREEMPT in one datagram, dropped"),
     "sessions_terminated": (COUNT, "EV_SESSION_TERMINATED events sent"),
     "rx_locked_cut": (COUNT, "datagrams cut after their first message before unlock"),
-    "auth_cmds_dropped": (COUNT, "authenticated commands past the 4th in one datagram, dropped"),
+    "auth_cmds_dropped": (COUNT, "authenticated commands past the 2nd in one datagram, dropped"),
 }
 
 RUNTIME_DOCS: dict[str, tuple[str, str]] = {

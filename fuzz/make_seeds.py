@@ -158,12 +158,13 @@ def daq_setup(measure: int) -> list[bytes | str]:
 def keyed(measure: int, shadow: int) -> list[bytes | str | Auth]:
     """The runtime's scheme: the UNLOCK keys the session; then what the keyed host sends
     (heartbeat, write, reads up to the largest tagged answer and one past it), a replay and
-    a corrupted tag (both refused), and a plain write (refused)."""
+    a corrupted tag (both refused), and a plain write (refused); two authenticated commands
+    a datagram, the most the transport checks."""
     return [
         "auth_mode", CONNECT, STEP, *unlock(RES_CAL_PAG),
         Auth(HEARTBEAT), Auth(AUTH_DOWNLOAD, 8, shadow, struct.pack("<d", 0.5)), STEP,
-        Auth(AUTH_UPLOAD, 235, measure), Auth(AUTH_UPLOAD, 236, measure),
-        Auth(HEARTBEAT, flags=1), Auth(HEARTBEAT, flags=2),
+        Auth(AUTH_UPLOAD, 235, measure), Auth(AUTH_UPLOAD, 236, measure), STEP,
+        Auth(HEARTBEAT, flags=1), Auth(HEARTBEAT, flags=2), STEP,
         bytes([0xED, 8, 0, 0]) + struct.pack("<I", shadow + 8) + struct.pack("<d", 0.25), STEP,
     ]
 

@@ -6,7 +6,10 @@ shares a GIL with the DAQ feeder:
 - `xcp`: datagrams packed with XCP GET_SEED commands to the XCP port;
 - `xcp-tcp`: the same packed GET_SEED/UNLOCK stream over TCP, on more connections than the
   target keeps (it evicts), none of which reads its answers (stalled readers); prints the
-  messages sent.
+  messages sent;
+- `xcp-auth SRC_PORT`: datagrams packed with badly tagged HEARTBEATs in the name of the
+  keyed master on 127.0.0.1:SRC_PORT (a raw socket: root), each tag an HMAC for the target
+  to check.
 
 `p99_us` turns two snapshots of the target's TET histogram (`tet_hist=` in its status line,
 10 µs bins, the last one open) into the 99th percentile of the steps in between.
@@ -33,7 +36,11 @@ def payload(kind: str) -> bytes:
         get_seed = struct.pack("<HH", 3, 0) + b"\xf8\x00\x01"  # GET_SEED CAL/PAG
         unlock = struct.pack("<HH", 34, 0) + b"\xf7\x20" + bytes(32)  # a wrong key
         return (get_seed + unlock) * (1400 // (len(get_seed) + len(unlock)))
-    raise ValueError(f"unknown flood {kind!r} (can, xcp, xcp-tcp)")
+    if kind == "xcp-auth":
+        beat = b"\xf1\x02\x00\x00" + struct.pack("<I", 10**6) + bytes(16)  # a bad tag
+        framed = struct.pack("<HH", len(beat), 0) + beat
+        return framed * (1400 // len(framed))
+    raise ValueError(f"unknown flood {kind!r} (can, xcp, xcp-tcp, xcp-auth)")
 
 
 TCP_CONNECTIONS = 6  # more than the target's XCP_TCP_MAX_CONNS (4)
@@ -77,10 +84,35 @@ def flood_tcp(host: str, port: int, seconds: float) -> int:
     return sent_bytes * per_payload // len(data)
 
 
-def flood(kind: str, host: str, port: int, seconds: float) -> int:
+def spoofed(src_port: int, dst_port: int, payload_: bytes) -> bytes:
+    """An IPv4/UDP datagram 127.0.0.1:src_port → 127.0.0.1:dst_port for a raw socket."""
+    udp = struct.pack("!HHHH", src_port, dst_port, 8 + len(payload_), 0) + payload_
+    lo = socket.inet_aton("127.0.0.1")
+    return struct.pack("!BBHHHBBH4s4s", 0x45, 0, 20 + len(udp), 0, 0, 64, socket.IPPROTO_UDP,
+                       0, lo, lo) + udp
+
+
+def flood_spoofed(port: int, src_port: int, seconds: float) -> int:
+    data = spoofed(src_port, port, payload("xcp-auth"))
+    sent = 0
+    with socket.socket(socket.AF_INET, socket.SOCK_RAW, socket.IPPROTO_RAW) as raw:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            for _ in range(64):
+                try:
+                    raw.sendto(data, ("127.0.0.1", 0))
+                    sent += 1
+                except OSError:
+                    pass
+    return sent
+
+
+def flood(kind: str, host: str, port: int, seconds: float, src_port: int = 0) -> int:
     """Send until `seconds` have passed; returns the datagrams sent."""
     if kind == "xcp-tcp":
         return flood_tcp(host, port, seconds)
+    if kind == "xcp-auth":
+        return flood_spoofed(port, src_port, seconds)
     data = payload(kind)
     sent = 0
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
@@ -113,4 +145,5 @@ def p99_us(before: str, after: str) -> int:
 
 if __name__ == "__main__":
     kind_, host_, port_, seconds_ = sys.argv[1:5]
-    print(flood(kind_, host_, int(port_), float(seconds_)), flush=True)
+    src_ = int(sys.argv[5]) if len(sys.argv) > 5 else 0
+    print(flood(kind_, host_, int(port_), float(seconds_), src_), flush=True)

@@ -1,12 +1,15 @@
 """Floods on the DAQ port (65 kB datagrams) and the XCP port (datagrams packed with
-GET_SEED), from a separate sender process on loopback, against the real free-running target
-flying ACTIVE: the per-step input budget counts work, so the step keeps its schedule. The
-figures asserted are the target's own: no OVERRUN or STEP_GAP fault, and the 99th
-percentile of its TET over the flood (from its TET histogram) under 20 % of the period.
+GET_SEED; as root also datagrams packed with badly tagged heartbeats in the supervising
+host's name, each tag an HMAC to check), from a separate sender process on loopback, against
+the real free-running target flying ACTIVE: the per-step input budget counts work, so the
+step keeps its schedule. The figures asserted are the target's own: no OVERRUN or STEP_GAP
+fault, and the 99th percentile of its TET over the flood (from its TET histogram) under 20 %
+of the period.
 bench/flood.py prints the same figures against the no-flood baseline of the same run."""
 
 from __future__ import annotations
 
+import os
 import socket
 import subprocess
 import sys
@@ -66,10 +69,14 @@ def test_floods_do_not_stretch_the_step(exe: tuple[Path, Config], tmp_path: Path
         t.set_operator(0.26, 1.0, 1.0)
         t.command("arm")
         assert wait_for(lambda: t.status()["state"] == "ACTIVE"), t.status()
-        for kind, port in (("can", t.can_port), ("xcp", xcp_port)):
+        floods = [("can", t.can_port), ("xcp", xcp_port)]
+        if os.geteuid() == 0:  # a raw socket forges the host's source port
+            floods.append(("xcp-auth", xcp_port))
+        for kind, port in floods:
             before = t.status()
             subprocess.run([sys.executable, "-m", "sewt.host.flood", kind, "127.0.0.1",
-                            str(port), "2"], check=True, capture_output=True, timeout=60)
+                            str(port), "2", str(host.sock.getsockname()[1])], check=True,
+                           capture_output=True, timeout=60)
             after = t.status()
             assert "OVERRUN" not in after["faults"] and "STEP_GAP" not in after["faults"], after
             assert p99_us(before["tet_hist"], after["tet_hist"]) < PERIOD_US // 5, (kind, after)

@@ -497,10 +497,10 @@ def test_answers_forged_in_the_hosts_name_are_never_taken_for_its_reads(slave: S
 
 
 @pytest.mark.skipif(not hasattr(socket, "SOCK_RAW"), reason="raw sockets")
-def test_a_datagram_packed_with_forged_tags_buys_four_hmac_checks(slave: Slave) -> None:
+def test_a_datagram_packed_with_forged_tags_buys_two_hmac_checks(slave: Slave) -> None:
     """Each tag costs the target an HMAC (≈ 2 µs here): a forger in the keyed host's name
-    packing one datagram with 40 badly tagged heartbeats gets 4 checked, the rest of the
-    datagram dropped and counted, so 8 such datagrams a step cost 32 checks, not 368."""
+    packing one datagram with 40 badly tagged heartbeats gets 2 checked, the rest of the
+    datagram dropped and counted, so 8 such datagrams a step cost 16 checks, not 320."""
     with slave.client() as xcp:
         xcp.unlock()
         port = xcp.master.transport.sock.getsockname()[1]
@@ -508,7 +508,7 @@ def test_a_datagram_packed_with_forged_tags_buys_four_hmac_checks(slave: Slave) 
         before = {n: xcp.read(n) for n in names}
         beat = bytes([0xF1, 0x02, 0, 0]) + struct.pack("<I", 10**6) + bytes(16)
         _spoof(port, slave.port, _frame(*[beat] * 40))
-        want = {names[0]: before[names[0]] + 4, names[1]: before[names[1]] + 1}
+        want = {names[0]: before[names[0]] + 2, names[1]: before[names[1]] + 1}
         end = time.monotonic() + 10.0  # a guard only: the target counts as it handles them
         got = before
         while got != want and time.monotonic() < end:

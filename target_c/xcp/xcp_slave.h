@@ -277,11 +277,11 @@ int xcp_handle_foreign(xcp_slave_t *x, const uint8_t *packet, size_t size, uint6
  * (EV_SESSION_TERMINATED through cfg.send: call it with the old master as destination);
  * the transport then reserves the next CONNECT for the pre-empting source. */
 int xcp_take_preempted(xcp_slave_t *x);
-/* An authenticated USER_CMD (its tag costs an HMAC to check, ≈ 2 µs here): the transport
+/* An authenticated USER_CMD (its tag costs an HMAC to check, ≈ 2.1 µs here): the transport
  * lets at most XCP_AUTH_PER_DATAGRAM through per datagram, so a forger packing a datagram
- * with bad tags in the master's name buys 4 checks, not 46 (8 datagrams a step: 32 checks
- * ≈ 70 µs instead of ≈ 780 µs). The keyed host sends one command per datagram. */
-#define XCP_AUTH_PER_DATAGRAM 4u
+ * with bad tags in the master's name buys 2 checks, not 43 (8 datagrams a step: 16 checks
+ * ≈ 35 µs instead of ≈ 730 µs, which overran). The keyed host sends one per datagram. */
+#define XCP_AUTH_PER_DATAGRAM 2u
 int xcp_is_auth_command(const uint8_t *packet, size_t size);
 
 /* GET_SEED, UNLOCK or PREEMPT: the transport lets at most one through per datagram. */
