@@ -5,16 +5,19 @@ Each trial starts a fresh target (`--pwm udp:` into a socket bound here first), 
 probe (bench/c/latency_probe.c) feeds zero DAQ at 3 kHz per message, arms with the
 controller on, waits until ACTIVE with the pulses at neutral for 30 ms, then sends one
 datagram stepping the balance moment and timestamps the first PWM datagram whose pulses
-left neutral. The model has direct feedthrough from the balance moment, so that datagram is
-the write of the first step that used the frame. A fresh target per trial because the
-controller state is not reset by disarm/arm or ctrl 0/1: after one step the pulses never
-return to neutral. The figure includes two loopback UDP hops (probe → target → probe) and
-the wait for the next 1 ms step (the probe sends at a random phase: uniform in 0..1 ms on an
-ideal clock, median ≈ 0.5 ms); `daq_to_pwm_excess_*` is what is left beyond that wait,
-measured against the best case: the step's PWM datagram arriving as early after its period
-start as the fastest of the last 64 (this one included), i.e. extra wake latency and TET.
-The transport baseline, measured in the same run, is a loopback UDP round trip between two
-threads.
+left neutral. The target is built with the `robust` inner loop (H∞), which has direct
+feedthrough from the balance moment (up to 4.5e-4 rad per N·m), so that datagram is the
+write of the first step that used the frame: the runtime's path is measured, not a control
+law's dynamics. (The shipped `structured` default has none: it filters the measured moment,
+and its first visible PWM change came 7 steps after the frame: 6.6 ms, not the runtime.) A
+fresh target per trial because the controller state is not reset by disarm/arm or ctrl 0/1:
+after one step the pulses never return to neutral. The figure includes two loopback UDP
+hops (probe → target → probe) and the wait for the next 1 ms step (the probe sends at a
+random phase: uniform in 0..1 ms on an ideal clock, median ≈ 0.5 ms); `daq_to_pwm_excess_*`
+is what is left beyond that wait, measured against the best case: the step's PWM datagram
+arriving as early after its period start as the fastest of the last 64 (this one included),
+i.e. extra wake latency and TET. The transport baseline, measured in the same run, is a
+loopback UDP round trip between two threads.
 """
 
 from __future__ import annotations
@@ -28,15 +31,16 @@ import time
 from typing import Any
 
 from bench.common import log
-from bench.loop import c_tool, start_target
+from bench.loop import c_tool, start_target, target_exe
 
 STEP_RAW = 10000  # balance moment counts (50 N·m at the default scale), inside the range
+DESIGN = "robust"  # an inner loop with direct feedthrough from the balance moment
 
 
 def _trial(probe: str) -> tuple[float | None, float | None, str]:
     pwm = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     pwm.bind(("127.0.0.1", 0))
-    t = start_target(pwm_sock=pwm)
+    t = start_target(pwm_sock=pwm, exe=target_exe(DESIGN))
     try:
         res = subprocess.run([probe, str(pwm.fileno()), str(t.can_port), str(t.cmd_port),
                               str(STEP_RAW), "3000"], pass_fds=[pwm.fileno()],
@@ -120,6 +124,7 @@ def run(trials: int = 100, budget_s: float = 90.0) -> dict[str, Any]:
         "daq_to_pwm_failed_trials": failures,
         "daq_to_pwm_pwm_steps_after_send": after,
         "udp_round_trip_median_us": round(rtt, 1),
+        "daq_to_pwm_design": DESIGN,
         "daq_to_pwm_method": ("fresh target per trial, C probe: send balance step, first "
                               "PWM UDP datagram off neutral; includes 2 loopback hops and "
                               "the wait for the next 1 ms step, sent at a random phase; "

@@ -43,21 +43,26 @@ def c_tool(name: str, extra: list[str] | None = None) -> Path:
     return exe
 
 
-_built: list[Path] = []
+_built: dict[str, Path] = {}
 
 
-def target_exe() -> Path:
-    """sewt-target of the default setup in build/bench/target, (re)built once per run
-    (both steps are skipped when nothing changed)."""
-    if not _built:
+def target_exe(design_file: str | None = None) -> Path:
+    """sewt-target of the default setup in build/bench/target (with `design_file`: that inner
+    loop, in build/bench/target-DESIGN), (re)built once per run (both steps are skipped
+    when nothing changed)."""
+    key = design_file or ""
+    if key not in _built:
         from sewt.codegen.build_target import build_target
-        from sewt.codegen.config import Config
+        from sewt.codegen.config import Config, InnerLoop
         from sewt.codegen.pipeline import Layout, ensure_built
 
-        layout = Layout(TARGET_ROOT)
-        ensure_built(Config(), layout)
-        _built.append(build_target(layout.gen, layout.root, "cc"))
-    return _built[0]
+        cfg = Config() if design_file is None else Config(
+            inner_loop=InnerLoop(design_file=design_file))
+        layout = Layout(TARGET_ROOT if design_file is None
+                        else BENCH_BUILD / f"target-{design_file}")
+        ensure_built(cfg, layout)
+        _built[key] = build_target(layout.gen, layout.root, "cc")
+    return _built[key]
 
 
 # ----------------------------------------------------------------------------- statistics
@@ -192,7 +197,8 @@ class RunningTarget:
 
 def start_target(extra: list[str] | None = None, xcp_key: Path | None = None,
                  pwm_sock: socket.socket | None = None, can_port: int | None = None,
-                 pwm_port: int | None = None, duration_s: float = 600.0) -> RunningTarget:
+                 pwm_port: int | None = None, duration_s: float = 600.0,
+                 exe: Path | None = None) -> RunningTarget:
     """Free-running target on loopback ports, PWM over UDP into a socket bound here (so the
     PWM reader exists before the first write) unless `pwm_port` names another reader,
     bounded by --duration."""
@@ -202,7 +208,7 @@ def start_target(extra: list[str] | None = None, xcp_key: Path | None = None,
     pwm_port = pwm_port or pwm_sock.getsockname()[1]
     can_port = can_port or free_udp_port()
     cmd_port = free_udp_port()
-    args = [str(target_exe()), "--can", f"udp:127.0.0.1:{can_port}", "--pwm",
+    args = [str(exe or target_exe()), "--can", f"udp:127.0.0.1:{can_port}", "--pwm",
             f"udp:127.0.0.1:{pwm_port}", "--cmd", f"127.0.0.1:{cmd_port}", "--duration",
             f"{duration_s:g}", *(extra or [])]
     xcp_port = None
