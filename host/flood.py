@@ -92,6 +92,13 @@ def spoofed(src_port: int, dst_port: int, payload_: bytes) -> bytes:
                        0, lo, lo) + udp
 
 
+def send_spoofed(src_port: int, dst_port: int, payload_: bytes) -> None:
+    """One datagram in the name of 127.0.0.1:src_port (a raw socket: root): a forger on the
+    address and port of another socket of this host."""
+    with socket.socket(socket.AF_INET, socket.SOCK_RAW, socket.IPPROTO_RAW) as raw:
+        raw.sendto(spoofed(src_port, dst_port, payload_), ("127.0.0.1", 0))
+
+
 def flood_spoofed(port: int, src_port: int, seconds: float) -> int:
     data = spoofed(src_port, port, payload("xcp-auth"))
     sent = 0

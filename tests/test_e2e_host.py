@@ -459,11 +459,9 @@ def _agent(rig: Rig) -> Path:
 def _spoof(src_port: int, dst_port: int, payload: bytes) -> None:
     """A datagram with another socket's source port (raw socket, root): a forger on the
     host's own address."""
-    udp = struct.pack("!HHHH", src_port, dst_port, 8 + len(payload), 0) + payload
-    ip = struct.pack("!BBHHHBBH4s4s", 0x45, 0, 20 + len(udp), 0, 0, 64, socket.IPPROTO_UDP, 0,
-                     socket.inet_aton("127.0.0.1"), socket.inet_aton("127.0.0.1"))
-    with socket.socket(socket.AF_INET, socket.SOCK_RAW, socket.IPPROTO_RAW) as raw:
-        raw.sendto(ip + udp, ("127.0.0.1", 0))
+    from sewt.host.flood import send_spoofed
+
+    send_spoofed(src_port, dst_port, payload)
 
 
 def _frame(packet: bytes) -> bytes:

@@ -407,11 +407,9 @@ ERR_ACCESS_DENIED, ERR_ACCESS_LOCKED, ERR_BACKOFF = 0x24, 0x25, 0x33
 def _spoof(src_port: int, dst_port: int, payload: bytes) -> None:
     """One UDP datagram 127.0.0.1:src_port → 127.0.0.1:dst_port from a raw socket: the
     forger uses the connected master's own address and port (root only)."""
-    udp = struct.pack("!HHHH", src_port, dst_port, 8 + len(payload), 0) + payload
-    ip = struct.pack("!BBHHHBBH4s4s", 0x45, 0, 20 + len(udp), 0, 0, 64, socket.IPPROTO_UDP, 0,
-                     socket.inet_aton("127.0.0.1"), socket.inet_aton("127.0.0.1"))
-    with socket.socket(socket.AF_INET, socket.SOCK_RAW, socket.IPPROTO_RAW) as raw:
-        raw.sendto(ip + udp, ("127.0.0.1", 0))
+    from sewt.host.flood import send_spoofed
+
+    send_spoofed(src_port, dst_port, payload)
 
 
 def _frame(*packets: bytes) -> bytes:
