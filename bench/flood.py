@@ -28,7 +28,7 @@ from bench.loop import arm, start_target
 from sewt.codegen.config import Config
 from sewt.codegen.interfaces import build_interfaces
 from sewt.host.can_udp import UdpCanBus
-from sewt.host.flood import p99_us
+from sewt.host.flood import tet_quantile_us
 from sewt.host.target_lockstep import daq_frames
 
 
@@ -46,7 +46,8 @@ def _phase(t: Any, kind: str, seconds: float, src_port: int = 0) -> dict[str, An
     after = t.status()
     return {
         "flood": kind, "datagrams_sent": sent,
-        "tet_p99_us": p99_us(before["tet_hist"], after["tet_hist"]),
+        "tet_p99_us": tet_quantile_us(before["tet_hist"], after["tet_hist"], 0.99),
+        "tet_median_us": tet_quantile_us(before["tet_hist"], after["tet_hist"], 0.5),
         "steps": int(after["step"]) - int(before["step"]),
         "overruns": int(after["overruns"]) - int(before["overruns"]),
         "can_foreign_dropped": int(after["can_foreign"]) - int(before["can_foreign"]),

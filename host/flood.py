@@ -11,8 +11,8 @@ shares a GIL with the DAQ feeder:
   keyed master on 127.0.0.1:SRC_PORT (a raw socket: root), each tag an HMAC for the target
   to check.
 
-`p99_us` turns two snapshots of the target's TET histogram (`tet_hist=` in its status line,
-10 µs bins, the last one open) into the 99th percentile of the steps in between.
+`tet_quantile_us` turns two snapshots of the target's TET histogram (`tet_hist=` in its
+status line, 10 µs bins, the last one open) into a quantile of the steps in between.
 """
 
 from __future__ import annotations
@@ -135,8 +135,8 @@ def flood(kind: str, host: str, port: int, seconds: float, src_port: int = 0) ->
     return sent
 
 
-def p99_us(before: str, after: str) -> int:
-    """The 99th percentile TET (upper bin edge, µs) of the steps between two `tet_hist`
+def tet_quantile_us(before: str, after: str, q: float) -> int:
+    """The q-quantile TET (upper bin edge, µs) of the steps between two `tet_hist`
     snapshots; the open last bin reports as its lower edge + 1 bin (i.e. '≥ that')."""
     a = [int(v) for v in before.split(",")]
     b = [int(v) for v in after.split(",")]
@@ -145,10 +145,9 @@ def p99_us(before: str, after: str) -> int:
     seen = 0
     for i, c in enumerate(counts):
         seen += c
-        if total and seen >= 0.99 * total:
+        if total and seen >= q * total:
             return (i + 1) * TET_BIN_US
     return len(counts) * TET_BIN_US
-
 
 if __name__ == "__main__":
     kind_, host_, port_, seconds_ = sys.argv[1:5]

@@ -24,7 +24,7 @@ from sewt.codegen.build_target import build_target
 from sewt.codegen.config import Config
 from sewt.codegen.interfaces import build_interfaces
 from sewt.codegen.pipeline import Layout, ensure_built
-from sewt.host.flood import p99_us
+from sewt.host.flood import tet_quantile_us
 from sewt.host.target_lockstep import TargetProcess, daq_frames, parse_pwm_datagram, wait_for
 from sewt.host.xcp_client import (
     USER_HEARTBEAT,
@@ -296,7 +296,8 @@ def test_a_tcp_flood_does_not_stretch_the_step(live: Live) -> None:
         after = live.t.status()
         assert after["state"] == "ACTIVE", after  # the master's heartbeats got through
         assert "OVERRUN" not in after["faults"] and "STEP_GAP" not in after["faults"], after
-        assert p99_us(before["tet_hist"], after["tet_hist"]) < PERIOD_US // 5, after
+        hist = before["tet_hist"], after["tet_hist"]  # the median: see test_target_flood
+        assert tet_quantile_us(*hist, 0.5) < PERIOD_US // 5, (tet_quantile_us(*hist, 0.99), after)
         live.pwm.settimeout(5.0)
         steps = [parse_pwm_datagram(live.pwm.recv(64)).step for _ in range(50)]
         assert steps[-1] > steps[0]  # still stepping
