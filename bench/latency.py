@@ -3,7 +3,7 @@ target: median, p99, max over N trials.
 
 Each trial starts a fresh target (`--pwm udp:` into a socket bound here first), and a C
 probe (bench/c/latency_probe.c) feeds zero DAQ at 3 kHz per message, arms with the
-controller on, waits until ACTIVE with the pulses at neutral for 30 ms, then sends one
+controller on, waits until ACTIVE with the pulses at neutral for 80 ms, then sends one
 datagram stepping the balance moment and timestamps the first PWM datagram whose pulses
 left neutral. The target is built with the `robust` inner loop (H∞), which has direct
 feedthrough from the balance moment (up to 4.5e-4 rad per N·m), so that datagram is the
@@ -16,7 +16,10 @@ hops (probe → target → probe) and the wait for the next 1 ms step (the probe
 random phase: uniform in 0..1 ms on an ideal clock, median ≈ 0.5 ms); `daq_to_pwm_excess_*`
 is what is left beyond that wait, measured against the best case: the step's PWM datagram
 arriving as early after its period start as the fastest of the last 64 (this one included),
-i.e. extra wake latency and TET. The transport baseline, measured in the same run, is a
+i.e. extra wake latency and TET. Once ACTIVE the probe polls its socket without sleeping,
+so every arrival is timed when the datagram lands: a sleeping probe's own wake-up (an idle
+vCPU woken late) was timed as the target's before — excess p99 125–144 µs on a quiet
+machine, 28.5 µs polling. The transport baseline, measured in the same run, is a
 loopback UDP round trip between two threads.
 """
 

@@ -8,7 +8,8 @@
  * left neutral. The model has direct feedthrough from the balance moment, so that is the
  * PWM write of the first step that used the frame. The step is sent at a random delay of
  * 0..1 ms after a PWM datagram arrived (busy-waited: a timer wake-up on this VM is late and
- * would lock the send to the target's own step phase). The target's step schedule is
+ * would lock the send to the target's own step phase). Once ACTIVE the probe polls without
+ * sleeping, so arrival times are not its own wake-up. The target's step schedule is
  * estimated from the last 64 PWM datagrams (min of arrival - step * Ts), so the latency
  * beyond the unavoidable wait for the next period is printed as well.
  * Prints: latency_ns=L excess_ns=E pwm_step=K pwm_before=J
@@ -28,7 +29,8 @@
 #include <sys/socket.h>
 #include <time.h>
 
-#define NEUTRAL_FOR_NS (30000000LL) /* ACTIVE and neutral this long before the step */
+#define NEUTRAL_FOR_NS (80000000LL) /* ACTIVE and neutral this long before the step: the
+                                       * RING's estimate is all taken while polling */
 #define FEED_PERIOD_NS (333333LL)    /* one datagram with both frames: 3 kHz per message */
 #define TS_NS (1000000LL)
 #define RING (64)
@@ -134,7 +136,11 @@ int main(int argc, char **argv)
             next_feed = now_ns(); /* send the step now, from the feed branch */
             continue;
         }
-        struct timespec ts = {0, wait > 0 ? (long)wait : 0};
+        /* ACTIVE: poll without sleeping, so every arrival time (the schedule's estimate and
+         * the measured one alike) is taken when the datagram lands, not when a sleeping
+         * probe is woken (an idle vCPU on this VM wakes late, and that was timed as the
+         * target's latency) */
+        struct timespec ts = {0, wait > 0 && !active ? (long)wait : 0};
         struct pollfd fds[2] = {{pwm, POLLIN, 0}, {cfd, POLLIN, 0}};
         if (ppoll(fds, 2, &ts, NULL) <= 0) {
             continue;
