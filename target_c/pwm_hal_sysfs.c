@@ -10,11 +10,16 @@
 
 #include "pwm_hal.h"
 
+/* snprintf's result: did the whole path fit? A cut path could name another file. */
+static bool path_fits(int n, size_t size)
+{
+    return n >= 0 && (size_t)n < size;
+}
+
 /* dir + "/" + leaf; -ENAMETOOLONG rather than a silently cut path */
 static int join_path(char *out, size_t size, const char *dir, const char *leaf)
 {
-    const int n = snprintf(out, size, "%s/%s", dir, leaf);
-    return n < 0 || (size_t)n >= size ? -ENAMETOOLONG : 0;
+    return path_fits(snprintf(out, size, "%s/%s", dir, leaf), size) ? 0 : -ENAMETOOLONG;
 }
 
 static int write_text_file(const char *path, const char *text)
@@ -33,14 +38,20 @@ static int write_text_file(const char *path, const char *text)
 static int export_channel(const char *root, uint32_t chip, uint32_t channel, char *dir,
                           size_t dir_size)
 {
-    snprintf(dir, dir_size, "%s/pwmchip%u/pwm%u", root, (unsigned)chip, (unsigned)channel);
+    if (!path_fits(snprintf(dir, dir_size, "%s/pwmchip%u/pwm%u", root, (unsigned)chip,
+                            (unsigned)channel), dir_size)) {
+        return -ENAMETOOLONG;
+    }
     struct stat st;
     if (stat(dir, &st) == 0 && S_ISDIR(st.st_mode)) {
         return 0;
     }
     char path[PWM_HAL_PATH_MAX];
     char text[16];
-    snprintf(path, sizeof path, "%s/pwmchip%u/export", root, (unsigned)chip);
+    if (!path_fits(snprintf(path, sizeof path, "%s/pwmchip%u/export", root, (unsigned)chip),
+                   sizeof path)) {
+        return -ENAMETOOLONG;
+    }
     snprintf(text, sizeof text, "%u\n", (unsigned)channel);
     const int rc = write_text_file(path, text);
     if (rc != 0) {
@@ -116,8 +127,9 @@ int pwm_hal_sysfs_open(pwm_hal_t *h, const char *root, const pwm_hal_setup_t *se
             rc = setup_channel(h, i, dir, setup);
         }
         if (rc != 0) {
-            snprintf(err, err_size, "PWM %s/pwmchip%u/pwm%u: %s", root, (unsigned)setup->chip[i],
-                     (unsigned)setup->channel[i], strerror(-rc));
+            /* the reason before the root: a long root is what the message may cut */
+            snprintf(err, err_size, "PWM pwmchip%u/pwm%u: %s, under %s", (unsigned)setup->chip[i],
+                     (unsigned)setup->channel[i], strerror(-rc), root);
             return -1;
         }
     }

@@ -149,6 +149,19 @@ def test_a_port_in_use_is_a_start_error_not_a_timeout(target_exe: Path, tmp_path
             t.start()
 
 
+def test_a_pwm_root_too_long_for_its_paths_is_refused_by_name(target_exe: Path,
+                                                              tmp_path: Path) -> None:
+    """`--pwm sysfs:ROOT` with ROOT 500 characters: the channel paths do not fit the HAL's
+    512-byte buffers. Refused as too long, never opened cut (a cut path can name another
+    file: before, the export was written to the cut path and the error was 'No such file')."""
+    pad = 500 - len(str(tmp_path)) - 2
+    root = make_sysfs_tree(tmp_path / ("p" * (pad // 2)) / ("q" * (pad - pad // 2)))
+    assert len(str(root)) == 500 and (root / "pwmchip0" / "pwm0").is_dir()
+    t = TargetProcess(target_exe, f"sysfs:{root}")
+    with pytest.raises(RuntimeError, match=r"did not start: .*File name too long"):
+        t.start()
+
+
 def test_starts_disarmed_with_period_before_neutral_duty(target_exe: Path, tmp_path: Path,
                                                          daq: CanDaq) -> None:
     with start(target_exe, tmp_path) as t:
