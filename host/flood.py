@@ -149,6 +149,7 @@ def tet_quantile_us(before: str, after: str, q: float) -> int:
             return (i + 1) * TET_BIN_US
     return len(counts) * TET_BIN_US
 
+
 if __name__ == "__main__":
     kind_, host_, port_, seconds_ = sys.argv[1:5]
     src_ = int(sys.argv[5]) if len(sys.argv) > 5 else 0
