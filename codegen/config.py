@@ -76,8 +76,10 @@ class Engagement(_Section):
         description="the stick authority fades in over this time after engagement (smoothstep)",
     )
     gla_fade_s: float = Field(
-        1.0, ge=0.001, le=10,
-        description="the GLA acceleration feedback fades in (and out) over this time",
+        4.0, ge=0.001, le=10,
+        description="the GLA acceleration feedback fades in (and out) over this time "
+                    "(4 s: slower than the resonant GLA's own envelope, so switching on "
+                    "does not overshoot it)",
     )
 
 

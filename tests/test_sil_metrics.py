@@ -115,6 +115,20 @@ def test_scenario3_peak_includes_the_switch_on_and_torsion_change() -> None:
     assert not metrics.accepted(3, m, Config())  # the 12° kick fails the 8° bound
 
 
+def test_scenario3_a_transient_decaying_into_the_window_is_seen_against_its_settled_end() -> None:
+    """Flap amplitude 5° at 10 s decaying linearly to 4° at 12 s, then 4°: the window's maximum
+    holds the transient (overshoot 0 against it), its last 2 s say 4° (+25 %)."""
+    n = 14000
+    t = np.arange(n) * TS
+    amp = np.where(t < 10.0, 5.0, np.clip(5.0 - (t - 10.0) / 2.0, 4.0, 5.0))
+    outer = np.where(t >= 6.0, amp * np.cos(2 * np.pi * 8.5 * t), 0.0)
+    gust = np.sin(2 * np.pi * 8.5 * t)
+    tr = _trace(n, flap3_cmd_rad=outer * DEG, mx_wt_nm=gust, m_wr_x_nm=gust, m_wr_y_nm=gust)
+    m = metrics.scenario3(tr, scenarios.harmonic_gust(0.5), Config())
+    assert m["gla_switch_on_overshoot"] == pytest.approx(0.0, abs=1e-3)
+    assert m["gla_switch_on_overshoot_settled"] == pytest.approx(5.0 / 4.0 - 1.0, rel=1e-3)
+
+
 def test_scenario4_jump_and_peak_by_hand() -> None:
     """Engaged at 20 s: flap 2 goes 0 → 0.3° at the first engaged step, a 0.7° step at
     20.1 s, a 4.5° peak at 21.5 s; a 9° excursion at 22.5 s is outside both windows."""

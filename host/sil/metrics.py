@@ -31,6 +31,7 @@ RATE_OVERSHOOT = 1.1       # p may exceed the stick limit by 10 % (p_ref: not at
 RATE_RMS_OF_LIMIT = 0.2    # scenario 2: rate-tracking RMS ≤ 20 % of the stick limit ...
 RATE_MAX_OF_LIMIT = 0.5    # ... and its largest error ≤ 50 %
 GLA_FLAP_PEAK_DEG = 8.0
+GLA_LATE_S = 2.0          # the end of the on window a switch-on transient is judged against
 ENGAGE_JUMP_DEG, ENGAGE_PEAK_DEG = 0.5, 5.0
 ENGAGE_JUMP_S, ENGAGE_PEAK_S = 0.2, 2.0
 
@@ -131,6 +132,8 @@ def gla(t: np.ndarray, mx_nm: np.ndarray, flaps_deg: np.ndarray,
     inner = float(np.abs(flaps_deg[on, :2]).max()) if on.any() else 0.0
     steady = max(outer, inner)
     peak = peak_abs(flaps_deg[switched_on])
+    late = (t >= on_s[1] - GLA_LATE_S) & (t < on_s[1])  # the on window's settled end
+    settled = peak_abs(flaps_deg[late]) if late.any() else 0.0
     return {
         "gla_rms_reduction": 1.0 - rms_on / rms_off if rms_off > 0 else 0.0,
         "gla_flap_max_deg": outer,
@@ -144,6 +147,9 @@ def gla(t: np.ndarray, mx_nm: np.ndarray, flaps_deg: np.ndarray,
         "inner_flap_gla_peak_deg": peak_abs(flaps_deg[switched_on, :2]),
         # the switch-on's flap peak over the steady in-window one, − 1: 0 = no transient
         "gla_switch_on_overshoot": peak / steady - 1.0 if steady > 0 else math.inf,
+        # the same against the window's last GLA_LATE_S: a transient still decaying at the
+        # window's start is in the window's maximum, not in this one's reference
+        "gla_switch_on_overshoot_settled": peak / settled - 1.0 if settled > 0 else math.inf,
     }
 
 

@@ -71,7 +71,7 @@ const sewt_model_params_t sewt_model_default_params = {
     0.26179938779914941, /* flap_limit_rad */
     8.7266462599716483, /* flap_rate_limit_rad_s */
     1.0, /* engage_fade_s */
-    1.0, /* gla_fade_s */
+    4.0, /* gla_fade_s */
 };
 
 int sewt_model_initialize(sewt_model_t *m)

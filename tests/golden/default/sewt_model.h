@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_model: The chained 1 kHz step: every block wired as on the target (paper Fig. 6 / Fig. 7). (paper Figs. 6-7).
- * Definition: fdf118a2defbf515fe5786113d953ff179b532d89fdf2e29c8d43ccb55989b7a. CasADi step function sewt_model_f: 682 operations.
+ * Definition: 5fe8c6795667bb28a6cd1f23993b1f03dbbe726b54a1894a552eeefdf52b4235. CasADi step function sewt_model_f: 682 operations.
  *
  *
  *     raw DAQ ─► daq_map ─► M_x,WT, acc ─┬────────────────────────────► inner_loop ─► flaps
@@ -133,7 +133,7 @@ typedef struct {
     sewt_real_t flap_limit_rad; /* [rad] default 0.26179938779914941, range [0.0, 0.52359877559829882] */
     sewt_real_t flap_rate_limit_rad_s; /* [rad/s] default 8.7266462599716483, range [0.0, 87.266462599716476] */
     sewt_real_t engage_fade_s; /* [s] default 1.0, range [0.001, 10.0] */
-    sewt_real_t gla_fade_s; /* [s] default 1.0, range [0.001, 10.0] */
+    sewt_real_t gla_fade_s; /* [s] default 4.0, range [0.001, 10.0] */
 } sewt_model_params_t;
 
 /* One instance: state, parameters and the static work arrays of the CasADi function.

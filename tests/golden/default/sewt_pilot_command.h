@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_pilot_command: Pilot command model (paper §5.1, Fig. 8): RCAH blended into attitude control. (paper §5.1 Fig. 8).
- * Definition: fdf118a2defbf515fe5786113d953ff179b532d89fdf2e29c8d43ccb55989b7a. CasADi step function sewt_pilot_command_f: 71 operations.
+ * Definition: 5fe8c6795667bb28a6cd1f23993b1f03dbbe726b54a1894a552eeefdf52b4235. CasADi step function sewt_pilot_command_f: 71 operations.
  *
  *
  * Within ±rcah_limit the stick roll rate s (limited to ±L = ±stick_rate_limit) passes through

@@ -1,7 +1,7 @@
 /* generated from template xcp_bounds.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * XCP calibration bounds of the model parameters (sewt_model_params_t), from the
- * definitions (manifest fdf118a2defbf515fe5786113d953ff179b532d89fdf2e29c8d43ccb55989b7a).
+ * definitions (manifest 5fe8c6795667bb28a6cd1f23993b1f03dbbe726b54a1894a552eeefdf52b4235).
  * The XCP slave refuses any DOWNLOAD whose value is outside [lo, hi] or NaN.
  */
 #ifndef SEWT_XCP_BOUNDS_H
