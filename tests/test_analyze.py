@@ -133,7 +133,8 @@ def test_analyze_json_has_the_contract_keys(capsys: pytest.CaptureFixture[str]) 
                 "envelope_unstable_points", "envelope_unstable", "gla_amplification_max",
                 "gla_reduction_at_hz", "torsion_change_design_hz", "accepted",
                 "torsion_gla_flap_bound_deg", "torsion_target_feasible", "gla_off_nominal",
-                "gla_reduction_off_nominal_min", "gla_amplification_off_nominal_max"):
+                "gla_reduction_off_nominal_min", "gla_amplification_off_nominal_max",
+                "torsion_change_least_at_gla_reduction", "gla_reduction_most_at_torsion_cap"):
         assert key in res
     # the shipped wing: no controller meets the torsion and reduction goals within 8°
     assert res["torsion_gla_flap_bound_deg"] > res["gla_flap_limit_deg"] == 8.0

@@ -112,3 +112,19 @@ def test_torsion_target_conflicts_with_the_gla_flap_limits() -> None:
     # linear in the gust: half the gust, half the flaps (the same optimum, found again)
     full, half = la.gla_flap_bound(wing, 0.66, 1.2), la.gla_flap_bound(wing, 0.66, 1.2, 0.25)
     assert abs(half / full - 0.5) < 1e-4
+
+
+def test_the_torsion_trade_is_the_edge_of_the_flap_limit() -> None:
+    """The two ends of the trade `sewt analyze` reports sit on the 8° bound: the least torsion
+    rise with 66 % reduction fits, 1 % less does not; likewise the largest reduction with
+    +20 % torsion. Both beyond the goals (the goals together are infeasible)."""
+    wing = load_wing()
+    g = wing.gust_amplitude_m_s
+    trade = la.gla_torsion_trade(wing, 0.66, 1.2, 8.0)
+    least, most = (trade["torsion_change_least_at_gla_reduction"],
+                   trade["gla_reduction_most_at_torsion_cap"])
+    assert least > 0.2 and most < 0.66
+    assert la.gla_flap_bound(wing, 0.66, 1 + least, g) <= 8.0 < la.gla_flap_bound(
+        wing, 0.66, 1 + least - 0.01, g)
+    assert la.gla_flap_bound(wing, most, 1.2, g) <= 8.0 < la.gla_flap_bound(
+        wing, most + 0.01, 1.2, g)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -267,10 +268,44 @@ def analyze(defs: Definitions, wing: WingModel, env: Envelope | None = None,
                            gust_m_s=wing.gust_amplitude_m_s)
     out["torsion_gla_flap_bound_deg"] = bound
     out["torsion_target_feasible"] = bound <= acc.gla_flap_limit_deg
+    out |= gla_torsion_trade(wing, acc.gla_reduction_at_design_hz, 1 + acc.torsion_change_max,
+                             acc.gla_flap_limit_deg)
     out["gla_flap_limit_deg"] = acc.gla_flap_limit_deg
+    out["gla_reduction_goal"] = acc.gla_reduction_at_design_hz
+    out["torsion_change_goal"] = acc.torsion_change_max
     out["checks"] = checks
     out["accepted"] = all(checks.values())
     return out
+
+
+def _feasible_edge(feasible: Callable[[float], bool], infeasible_at: float, feasible_at: float,
+                   steps: int = 10) -> float:
+    """Bisection between a value where `feasible` is false and one where it is true (a
+    monotone property in between): the feasible end of the last bracket."""
+    a, b = infeasible_at, feasible_at
+    for _ in range(steps):
+        m = 0.5 * (a + b)
+        a, b = (a, m) if feasible(m) else (m, b)
+    return b
+
+
+def gla_torsion_trade(wing: WingModel, reduction: float, torsion_cap: float,
+                      flap_limit_deg: float) -> dict[str, float]:
+    """What any controller can have on this wing within the GLA flap limit, when the
+    reduction and torsion goals cannot both be met (`gla_flap_bound`): the least torsion
+    rise with the full reduction, and the largest reduction with the torsion cap. The two
+    ends of the trade a re-scoped goal would pick from."""
+    def within(red: float, cap: float) -> bool:
+        bound = gla_flap_bound(wing, red, cap, gust_m_s=wing.gust_amplitude_m_s, starts=4)
+        return bound <= flap_limit_deg
+
+    most_cap, most_red = 4.0, 0.999  # torsion ×4: beyond it the trade is not worth reporting
+    least = (_feasible_edge(lambda c: within(reduction, c), 0.0, most_cap) - 1.0
+             if within(reduction, most_cap) else math.inf)
+    most = (most_red if within(most_red, torsion_cap)
+            else _feasible_edge(lambda r: within(r, torsion_cap), most_red, 0.0))
+    return {"torsion_change_least_at_gla_reduction": least,
+            "gla_reduction_most_at_torsion_cap": most}
 
 
 def gla_flap_bound(wing: WingModel, reduction: float, torsion_cap: float,

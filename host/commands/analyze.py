@@ -70,6 +70,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"  torsion and reduction goals  need ≥ {bound:.2f}° of flap on this wing (limit "
           f"{res['gla_flap_limit_deg']:g}°): "
           f"{'feasible' if res['torsion_target_feasible'] else 'no controller meets both'}")
+    print(f"  within that flap limit       at {100 * res['gla_reduction_goal']:.0f} % reduction "
+          f"torsion rises ≥ {100 * res['torsion_change_least_at_gla_reduction']:+.0f} %; at "
+          f"{100 * res['torsion_change_goal']:+.0f} % torsion reduction ≤ "
+          f"{100 * res['gla_reduction_most_at_torsion_cap']:.0f} %")
     print(f"  envelope                     {res['envelope_points']} points, "
           f"{res['envelope_unstable_points']} unstable")
     for pt in res["envelope_unstable"][:10]:
