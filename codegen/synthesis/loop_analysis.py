@@ -296,7 +296,7 @@ def gla_torsion_trade(wing: WingModel, reduction: float, torsion_cap: float,
     rise with the full reduction, and the largest reduction with the torsion cap. The two
     ends of the trade a re-scoped goal would pick from."""
     def within(red: float, cap: float) -> bool:
-        bound = gla_flap_bound(wing, red, cap, gust_m_s=wing.gust_amplitude_m_s, starts=4)
+        bound = gla_flap_bound(wing, red, cap, gust_m_s=wing.gust_amplitude_m_s, starts=2)
         return bound <= flap_limit_deg
 
     most_cap, most_red = 4.0, 0.999  # torsion ×4: beyond it the trade is not worth reporting
@@ -310,7 +310,7 @@ def gla_torsion_trade(wing: WingModel, reduction: float, torsion_cap: float,
 
 def gla_flap_bound(wing: WingModel, reduction: float, torsion_cap: float,
                    gust_m_s: float = 0.5, f_hz: float = GLA_DESIGN_HZ,
-                   flaps: tuple[int, ...] = (0, 1, 2, 3), starts: int = 20) -> float:
+                   flaps: tuple[int, ...] = (0, 1, 2, 3), starts: int = 4) -> float:
     """The smallest largest-flap amplitude [°] with which any controller can reduce M_x,WT by
     `reduction` against the gust at `f_hz` while keeping the wing-root torsion within
     `torsion_cap` × the open loop's: at one frequency the closed loop is the open loop plus
