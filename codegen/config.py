@@ -77,9 +77,15 @@ class Engagement(_Section):
     )
     gla_fade_s: float = Field(
         4.0, ge=0.001, le=10,
-        description="the GLA acceleration feedback fades in (and out) over this time "
-                    "(4 s: slower than the resonant GLA's own envelope, so switching on "
-                    "does not overshoot it)",
+        description="the GLA acceleration feedback fades in over this time (4 s: slower "
+                    "than the resonant GLA's own envelope, so switching on does not "
+                    "overshoot it)",
+    )
+    gla_fade_out_s: float = Field(
+        1.0, ge=0.001, le=10,
+        description="the GLA acceleration feedback fades out over this time when GLA is "
+                    "switched off while engaged (an operator switching it off wants it "
+                    "off soon; disarming is immediate either way)",
     )
 
 

@@ -61,8 +61,8 @@ def test_pwm_range_that_does_not_fit_560_hz_names_the_channel(write_toml) -> Non
 
 def test_engagement_and_reference_keys(write_toml, default_lib) -> None:
     c = Config()
-    assert (c.engagement.fade_s, c.engagement.stick_fade_s, c.engagement.gla_fade_s) == (
-        1.0, 3.0, 4.0)
+    assert (c.engagement.fade_s, c.engagement.stick_fade_s, c.engagement.gla_fade_s,
+            c.engagement.gla_fade_out_s) == (1.0, 3.0, 4.0, 1.0)
     assert c.reference.accel_limit_deg_s2 == 30.0
     assert c.error_controller.ideal_omega_rad_s is None  # W_ref from the design file
     cfg = load_config(write_toml("[engagement]\nfade_s = 0.5\n[error_controller]\n"

@@ -313,10 +313,12 @@ def test_inner_loop_limits_enable_and_gla_switch(default_lib) -> None:
     assert np.abs(gla_on["flap3_cmd_rad"]).max() > 1e-3
     inst.reset()
     _full_fade(inst)
-    m = int(Config().engagement.gla_fade_s / TS) + 10  # GLA switched off while on: fades
-    acc_m = np.sin(2 * np.pi * 8.5 * np.arange(m) * TS) * 20.0  # out over gla_fade_s
-    fading = _run(inst, {f"acc{i}_m_s2": acc_m for i in range(1, 5)} | {"ctrl_enable": np.ones(m)})
+    # GLA switched off while on: fades out over gla_fade_out_s, not the slower fade-in
+    out = round(Config().engagement.gla_fade_out_s / TS)
+    fading = _run(inst, {k: v[:out - 5] for k, v in cols.items()})
     assert 0.0 < np.abs(fading["flap3_cmd_rad"][:50]).max()
+    assert inst.get_state()[-1] > 0.0
+    _run(inst, {k: v[:10] for k, v in cols.items()})
     assert inst.get_state()[-1] == 0.0
     # How the design allocates GLA (outer flaps only) is a closed-loop property of the
     # design, checked with the wing in tests/test_synthesis*.py and the SIL.

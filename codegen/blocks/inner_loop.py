@@ -14,9 +14,10 @@ Engagement (docs/control_law.md), independent of the design's matrices:
   with neutral, and the controller's state evolves with the inputs it is actually given
   (the inputs are faded, not the output, so nothing inside the controller winds up);
 - the GLA accelerations (the design's `gla_inputs`) are scaled by g = smoothstep(f_g), f_g
-  moving towards gla_enable (0/1) by Ts/`gla_fade_s` per step and reset to 0 while not
-  engaged: switching GLA on (or engaging with it on) fades it in, switching it off fades
-  it out. smoothstep(f) = 3f² − 2f³, polynomial, bit-exact with any libm.
+  moving towards gla_enable (0/1) by Ts/`gla_fade_s` per step up, Ts/`gla_fade_out_s`
+  down, and reset to 0 while not engaged: switching GLA on (or engaging with it on) fades
+  it in, switching it off fades it out. smoothstep(f) = 3f² − 2f³, polynomial, bit-exact
+  with any libm.
 """
 
 import casadi as ca
@@ -51,6 +52,8 @@ def params_of(cfg: Config) -> list[Param]:
         Param("engage_fade_s", "s", cfg.engagement.fade_s, 0.001, 10.0, key="engagement.fade_s"),
         Param("gla_fade_s", "s", cfg.engagement.gla_fade_s, 0.001, 10.0,
               key="engagement.gla_fade_s"),
+        Param("gla_fade_out_s", "s", cfg.engagement.gla_fade_out_s, 0.001, 10.0,
+              key="engagement.gla_fade_out_s"),
     ]
 
 
@@ -64,7 +67,8 @@ def build(cfg: Config, design: Design | None = None) -> Block:
     params = params_of(cfg)
     x, u, p = Symbols(states, "x"), Symbols(INPUTS, "u"), Symbols(params, "p")
     enabled = u["ctrl_enable"] > 0.5
-    gla_step = ca.if_else(u["gla_enable"] > 0.5, 1.0, -1.0) * ts / p["gla_fade_s"]
+    gla_step = ca.if_else(u["gla_enable"] > 0.5, ts / p["gla_fade_s"],
+                          -ts / p["gla_fade_out_s"])
     ctrl_fade_next = fade_next(x["ctrl_fade"], enabled, ts / p["engage_fade_s"])
     gla_fade_next = ca.if_else(enabled, clamp(x["gla_fade"] + gla_step, 0.0, 1.0), 0.0)
     fade, gla = smoothstep(x["ctrl_fade"]), smoothstep(x["gla_fade"])

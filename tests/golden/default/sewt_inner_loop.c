@@ -29,6 +29,7 @@ const sewt_inner_loop_params_t sewt_inner_loop_default_params = {
     8.7266462599716483, /* flap_rate_limit_rad_s */
     1.0, /* engage_fade_s */
     4.0, /* gla_fade_s */
+    1.0, /* gla_fade_out_s */
 };
 
 int sewt_inner_loop_initialize(sewt_inner_loop_t *m)
@@ -74,6 +75,7 @@ static void sewt_inner_loop_pack(const sewt_inner_loop_t *m, const sewt_inner_lo
     p[1] = m->p.flap_rate_limit_rad_s;
     p[2] = m->p.engage_fade_s;
     p[3] = m->p.gla_fade_s;
+    p[4] = m->p.gla_fade_out_s;
 }
 
 static void sewt_inner_loop_unpack(sewt_inner_loop_t *m, const casadi_real *x_next, const casadi_real *y, sewt_inner_loop_out_t *out)

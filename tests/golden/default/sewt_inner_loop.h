@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_inner_loop: Inner-loop integrated controller (paper §5.2): K = [K_r K_y] from a design file. (paper §5.2 Fig. 10).
- * Definition: 5fe8c6795667bb28a6cd1f23993b1f03dbbe726b54a1894a552eeefdf52b4235. CasADi step function sewt_inner_loop_f: 458 operations.
+ * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_inner_loop_f: 459 operations.
  *
  *
  *     x_k+1 = A x_k + B u_k,   δ_raw = C x_k + D u_k,   u = c · [M_x,cmd, M_x, g · acc1..4]
@@ -18,9 +18,10 @@
  *   with neutral, and the controller's state evolves with the inputs it is actually given
  *   (the inputs are faded, not the output, so nothing inside the controller winds up);
  * - the GLA accelerations (the design's `gla_inputs`) are scaled by g = smoothstep(f_g), f_g
- *   moving towards gla_enable (0/1) by Ts/`gla_fade_s` per step and reset to 0 while not
- *   engaged: switching GLA on (or engaging with it on) fades it in, switching it off fades
- *   it out. smoothstep(f) = 3f² − 2f³, polynomial, bit-exact with any libm.
+ *   moving towards gla_enable (0/1) by Ts/`gla_fade_s` per step up, Ts/`gla_fade_out_s`
+ *   down, and reset to 0 while not engaged: switching GLA on (or engaging with it on) fades
+ *   it in, switching it off fades it out. smoothstep(f) = 3f² − 2f³, polynomial, bit-exact
+ *   with any libm.
  *
  * Design: structured (order 13, sha256 c45e47e15fa5).
  */
@@ -33,7 +34,7 @@
 #define SEWT_INNER_LOOP_N_IN 8
 #define SEWT_INNER_LOOP_N_OUT 4
 #define SEWT_INNER_LOOP_N_STATE 19
-#define SEWT_INNER_LOOP_N_PARAM 4
+#define SEWT_INNER_LOOP_N_PARAM 5
 
 /* Inputs. */
 typedef struct {
@@ -84,6 +85,7 @@ typedef struct {
     sewt_real_t flap_rate_limit_rad_s; /* [rad/s] default 8.7266462599716483, range [0.0, 87.266462599716476] */
     sewt_real_t engage_fade_s; /* [s] default 1.0, range [0.001, 10.0] */
     sewt_real_t gla_fade_s; /* [s] default 4.0, range [0.001, 10.0] */
+    sewt_real_t gla_fade_out_s; /* [s] default 1.0, range [0.001, 10.0] */
 } sewt_inner_loop_params_t;
 
 /* One instance: state, parameters and the static work arrays of the CasADi function.
@@ -97,7 +99,7 @@ typedef struct {
     casadi_real w[sewt_inner_loop_f_SZ_W > 0 ? sewt_inner_loop_f_SZ_W : 1];
     casadi_real u_vec[8];
     casadi_real x_vec[19];
-    casadi_real p_vec[4];
+    casadi_real p_vec[5];
     casadi_real x_next_vec[19];
     casadi_real y_vec[4];
 } sewt_inner_loop_t;

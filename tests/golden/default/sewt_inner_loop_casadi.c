@@ -35,6 +35,7 @@ extern "C" {
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
+#define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_sq CASADI_PREFIX(sq)
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
@@ -68,9 +69,10 @@ int sewt_inner_loop_casadi_casadi_real_size(void) { return (int) sizeof(casadi_r
 
 static const casadi_int casadi_s0[3] = {19, 1, 1};
 static const casadi_int casadi_s1[3] = {8, 1, 1};
-static const casadi_int casadi_s2[3] = {4, 1, 1};
+static const casadi_int casadi_s2[3] = {5, 1, 1};
+static const casadi_int casadi_s3[3] = {4, 1, 1};
 
-/* sewt_inner_loop_f:(x[19],u[8],p[4])->(x_next[19],y[4]) */
+/* sewt_inner_loop_f:(x[19],u[8],p[5])->(x_next[19],y[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=5.0000000000000000e-01;
   w[1]=arg[1]? arg[1][6] : 0;
@@ -512,14 +514,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][17]=w[6];
   w[6]=arg[1]? arg[1][7] : 0;
   w[0]=(w[0]<w[6]);
-  w[6]=(w[0]?w[20]:0);
-  w[0]=(!w[0]);
-  w[27]=-1.;
-  w[0]=(w[0]?w[27]:0);
-  w[6]=(w[6]+w[0]);
-  w[28]=(w[28]*w[6]);
   w[6]=arg[2]? arg[2][3] : 0;
   w[28]=(w[28]/w[6]);
+  w[28]=(w[0]?w[28]:0);
+  w[0]=(!w[0]);
+  w[6]=-1.0000000000000000e-03;
+  w[27]=arg[2]? arg[2][4] : 0;
+  w[6]=(w[6]/w[27]);
+  w[0]=(w[0]?w[6]:0);
+  w[28]=(w[28]+w[0]);
   w[16]=(w[16]+w[28]);
   w[28]=0.;
   w[16]=casadi_fmax(w[16],w[28]);
@@ -589,7 +592,7 @@ const casadi_int* sewt_inner_loop_f_sparsity_in(casadi_int i) {
 const casadi_int* sewt_inner_loop_f_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
-    case 1: return casadi_s2;
+    case 1: return casadi_s3;
     default: return 0;
   }
 }

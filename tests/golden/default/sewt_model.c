@@ -72,6 +72,7 @@ const sewt_model_params_t sewt_model_default_params = {
     8.7266462599716483, /* flap_rate_limit_rad_s */
     1.0, /* engage_fade_s */
     4.0, /* gla_fade_s */
+    1.0, /* gla_fade_out_s */
 };
 
 int sewt_model_initialize(sewt_model_t *m)
@@ -160,6 +161,7 @@ static void sewt_model_pack(const sewt_model_t *m, const sewt_model_in_t *in, ca
     p[34] = m->p.flap_rate_limit_rad_s;
     p[35] = m->p.engage_fade_s;
     p[36] = m->p.gla_fade_s;
+    p[37] = m->p.gla_fade_out_s;
 }
 
 static void sewt_model_unpack(sewt_model_t *m, const casadi_real *x_next, const casadi_real *y, sewt_model_out_t *out)

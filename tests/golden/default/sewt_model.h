@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_model: The chained 1 kHz step: every block wired as on the target (paper Fig. 6 / Fig. 7). (paper Figs. 6-7).
- * Definition: 5fe8c6795667bb28a6cd1f23993b1f03dbbe726b54a1894a552eeefdf52b4235. CasADi step function sewt_model_f: 682 operations.
+ * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_model_f: 684 operations.
  *
  *
  *     raw DAQ ─► daq_map ─► M_x,WT, acc ─┬────────────────────────────► inner_loop ─► flaps
@@ -22,7 +22,7 @@
 #define SEWT_MODEL_N_IN 8
 #define SEWT_MODEL_N_OUT 22
 #define SEWT_MODEL_N_STATE 29
-#define SEWT_MODEL_N_PARAM 37
+#define SEWT_MODEL_N_PARAM 38
 
 /* Inputs. */
 typedef struct {
@@ -134,6 +134,7 @@ typedef struct {
     sewt_real_t flap_rate_limit_rad_s; /* [rad/s] default 8.7266462599716483, range [0.0, 87.266462599716476] */
     sewt_real_t engage_fade_s; /* [s] default 1.0, range [0.001, 10.0] */
     sewt_real_t gla_fade_s; /* [s] default 4.0, range [0.001, 10.0] */
+    sewt_real_t gla_fade_out_s; /* [s] default 1.0, range [0.001, 10.0] */
 } sewt_model_params_t;
 
 /* One instance: state, parameters and the static work arrays of the CasADi function.
@@ -147,7 +148,7 @@ typedef struct {
     casadi_real w[sewt_model_f_SZ_W > 0 ? sewt_model_f_SZ_W : 1];
     casadi_real u_vec[8];
     casadi_real x_vec[29];
-    casadi_real p_vec[37];
+    casadi_real p_vec[38];
     casadi_real x_next_vec[29];
     casadi_real y_vec[22];
 } sewt_model_t;

@@ -34,7 +34,7 @@ int sewt_model_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
 #define sewt_model_f_SZ_ARG 3
 #define sewt_model_f_SZ_RES 2
 #define sewt_model_f_SZ_IW 0
-#define sewt_model_f_SZ_W 66
+#define sewt_model_f_SZ_W 65
 void sewt_model_casadi_casadi_version(int* major, int* minor, int* patch);
 int sewt_model_casadi_casadi_int_size(void);
 int sewt_model_casadi_casadi_real_size(void);

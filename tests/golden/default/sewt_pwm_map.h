@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_pwm_map: PWM map (paper §6): flap angle → servo pulse width in whole nanoseconds. (paper §6).
- * Definition: 5fe8c6795667bb28a6cd1f23993b1f03dbbe726b54a1894a552eeefdf52b4235. CasADi step function sewt_pwm_map_f: 49 operations.
+ * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_pwm_map_f: 49 operations.
  *
  *
  *     pulse = clamp(round(neutral + direction · gain · δ), min, max)

@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_reference_model: Reference model (paper §5.1): second order with rate feed-forward, as a saturated (paper §5.1 Fig. 8).
- * Definition: 5fe8c6795667bb28a6cd1f23993b1f03dbbe726b54a1894a552eeefdf52b4235. CasADi step function sewt_reference_model_f: 53 operations.
+ * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_reference_model_f: 53 operations.
  *
  * command filter that never demands more than the stick rate limit L.
  *

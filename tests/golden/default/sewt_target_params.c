@@ -44,6 +44,7 @@ const char *const sewt_target_param_names[SEWT_TARGET_N_PARAMS] = {
     "flap_rate_limit_rad_s",
     "engage_fade_s",
     "gla_fade_s",
+    "gla_fade_out_s",
 };
 
 void sewt_target_params_values(const sewt_model_params_t *p, double values[SEWT_TARGET_N_PARAMS])
@@ -85,4 +86,5 @@ void sewt_target_params_values(const sewt_model_params_t *p, double values[SEWT_
     values[34] = p->flap_rate_limit_rad_s;
     values[35] = p->engage_fade_s;
     values[36] = p->gla_fade_s;
+    values[37] = p->gla_fade_out_s;
 }

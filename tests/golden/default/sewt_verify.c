@@ -113,6 +113,7 @@ void sewt_model_get_params(const sewt_model_t *m, double *p)
     p[34] = m->p.flap_rate_limit_rad_s;
     p[35] = m->p.engage_fade_s;
     p[36] = m->p.gla_fade_s;
+    p[37] = m->p.gla_fade_out_s;
 }
 
 void sewt_model_set_params(sewt_model_t *m, const double *p)
@@ -154,6 +155,7 @@ void sewt_model_set_params(sewt_model_t *m, const double *p)
     m->p.flap_rate_limit_rad_s = p[34];
     m->p.engage_fade_s = p[35];
     m->p.gla_fade_s = p[36];
+    m->p.gla_fade_out_s = p[37];
 }
 
 /* n_steps steps; u is n_steps x N_IN, y is n_steps x N_OUT and x is n_steps x N_STATE
@@ -628,6 +630,7 @@ void sewt_inner_loop_get_params(const sewt_inner_loop_t *m, double *p)
     p[1] = m->p.flap_rate_limit_rad_s;
     p[2] = m->p.engage_fade_s;
     p[3] = m->p.gla_fade_s;
+    p[4] = m->p.gla_fade_out_s;
 }
 
 void sewt_inner_loop_set_params(sewt_inner_loop_t *m, const double *p)
@@ -636,6 +639,7 @@ void sewt_inner_loop_set_params(sewt_inner_loop_t *m, const double *p)
     m->p.flap_rate_limit_rad_s = p[1];
     m->p.engage_fade_s = p[2];
     m->p.gla_fade_s = p[3];
+    m->p.gla_fade_out_s = p[4];
 }
 
 /* n_steps steps; u is n_steps x N_IN, y is n_steps x N_OUT and x is n_steps x N_STATE

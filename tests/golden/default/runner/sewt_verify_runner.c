@@ -25,7 +25,7 @@ typedef struct {
 } dims_t;
 
 static const dims_t block_dims[] = {
-    { 8, 22, 29, 37 }, /* sewt_model */
+    { 8, 22, 29, 38 }, /* sewt_model */
     { 5, 5, 0, 10 }, /* sewt_daq_map */
     { 1, 1, 0, 2 }, /* sewt_sim_interface */
     { 3, 3, 2, 5 }, /* sewt_roll_sim */
@@ -33,7 +33,7 @@ static const dims_t block_dims[] = {
     { 5, 3, 2, 4 }, /* sewt_reference_model */
     { 6, 2, 4, 6 }, /* sewt_error_controller */
     { 1, 1, 0, 2 }, /* sewt_control_interface */
-    { 8, 4, 19, 4 }, /* sewt_inner_loop */
+    { 8, 4, 19, 5 }, /* sewt_inner_loop */
     { 4, 4, 0, 16 }, /* sewt_pwm_map */
     { 11, 16, 51, 0 }, /* sewt_wing */
 };
@@ -64,7 +64,7 @@ static int serve(int block, int mode, long n, const double *x0, const double *p,
     const dims_t d = block_dims[block];
     double *y = calloc((size_t)(n * d.n_out + 1), sizeof(double));
     double *x = calloc((size_t)(n * (d.n_state > 0 ? d.n_state : 1) + 1), sizeof(double));
-    double defaults[66];
+    double defaults[67];
     int rc = -1;
     if (y == NULL || x == NULL) {
         goto done;

@@ -43,6 +43,7 @@ const xcp_bound_t sewt_xcp_param_bounds[SEWT_XCP_N_PARAM_BOUNDS] = {
     {"flap_rate_limit_rad_s", (uint32_t)offsetof(sewt_model_params_t, flap_rate_limit_rad_s), 0.0, 87.266462599716476, XCP_BOUND_RANGE},
     {"engage_fade_s", (uint32_t)offsetof(sewt_model_params_t, engage_fade_s), 0.001, 10.0, XCP_BOUND_RANGE},
     {"gla_fade_s", (uint32_t)offsetof(sewt_model_params_t, gla_fade_s), 0.001, 10.0, XCP_BOUND_RANGE},
+    {"gla_fade_out_s", (uint32_t)offsetof(sewt_model_params_t, gla_fade_out_s), 0.001, 10.0, XCP_BOUND_RANGE},
 };
 
 /* The table is in struct order and covers every field: a mismatch fails the build. */

@@ -1,7 +1,7 @@
 /* generated from template xcp_bounds.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * XCP calibration bounds of the model parameters (sewt_model_params_t), from the
- * definitions (manifest 5fe8c6795667bb28a6cd1f23993b1f03dbbe726b54a1894a552eeefdf52b4235).
+ * definitions (manifest 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903).
  * The XCP slave refuses any DOWNLOAD whose value is outside [lo, hi] or NaN.
  */
 #ifndef SEWT_XCP_BOUNDS_H
@@ -10,7 +10,7 @@
 #include "sewt_model.h"
 #include "xcp_slave.h"
 
-#define SEWT_XCP_N_PARAM_BOUNDS 37
+#define SEWT_XCP_N_PARAM_BOUNDS 38
 
 extern const xcp_bound_t sewt_xcp_param_bounds[SEWT_XCP_N_PARAM_BOUNDS];
 
