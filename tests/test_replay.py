@@ -154,12 +154,13 @@ def test_every_channel_has_a_unit_and_a_comment(sil_rec: tuple[Path, Path]) -> N
                 seen += 1
         assert mdf.get(COUNTER).samples.dtype == np.uint32
         assert mdf.get("ctrl_enable").unit == DIMENSIONLESS
-        n_states = len(build_definitions(default_config()).model.states)  # the design's order
-        assert len(mdf.groups) == 2 and seen > 8 + 22 + n_states + 37
+        model = build_definitions(default_config()).model
+        n_states, n_params = len(model.states), len(model.params)  # the design's order
+        assert len(mdf.groups) == 2 and seen > 8 + 22 + n_states + n_params
     finally:
         mdf.close()
     back = read_mf4(rec)
-    assert back.params is not None and back.params.values.shape == (1, 37)
+    assert back.params is not None and back.params.values.shape == (1, n_params)
     assert back.meta["source"] == "sil" and back.meta["initial_state"] == "reset"
 
 
