@@ -87,7 +87,7 @@ class Sink:
 
 
 def _fly(exe: Path, cfg: Config, extra: list[str], sink: Sink) -> tuple[RunningTarget, Any]:
-    t = start_target(extra, pwm_sock=sink.sock, duration_s=60)
+    t = start_target(extra, pwm_sock=sink.sock, duration_s=60, exe=exe)
     bus = UdpCanBus(channel=f"127.0.0.1:{t.can_port}")
     frames = daq_frames(build_interfaces(cfg).can, dict.fromkeys(
         ["balance_mx", "acc1", "acc2", "acc3", "acc4"], 300))
@@ -97,7 +97,8 @@ def _fly(exe: Path, cfg: Config, extra: list[str], sink: Sink) -> tuple[RunningT
         while not stop.wait(0.001):
             bus.send_batch(frames)
 
-    threading.Thread(target=feed, daemon=True).start()
+    feeder = threading.Thread(target=feed, daemon=True)
+    feeder.start()
     time.sleep(0.3)
     for text in (f"stick {STICK.hex()}", "ctrl 1", "gla 1", "arm"):
         t.command(text)
@@ -107,6 +108,7 @@ def _fly(exe: Path, cfg: Config, extra: list[str], sink: Sink) -> tuple[RunningT
 
     def close() -> None:
         stop.set()
+        feeder.join()  # its last send before the socket closes
         bus.shutdown()
 
     return t, close
@@ -118,10 +120,7 @@ def _report_us(out: str) -> int:
 
 
 def run(runs: int = 5, realtime: bool = True) -> dict[str, Any]:
-    import bench.loop as loop
-
     exe, cfg = _exe()
-    loop._built[:] = [exe]  # start_target runs this build
     rt = [] if realtime else ["--no-rt"]
     res: dict[str, list[float]] = {k: [] for k in ("stop_neutral_after_ms", "stop_silence_ms",
                                                    "stop_gap_ms", "kill_neutral_after_ms",

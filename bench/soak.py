@@ -385,11 +385,10 @@ def _xcp_link(transport: str | None, link_timeout_ms: int) -> XcpLink | None:
                    link_timeout_ms)
 
 
-def _use_daq_timeout(timeout_ms: float) -> None:
+def _use_daq_timeout(timeout_ms: float) -> Path:
     """A build whose DAQ messages time out after `timeout_ms` (the default layout's 5 ms
-    otherwise): on a loaded VM the Python vwt stalls for longer than 5 ms."""
+    otherwise): on a loaded VM the Python vwt stalls for longer than 5 ms. Its target."""
     global DAQ_TIMEOUT_S
-    import bench.loop as loop
     from sewt.codegen.build_target import build_target
     from sewt.codegen.config import Config
     from sewt.codegen.interfaces.can_daq import default_layout, layout_to_dict
@@ -405,15 +404,14 @@ def _use_daq_timeout(timeout_ms: float) -> None:
     cfg = Config.model_validate({"daq": {"can_layout": str(root / "layout.json")}})
     built = Layout(root)
     ensure_built(cfg, built)
-    loop._built[:] = [build_target(built.gen, built.root, "cc")]
+    return build_target(built.gen, built.root, "cc")
 
 
 def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
          transport: str | None = "udp", link_timeout_ms: int = 1000,
          daq_timeout_ms: float = 5.0) -> dict[str, Any]:
     rng = random.Random(seed)
-    if daq_timeout_ms != 5.0:
-        _use_daq_timeout(daq_timeout_ms)
+    exe = _use_daq_timeout(daq_timeout_ms) if daq_timeout_ms != 5.0 else None
     xcp = _xcp_link(transport, link_timeout_ms)
     kinds = EXPECTED | (XCP_EXPECTED if xcp is not None else {})
     seconds = minutes * 60.0
@@ -439,7 +437,8 @@ def soak(minutes: float, seed: int, gap_ms: float = 50.0, watchdog_ms: int = 20,
 
     def launch() -> RunningTarget:
         return start_target(target_args, can_port=target_can,
-                            pwm_port=relay.pwm_in.getsockname()[1], duration_s=seconds + 60)
+                            pwm_port=relay.pwm_in.getsockname()[1], duration_s=seconds + 60,
+                            exe=exe)
 
     t = launch()
     host = Host(xcp) if xcp is not None else None
