@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,6 +24,7 @@ import numpy as np
 
 from sewt.codegen.chain import Definitions
 from sewt.codegen.synthesis import closed_loop as cl
+from sewt.codegen.synthesis import hinf
 from sewt.codegen.synthesis import robust
 from sewt.host.wing.model import WingModel, from_params
 
@@ -278,17 +278,6 @@ def analyze(defs: Definitions, wing: WingModel, env: Envelope | None = None,
     return out
 
 
-def _feasible_edge(feasible: Callable[[float], bool], infeasible_at: float, feasible_at: float,
-                   steps: int = 10) -> float:
-    """Bisection between a value where `feasible` is false and one where it is true (a
-    monotone property in between): the feasible end of the last bracket."""
-    a, b = infeasible_at, feasible_at
-    for _ in range(steps):
-        m = 0.5 * (a + b)
-        a, b = (a, m) if feasible(m) else (m, b)
-    return b
-
-
 def gla_torsion_trade(wing: WingModel, reduction: float, torsion_cap: float,
                       flap_limit_deg: float) -> dict[str, float]:
     """What any controller can have on this wing within the GLA flap limit, when the
@@ -300,10 +289,12 @@ def gla_torsion_trade(wing: WingModel, reduction: float, torsion_cap: float,
         return bound <= flap_limit_deg
 
     most_cap, most_red = 4.0, 0.999  # torsion ×4: beyond it the trade is not worth reporting
-    least = (_feasible_edge(lambda c: within(reduction, c), 0.0, most_cap) - 1.0
+    # both by hinf.bisect_gamma (the smallest feasible value above an infeasible one): the
+    # least cap directly, the largest reduction as the smallest shortfall from most_red
+    least = (hinf.bisect_gamma(lambda c: within(reduction, c), 0.0, most_cap, 1e-3) - 1.0
              if within(reduction, most_cap) else math.inf)
-    most = (most_red if within(most_red, torsion_cap)
-            else _feasible_edge(lambda r: within(r, torsion_cap), most_red, 0.0))
+    most = (most_red if within(most_red, torsion_cap) else most_red - hinf.bisect_gamma(
+        lambda short: within(most_red - short, torsion_cap), 0.0, most_red, 1e-3))
     return {"torsion_change_least_at_gla_reduction": least,
             "gla_reduction_most_at_torsion_cap": most}
 
