@@ -24,8 +24,7 @@ import numpy as np
 
 from sewt.codegen.chain import Definitions
 from sewt.codegen.synthesis import closed_loop as cl
-from sewt.codegen.synthesis import hinf
-from sewt.codegen.synthesis import robust
+from sewt.codegen.synthesis import hinf, robust
 from sewt.host.wing.model import WingModel, from_params
 
 HZ = 2 * math.pi
