@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from sewt import outputs
+from sewt import outputs, strict_json
 from sewt.errors import UserError
 from sewt.host.campaign import engine, spec
 
@@ -42,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or Path("build") / "campaign" / args.spec.stem
     result = engine.run(s, out, args.workers, args.scheduler, sys.stderr)
     if args.json:
-        print(json.dumps({k: v for k, v in result.json().items()
+        print(strict_json.dumps({k: v for k, v in result.json().items()
                           if k not in ("startup_s", "compute_s")}))
     else:
         print(f"{result.cases} cases: {result.computed} computed, {result.cached} cached, "

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-from sewt import outputs
+from sewt import outputs, strict_json
 from sewt.codegen.config import Config
 from sewt.codegen.design_file import Design, load_design
 from sewt.codegen.synthesis import loop_tuning as lt
@@ -126,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
         if "loop_tuning" in s:
             shown["loop_tuning"] = {k: v for k, v in s["loop_tuning"].items()
                                     if k != "corner_figures"}
-        print(json.dumps(shown | {"out": str(args.out)}))
+        print(strict_json.dumps(shown | {"out": str(args.out)}))
     else:
         for k in _SHOWN:
             print(f"  {k:32s} {s.get(k)}")

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
+from sewt import strict_json
 from sewt.paths import DEFAULT_BUILD
 
 
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
         library = library_instances(cfg, args.build_dir)[0]
     res = replay(args.file, rec, defs.model, library)
     if args.json:
-        print(json.dumps({"file": str(args.file), "line": res.line(), **res.doc()}))
+        print(strict_json.dumps({"file": str(args.file), "line": res.line(), **res.doc()}))
     else:
         print(res.line())
     return 0 if res.mismatch is None and res.gaps == 0 else 1

@@ -12,12 +12,11 @@ on together; `engage_flap_jump_deg` and `engage_flap_peak_deg` as `sewt sil 4`.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
-from sewt import outputs
+from sewt import outputs, strict_json
 from sewt.errors import UserError
 from sewt.host import live_scenario as live
 from sewt.host.commands._common import Progress, add_build_dir
@@ -98,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
            "gaps": v["gaps"], "states": v["states"], "faults": v["faults"],
            "recording": str(out)}
     if args.json:
-        print(json.dumps(doc))
+        print(strict_json.dumps(doc))
     else:
         for k, val in doc.items():
             print(f"{k:>24}: {val}")

@@ -4,10 +4,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
-from sewt import outputs
+from sewt import outputs, strict_json
 from sewt.errors import UserError
 from sewt.host.commands._common import add_build_dir, add_config, config_of
 from sewt.host.sil import session
@@ -67,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         doc = {"scenario": args.scenario, "title": res.scenario.title,
                "design": cfg.inner_loop.design_file, "accepted": res.accepted, **res.metrics}
-        print(json.dumps(doc))
+        print(strict_json.dumps(doc))
         print(session.table(res), file=sys.stderr)
     else:
         print(session.table(res))
