@@ -127,14 +127,19 @@ def test_trim_point_is_at_rest(lin) -> None:
 
 def test_analyze_json_has_the_contract_keys(capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["analyze", "--json"])
-    res = json.loads(capsys.readouterr().out)
+
+    def not_json(name: str) -> None:
+        raise AssertionError(f"--json printed {name}: not JSON")
+
+    res = json.loads(capsys.readouterr().out, parse_constant=not_json)
     for key in ("disk_margin_simultaneous_db", "disk_margin_loop_at_a_time_db",
                 "common_gain_margin_db", "spectral_radius", "envelope_points",
                 "envelope_unstable_points", "envelope_unstable", "gla_amplification_max",
                 "gla_reduction_at_hz", "torsion_change_design_hz", "accepted",
                 "torsion_gla_flap_bound_deg", "torsion_target_feasible", "gla_off_nominal",
                 "gla_reduction_off_nominal_min", "gla_amplification_off_nominal_max",
-                "torsion_change_least_at_gla_reduction", "gla_reduction_most_at_torsion_cap"):
+                "torsion_change_least_at_gla_reduction", "gla_reduction_most_at_torsion_cap",
+                "torsion_peak_change", "torsion_peak_closed_at_hz"):
         assert key in res
     # the shipped wing: no controller meets the torsion and reduction goals within 8°
     assert res["torsion_gla_flap_bound_deg"] > res["gla_flap_limit_deg"] == 8.0

@@ -227,6 +227,11 @@ def gla_sweep(lin: cl.ChainLin, lw: cl.LiftedWing, ts_s: float,
         "torsion_change_max": float(ratio[i_t, 2] - 1),
         "torsion_change_max_at_hz": float(f[i_t]),
         "torsion_change_at_hz": {f"{h:g}": float(ratio[i, 2] - 1) for h, i in at.items()},
+        # the largest torsion over the band, closed over open: the design-load view. The
+        # open loop's torsion is least near the first mode (0.16 N·m at 8.5 Hz against
+        # 0.35 at 1 Hz on the shipped wing), so a rise there can leave the peak unchanged
+        "torsion_peak_change": float(closed[:, 2].max() / opened[:, 2].max() - 1),
+        "torsion_peak_closed_at_hz": float(f[int(np.argmax(closed[:, 2]))]),
     }
 
 

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 
+from sewt import strict_json
 from sewt.codegen.chain import build_definitions
 from sewt.codegen.synthesis.loop_analysis import analyze
 from sewt.host.commands._common import add_config, config_of
@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     wing = load_wing(args.wing)
     res = analyze(build_definitions(cfg), wing)
     if args.json:
-        print(json.dumps(res))
+        print(strict_json.dumps(res))
         return 0 if res["accepted"] else 1
     print(f"sewt analyze: design {res['design']}, wing {res['wing']}")
     print(f"  spectral radius              {res['spectral_radius']:.6f}"
@@ -66,6 +66,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"  torsion change at 8.5 Hz     {100 * res['torsion_change_design_hz']:+.0f} % "
               f"(max {100 * res['torsion_change_max']:+.0f} % at "
               f"{res['torsion_change_max_at_hz']:.1f} Hz)")
+        print(f"  torsion peak over 1-20 Hz    {100 * res['torsion_peak_change']:+.0f} % "
+              f"(closed-loop peak at {res['torsion_peak_closed_at_hz']:.1f} Hz; reported, "
+              "not checked)")
     bound = res["torsion_gla_flap_bound_deg"]
     print(f"  torsion and reduction goals  need ≥ {bound:.2f}° of flap on this wing (limit "
           f"{res['gla_flap_limit_deg']:g}°): "
