@@ -177,6 +177,7 @@ def evaluate_design(cfg: Config, design: Design, wing: WingModel, gains: dict[st
         out |= la.gla_sweep(lin, lw, ts, n=60)
         out |= allocation_figures(lin, lw, ts)
         out |= stick_figures(cl.close(lin, lw), ts)
+        out |= release_overshoot(cl.close(lin, lw, flap_gain=WEAK_FLAPS), ts)
     out |= la.envelope(lin, wing, ts, env)
     return out
 
@@ -195,6 +196,26 @@ def stick_figures(loop: cl.Loop, ts_s: float, rate_deg_s: float = 15.0) -> dict[
     late = t >= 2.0
     return {"stick_p_max_deg_s": float(p.max()),
             "stick_p_rms_error_deg_s": float(np.sqrt(np.mean((p[late] - rate_deg_s) ** 2)))}
+
+
+WEAK_FLAPS = 0.5  # the envelope's weakest flaps (also ≈ the shipped wing at 20 m/s)
+
+
+def release_overshoot(loop: cl.Loop, ts_s: float, rate_deg_s: float = 15.0,
+                      hold_s: float = 4.0) -> dict[str, float]:
+    """Φ past its value at the stick's release (the stick at `rate_deg_s` for `hold_s`, then
+    centred), for a loop closed with weak flaps: the linear view of scenario 1 on a weak
+    wing, where the roll overshoots the angle it was released at (the SIL's bank-limit
+    overshoot at 20 m/s or ×0.5 effectiveness: 5–7°). A slower outer loop lowers the gust
+    amplification at 1–3 Hz and raises this; the nominal figures see neither."""
+    n = round((1.0 + hold_s + 7.0) / ts_s)
+    t = np.arange(n) * ts_s
+    w = np.zeros((n, loop.b.shape[1]))
+    w[:, cl.Loop.W_STICK] = np.where((t >= 1.0) & (t < 1.0 + hold_s),
+                                     math.radians(rate_deg_s), 0.0)
+    phi = np.degrees(cl.simulate(loop, w)[:, cl.Loop.Z_PHI])
+    k = round((1.0 + hold_s) / ts_s)
+    return {"release_overshoot_weak_deg": float(phi[k:].max() - phi[k - 1])}
 
 
 def cost(o: dict[str, Any]) -> float:
