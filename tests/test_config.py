@@ -76,7 +76,7 @@ def test_engagement_and_reference_keys(write_toml, default_lib) -> None:
         load_config(path)
     params = {p.name: p.value for p in default_lib.defs.model.params}
     weights = default_lib.defs.design.metadata["weights"]  # the default design's W_ref
-    assert params["ideal_omega_rad_s"] == weights["ref_omega_rad_s"] == 37.08
+    assert params["ideal_omega_rad_s"] == weights["ref_omega_rad_s"] == 40.0
     assert params["ideal_zeta"] == weights["ref_zeta"] == 0.7
     assert params["ref_accel_limit_rad_s2"] == 30.0 * DEG
     assert params["engage_fade_s"] == 1.0 and params["stick_fade_s"] == 3.0

@@ -30,12 +30,18 @@ from pathlib import Path
 
 import pytest
 
+from sewt.codegen.blocks.error_controller import error_gains
+from sewt.codegen.config import Config
+from sewt.codegen.design_file import load_design
 from sewt.codegen.interfaces.can_daq import default_layout, layout_to_dict
 from sewt.host.cli import main
 from sewt.host.link import Session, parse_status
 from sewt.host.target_lockstep import free_udp_port
 
 GLA_MARGIN = 0.05  # |live − SIL| of gla_rms_reduction (measured: 0.719 live vs 0.721 SIL)
+# the default design's outer-loop gain, as the target starts with it: tests that change it
+# set it back (arming refuses parameters that differ from the manifest)
+K_RATE = error_gains(Config(), load_design(Config().inner_loop.design_file, 0.001))["k_rate_1_s"]
 LOST_TIME_S = 0.028  # 0.2 % of scenario 3's 14 s: what a live run may lose and be judged
 
 
@@ -161,7 +167,7 @@ def test_wrong_key_leaves_calibration_locked_and_the_target_disarmed(
     assert rc == 0 and f"state={before}" in out and "host_link_lost=0" in out
     assert rig.target()["state"] == "DISARMED"
     rc, out, _ = _run(["get", "k_rate_1_s", *rig.args()], capsys)
-    assert rc == 0 and out.startswith("k_rate_1_s = 3.0 ")  # unchanged
+    assert rc == 0 and out.startswith(f"k_rate_1_s = {K_RATE} ")  # unchanged
 
 
 def test_get_and_set_with_bounds(rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:
@@ -178,7 +184,7 @@ def test_get_and_set_with_bounds(rig: Rig, capsys: pytest.CaptureFixture[str]) -
         rc, out, _ = _run(["get", "k_rate_1_s_active", *rig.args()], capsys)
         assert out.startswith("k_rate_1_s_active = 4.5")  # committed at a step boundary
     finally:
-        assert _run(["set", "k_rate_1_s", "3.0", *rig.args()], capsys)[0] == 0  # arming needs it
+        assert _run(["set", "k_rate_1_s", str(K_RATE), *rig.args()], capsys)[0] == 0
 
 
 def test_arm_disarm_and_switches(rig: Rig, capsys: pytest.CaptureFixture[str]) -> None:

@@ -15,6 +15,7 @@ from typing import TypeVar
 
 import can
 import pytest
+from test_e2e_host import K_RATE
 
 from sewt.codegen.build_target import build_target
 from sewt.codegen.config import Config
@@ -183,7 +184,7 @@ def test_no_allocation_after_init_while_serving_xcp_and_daq(exe: Path, tmp_path:
             x.write("cmd_gla_enable", 1.0)
             x.write("k_rate_1_s", 3.5)
             rec = record(x, measurements(x), 1.0)
-            x.write("k_rate_1_s", 3.0)
+            x.write("k_rate_1_s", K_RATE)
             assert x.read("host_cmd.gla_enable") == 1.0
         assert rec.samples > 100 and rec.gaps() == (0, 0)
     finally:

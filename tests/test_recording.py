@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_e2e_host import Rig, rig  # noqa: F401  (a live target and tunnel, for this module)
+from test_e2e_host import K_RATE, Rig, rig  # noqa: F401  (a live target and tunnel, for this module)
 
 from sewt.codegen.chain import build_definitions
 from sewt.codegen.config import default_config
@@ -146,7 +146,7 @@ def test_a_live_recording_replays_bit_exact(rig: Rig, tmp_path: Path) -> None:  
         assert proc.stdout.readline().startswith("recording 6 s to ")
         _sewt("set", "k_rate_1_s", "4.5", *b)
         time.sleep(0.3)
-        _sewt("set", "k_rate_1_s", "3.0", *b)  # arming needs the default set back
+        _sewt("set", "k_rate_1_s", str(K_RATE), *b)  # arming needs the default set back
         _sewt("reset", *b)
         _sewt("arm", *b)
         _sewt("ctrl", "on", *b)

@@ -250,7 +250,7 @@ def test_error_controller_paths_share_one_integrator(default_lib) -> None:
 
 
 def test_error_controller_compares_against_w_ref_of_the_reference(default_lib) -> None:
-    """A reference-angle step: Φ_id follows it through W_ref (the default design's: 37.08
+    """A reference-angle step: Φ_id follows it through W_ref (the default design's: 40
     rad/s, ζ 0.7), as python-control's step response of ω²/(s² + 2ζωs + ω²); p_id is its
     rate."""
     inst = default_lib.instance("error_controller")

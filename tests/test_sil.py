@@ -224,3 +224,24 @@ def test_unknown_scenario_is_a_user_error(capsys: pytest.CaptureFixture[str]) ->
     with pytest.raises(SystemExit):
         main(["sil", "5"])
     assert "invalid choice" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_gla_amplifies_nowhere_in_the_time_domain(cfg: Config, instances) -> None:
+    """Issue 11 item 4 as `sewt sil 3 --gust-hz F` measures it: closed over open gust
+    roll-moment RMS ≤ 1.2 at the frequencies where the linear sweep of `sewt analyze` puts
+    its largest amplification, on each flank of the GLA notch and at the band's ends. The
+    linear sweep alone missed it once: 1.198 there, 1.203 in the SIL at 1.6 Hz."""
+    from sewt.codegen.chain import build_definitions
+    from sewt.codegen.synthesis import closed_loop as cl
+    from sewt.codegen.synthesis import loop_analysis as la
+
+    wing = load_wing()
+    sweep = la.gla_sweep(cl.linearize_chain(build_definitions(cfg)),
+                         cl.lift_wing(wing, cfg.timing.ts_s), cfg.timing.ts_s)
+    worst = {}
+    for f_hz in sorted({round(sweep["gla_amplification_max_at_hz"], 2), 1.0, 2.0, 8.0, 9.0,
+                        20.0}):
+        m = session.run(cfg, 3, wing, instances, gust_frequency_hz=f_hz).metrics
+        worst[f_hz] = 1.0 - m["gla_rms_reduction"]
+    assert max(worst.values()) <= 1.2, worst

@@ -28,6 +28,7 @@ import pytest
 pytest.importorskip("playwright")
 
 from station_rig import CHROMIUM, Rig, browser, rig, station, wait_for
+from test_e2e_host import K_RATE
 
 from sewt.host.cli import main
 
@@ -183,7 +184,7 @@ def test_bind_needs_the_token_for_every_control_action(live: Rig) -> None:
         assert agent.read("host_cmd.arm_count") == arm_count
         assert agent.read("host_cmd.ctrl_enable") == ctrl
         assert agent.read("host_cmd.stick_roll_rate_rad_s") == 0.0
-        assert agent.read("k_rate_1_s") == 3.0
+        assert agent.read("k_rate_1_s") == K_RATE
         assert live.target()["state"] == "DISARMED"
 
         with browser() as ctx:  # a viewer without the token sees, and cannot act

@@ -76,8 +76,8 @@ def test_shipped_file_is_the_documented_parameters(wing) -> None:
 
 @pytest.mark.slow
 def test_default_design_meets_the_envelope_and_margin_checks(wing) -> None:
-    """docs/synthesis.md, measured: 0 of 1080 envelope points unstable, ±11.6 dB simultaneous
-    disk margin, 75 % reduction at 8.5 Hz, gust amplification 1.198 (at 1.6 Hz); only the
+    """docs/synthesis.md, measured: 0 of 1080 envelope points unstable, ±12.1 dB simultaneous
+    disk margin, 75 % reduction at 8.5 Hz, gust amplification 1.161 (at 1.6 Hz); only the
     torsion target (+72 %, in conflict with the flap limit) is not met."""
     cfg = default_config()
     assert cfg.inner_loop.design_file == "structured"
@@ -87,3 +87,31 @@ def test_default_design_meets_the_envelope_and_margin_checks(wing) -> None:
     assert res["gla_reduction_design_hz"] >= 0.66
     assert res["gla_amplification_max"] <= 1.2
     assert {k for k, ok in res["checks"].items() if not ok} == {"torsion"}
+
+
+def test_release_overshoot_grows_with_a_slower_outer_loop_and_weaker_flaps(wing, tmp_path) -> None:
+    """`release_overshoot_weak_deg`, the figure that keeps the tuning from trading the roll
+    response on a weak wing for the gust amplification: Φ past its value at the stick's
+    release, larger with weak flaps than nominal and larger with slower outer poles (the
+    SIL: `sewt sil 1` at ×0.5 effectiveness overshoots the bank limit by 5.5° at a = 0.875,
+    7.1° at a = 0.55)."""
+    from dataclasses import replace
+
+    from sewt.codegen.synthesis import closed_loop as cl
+    from sewt.codegen.synthesis import loop_tuning as lt
+
+    def overshoot(p: st.StructuredParams, flap_gain: float) -> float:
+        path = tmp_path / f"d{p.outer_pole_1_s}.json"
+        st.design(wing, p, TS, figures=False).save(path)
+        cfg = default_config()
+        cfg = cfg.model_copy(update={
+            "inner_loop": cfg.inner_loop.model_copy(update={"design_file": str(path)}),
+            "error_controller": cfg.error_controller.model_copy(update=p.error_gains())})
+        lin = cl.linearize_chain(build_definitions(cfg))
+        loop = cl.close(lin, cl.lift_wing(wing, TS), flap_gain=flap_gain)
+        return lt.release_overshoot(loop, TS)["release_overshoot_weak_deg"]
+
+    shipped = st.StructuredParams()
+    weak = overshoot(shipped, lt.WEAK_FLAPS)
+    assert weak > overshoot(shipped, 1.0) > 0.0
+    assert overshoot(replace(shipped, outer_pole_1_s=st.OUTER_POLE_MIN_1_S), lt.WEAK_FLAPS) > weak

@@ -22,15 +22,14 @@ parameter that is tuned against the loop `sewt analyze` flies (closed_loop.py):
 - GLA: F(s) = [k · band-pass(f_c, ζ_b) · lead-lag(8.5 Hz, ratio) + k2 · band-pass(f_2, ζ_2)]
   · low-pass(f_lp, ζ 0.7) on the outer flaps only (v_gla = (0, 0, 1, 1)), fed by the outer
   accelerometers and a little of the measured moment. The tuned first band-pass is a narrow
-  resonant filter (ζ_b 0.008, Q ≈ 60) at the 8.5 Hz design gust: a disturbance model of the
+  resonant filter (ζ_b 0.0077, Q ≈ 65) at the 8.5 Hz design gust: a disturbance model of the
   harmonic gust rather than a damper of the mode (8.6 Hz), so it reduces the gust moment at
-  8.5 Hz by 75 % and leaves it nearly unchanged elsewhere (reduction −15 % at 8 Hz, +13 % at
-  9 Hz; negative =
-  amplified). A broad-band GLA was tried first: damping the mode over its whole width
-  amplified the gust moment by ≈ 1.5 on both flanks (6.4 and 12.7 Hz), and above the mode the
-  gust moment has an anti-resonance (≈ 19 Hz) where any flap motion changes it by a large
-  fraction. The second band-pass (ζ_2 ≈ 54: nearly flat) is a small broad-band term; the
-  low-pass keeps the GLA off the 31 Hz second bending mode.
+  8.5 Hz by 75 % and leaves it nearly unchanged elsewhere (reduction −16 % at 8 Hz, +10 % at
+  9 Hz; negative = amplified). A broad-band GLA was tried first: damping the mode over its
+  whole width amplified the gust moment by ≈ 1.5 on both flanks (6.4 and 12.7 Hz), and
+  above the mode the gust moment has an anti-resonance (≈ 19 Hz) where any flap motion
+  changes it by a large fraction. The second band-pass (ζ_2 ≈ 99: nearly flat) is a small
+  broad-band term; the low-pass keeps the GLA off the 31 Hz second bending mode.
 
 The allocation is therefore structural (v_track, v_gla), not a result of weights. The
 parameters are tuned by Nelder–Mead (`tune`) on the cost below, evaluated on the corners of
@@ -68,24 +67,31 @@ MAX_INT_LP_HZ = 4.0    # the integral path's low-pass stays below the first mode
 
 @dataclass(frozen=True)
 class StructuredParams:
-    """The shipped values: `sewt design --method structured --tune-loop` (Nelder–Mead, two
-    runs of 500 evaluations with the second band-pass added, December 2026,
+    """The shipped values: `sewt design --method structured --tune-loop` (Nelder–Mead: two
+    runs of 500 evaluations with the second band-pass added, then 700 from there with the
+    outer poles tuned as well and the amplification target 1.10, December 2026,
     docs/synthesis.md), rounded to 4 digits (5 for the resonant centre) and re-checked."""
 
-    int_hz: float = 0.0008327    # integral crossover ω_i / 2π of the moment feedback
-    int_lp_hz: float = 3.137     # low-pass in front of the integral
-    gla_gain: float = -0.01257   # k [rad per m/s²]
-    gla_center_hz: float = 8.4887  # band-pass centre
-    gla_zeta: float = 0.00836    # band-pass damping: a narrow resonant filter (Q ≈ 60)
-    gla_lp_hz: float = 36.44     # GLA low-pass (second order, ζ 0.7)
-    gla_mx_weight: float = -0.0193  # w_mx [(m/s²)/(N·m)]: measured moment in the GLA signal
-    gla_lead_lag: float = 0.6911  # zero/pole ratio of the lead-lag at 8.5 Hz (< 1: lag)
-    ref_omega_rad_s: float = 37.08  # W_ref
+    int_hz: float = 0.000373     # integral crossover ω_i / 2π of the moment feedback
+    int_lp_hz: float = 3.066     # low-pass in front of the integral
+    gla_gain: float = -0.01331   # k [rad per m/s²]
+    gla_center_hz: float = 8.48419  # band-pass centre
+    gla_zeta: float = 0.007747   # band-pass damping: a narrow resonant filter (Q ≈ 65)
+    gla_lp_hz: float = 33.21     # GLA low-pass (second order, ζ 0.7)
+    gla_mx_weight: float = -0.02054  # w_mx [(m/s²)/(N·m)]: measured moment in the GLA signal
+    gla_lead_lag: float = 0.6796  # zero/pole ratio of the lead-lag at 8.5 Hz (< 1: lag)
+    ref_omega_rad_s: float = 40.0  # W_ref
     ref_zeta: float = 0.7
-    outer_pole_1_s: float = 1.0  # error controller at (s + a)³: k_rate 3a, k_angle 3a², k_int a³
-    gla2_gain: float = -0.0002269  # second, broad band-pass in parallel with the first (0: none)
-    gla2_center_hz: float = 18.54
-    gla2_zeta: float = 54.48
+    # error controller at (s + a)³: k_rate 3a, k_angle 3a², k_int a³. The roll-attitude loop
+    # it closes has its sensitivity hump at 1–3 Hz, which is most of the gust amplification
+    # there (1.197 at 1.6 Hz with the GLA off, a = 1); a slower loop lowers it and lets the
+    # roll overshoot more on a weak wing (release_overshoot_weak_deg). Tuned 0.8728, shipped
+    # as 7/8: the three gains are then exact binary fractions (2.625, 2.296875, 0.669921875)
+    # that an operator can type back with `sewt set`
+    outer_pole_1_s: float = 0.875
+    gla2_gain: float = -0.0001611  # second, broad band-pass in parallel with the first (0: none)
+    gla2_center_hz: float = 23.0
+    gla2_zeta: float = 98.85
 
     def error_gains(self) -> dict[str, float]:
         a = self.outer_pole_1_s
@@ -94,7 +100,9 @@ class StructuredParams:
 
 TUNED = ("gla_gain", "gla_center_hz", "gla_zeta", "gla_lp_hz", "int_hz", "gla_mx_weight",
          "gla_lead_lag", "int_lp_hz", "ref_omega_rad_s", "gla2_gain", "gla2_center_hz",
-         "gla2_zeta")
+         "gla2_zeta", "outer_pole_1_s")
+# (s + 0.44)³ overshot the bank limit by 1.1° in scenario 1 (accepted: ≤ 1°); 0.55 did not
+OUTER_POLE_MIN_1_S = 0.55
 _SIGNED = ("gla_gain", "gla_mx_weight", "gla2_gain")
 
 
@@ -196,14 +204,17 @@ def cost(o: dict[str, Any]) -> float:
     c = 5.0 * o["envelope_unstable_points"]
     c += 1e3 * max(0.0, o["envelope_worst_spectral_radius"] - 1.0)
     c += 3.0 * max(0.0, 7.0 - o["disk_margin_simultaneous_db"])
-    c += 20.0 * max(0.0, o["gla_amplification_max"] - 1.12)
-    c += 300.0 * max(0.0, 0.73 - o["gla_reduction_design_hz"])
+    # the gust amplification ≤ 1.2 is measured in the SIL as well (`sewt sil 3 --gust-hz`),
+    # which read 1.203 at 1.6 Hz where this sweep read 1.198: the target keeps a margin
+    c += 200.0 * max(0.0, o["gla_amplification_max"] - 1.10)
+    c += 300.0 * max(0.0, 0.70 - o["gla_reduction_design_hz"])
     c += 30.0 * max(0.0, o["gla_outer_flap_deg"] - 4.7)
     # scenario 3 accepts inner/outer GLA flap ≤ 0.05: the inner flaps stay out of the GLA
     c += 50.0 * max(0.0, o["gla_inner_over_outer"] - 0.03)
     c += 50.0 * max(0.0, o["stick_p_rms_error_deg_s"] - 1.0)
     c += 5.0 * max(0.0, o["stick_p_max_deg_s"] - 17.0)
-    c += 0.5 * o["gla_amplification_max"]
+    c += 5.0 * max(0.0, o["release_overshoot_weak_deg"] - 6.5)
+    c += 2.0 * o["gla_amplification_max"]
     c += 0.05 * max(0.0, 12.0 - o["disk_margin_simultaneous_db"])
     return float(c)
 
@@ -225,7 +236,7 @@ def tune(cfg: Config, wing: WingModel, path: str, start: StructuredParams | None
         # bounds: W_ref not far above the paper's band, the integral's low-pass below the
         # mode (else the inner flaps join the GLA, which scenario 3 rejects)
         if (p.gla_zeta > 2.0 or p.gla_lp_hz > 200.0 or p.ref_omega_rad_s > MAX_REF_OMEGA
-                or p.int_lp_hz > MAX_INT_LP_HZ):
+                or p.int_lp_hz > MAX_INT_LP_HZ or p.outer_pole_1_s < OUTER_POLE_MIN_1_S):
             return 1e4
         try:
             d = design(wing, p, cfg.timing.ts_s, figures=False)

@@ -10,11 +10,11 @@ const sewt_error_controller_state_t sewt_error_controller_initial_state = {
 };
 
 const sewt_error_controller_params_t sewt_error_controller_default_params = {
-    3.0, /* k_rate_1_s */
-    3.0, /* k_angle_1_s2 */
-    1.0, /* k_int_1_s3 */
+    2.625, /* k_rate_1_s */
+    2.296875, /* k_angle_1_s2 */
+    0.669921875, /* k_int_1_s3 */
     2.0, /* integrator_limit_rad_s2 */
-    37.079999999999998, /* ideal_omega_rad_s */
+    40.0, /* ideal_omega_rad_s */
     0.69999999999999996, /* ideal_zeta */
 };
 

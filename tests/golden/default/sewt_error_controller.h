@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_error_controller: Error controller (paper §5.1, Fig. 9): PID on the roll angle through one common integrator, (paper §5.1 Fig. 9).
- * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_error_controller_f: 59 operations.
+ * Definition: fdd7c864064efbd2d82c2209f7f7163b66b0d47f37e7c3515d91bbe6fdad83bb. CasADi step function sewt_error_controller_f: 59 operations.
  *
  * against the response the inner loop is designed to give (implicit model following).
  *
@@ -75,11 +75,11 @@ typedef struct {
 
 /* Tunable parameters: default value and allowed range in each comment. */
 typedef struct {
-    sewt_real_t k_rate_1_s; /* [1/s] default 3.0, range [0.0, 1000.0] */
-    sewt_real_t k_angle_1_s2; /* [1/s^2] default 3.0, range [0.0, 10000.0] */
-    sewt_real_t k_int_1_s3; /* [1/s^3] default 1.0, range [0.0, 100000.0] */
+    sewt_real_t k_rate_1_s; /* [1/s] default 2.625, range [0.0, 1000.0] */
+    sewt_real_t k_angle_1_s2; /* [1/s^2] default 2.296875, range [0.0, 10000.0] */
+    sewt_real_t k_int_1_s3; /* [1/s^3] default 0.669921875, range [0.0, 100000.0] */
     sewt_real_t integrator_limit_rad_s2; /* [rad/s^2] default 2.0, range [0.0, 100.0] */
-    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 37.079999999999998, range [0.10000000000000001, 200.0] */
+    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 40.0, range [0.10000000000000001, 200.0] */
     sewt_real_t ideal_zeta; /* [1] default 0.69999999999999996, range [0.10000000000000001, 2.0] */
 } sewt_error_controller_params_t;
 

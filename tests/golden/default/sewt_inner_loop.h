@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_inner_loop: Inner-loop integrated controller (paper §5.2): K = [K_r K_y] from a design file. (paper §5.2 Fig. 10).
- * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_inner_loop_f: 459 operations.
+ * Definition: fdd7c864064efbd2d82c2209f7f7163b66b0d47f37e7c3515d91bbe6fdad83bb. CasADi step function sewt_inner_loop_f: 458 operations.
  *
  *
  *     x_k+1 = A x_k + B u_k,   δ_raw = C x_k + D u_k,   u = c · [M_x,cmd, M_x, g · acc1..4]
@@ -23,7 +23,7 @@
  *   it in, switching it off fades it out. smoothstep(f) = 3f² − 2f³, polynomial, bit-exact
  *   with any libm.
  *
- * Design: structured (order 13, sha256 c45e47e15fa5).
+ * Design: structured (order 13, sha256 6730765135be).
  */
 #ifndef SEWT_INNER_LOOP_H
 #define SEWT_INNER_LOOP_H

@@ -60,11 +60,11 @@ const sewt_model_params_t sewt_model_default_params = {
     2.0, /* omega0_rad_s */
     0.80000000000000004, /* zeta */
     0.52359877559829882, /* ref_accel_limit_rad_s2 */
-    3.0, /* k_rate_1_s */
-    3.0, /* k_angle_1_s2 */
-    1.0, /* k_int_1_s3 */
+    2.625, /* k_rate_1_s */
+    2.296875, /* k_angle_1_s2 */
+    0.669921875, /* k_int_1_s3 */
     2.0, /* integrator_limit_rad_s2 */
-    37.079999999999998, /* ideal_omega_rad_s */
+    40.0, /* ideal_omega_rad_s */
     0.69999999999999996, /* ideal_zeta */
     1.2287999999999999, /* jxx_wt_kgm2 */
     25.0, /* k_wt_ac */

@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_model: The chained 1 kHz step: every block wired as on the target (paper Fig. 6 / Fig. 7). (paper Figs. 6-7).
- * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_model_f: 684 operations.
+ * Definition: fdd7c864064efbd2d82c2209f7f7163b66b0d47f37e7c3515d91bbe6fdad83bb. CasADi step function sewt_model_f: 683 operations.
  *
  *
  *     raw DAQ ─► daq_map ─► M_x,WT, acc ─┬────────────────────────────► inner_loop ─► flaps
@@ -122,11 +122,11 @@ typedef struct {
     sewt_real_t omega0_rad_s; /* [rad/s] default 2.0, range [0.001, 50.0] */
     sewt_real_t zeta; /* [1] default 0.80000000000000004, range [0.001, 2.0] */
     sewt_real_t ref_accel_limit_rad_s2; /* [rad/s^2] default 0.52359877559829882, range [0.001, 20.0] */
-    sewt_real_t k_rate_1_s; /* [1/s] default 3.0, range [0.0, 1000.0] */
-    sewt_real_t k_angle_1_s2; /* [1/s^2] default 3.0, range [0.0, 10000.0] */
-    sewt_real_t k_int_1_s3; /* [1/s^3] default 1.0, range [0.0, 100000.0] */
+    sewt_real_t k_rate_1_s; /* [1/s] default 2.625, range [0.0, 1000.0] */
+    sewt_real_t k_angle_1_s2; /* [1/s^2] default 2.296875, range [0.0, 10000.0] */
+    sewt_real_t k_int_1_s3; /* [1/s^3] default 0.669921875, range [0.0, 100000.0] */
     sewt_real_t integrator_limit_rad_s2; /* [rad/s^2] default 2.0, range [0.0, 100.0] */
-    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 37.079999999999998, range [0.10000000000000001, 200.0] */
+    sewt_real_t ideal_omega_rad_s; /* [rad/s] default 40.0, range [0.10000000000000001, 200.0] */
     sewt_real_t ideal_zeta; /* [1] default 0.69999999999999996, range [0.10000000000000001, 2.0] */
     sewt_real_t jxx_wt_kgm2; /* [kg*m^2] default 1.2287999999999999, range [1.0000000000000001e-09, 1000000000000.0] */
     sewt_real_t k_wt_ac; /* [1] default 25.0, range [1.0000000000000001e-09, 1000000000.0] */

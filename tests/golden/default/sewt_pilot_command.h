@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_pilot_command: Pilot command model (paper §5.1, Fig. 8): RCAH blended into attitude control. (paper §5.1 Fig. 8).
- * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_pilot_command_f: 71 operations.
+ * Definition: fdd7c864064efbd2d82c2209f7f7163b66b0d47f37e7c3515d91bbe6fdad83bb. CasADi step function sewt_pilot_command_f: 71 operations.
  *
  *
  * Within ±rcah_limit the stick roll rate s (limited to ±L = ±stick_rate_limit) passes through

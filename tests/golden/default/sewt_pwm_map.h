@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_pwm_map: PWM map (paper §6): flap angle → servo pulse width in whole nanoseconds. (paper §6).
- * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_pwm_map_f: 49 operations.
+ * Definition: fdd7c864064efbd2d82c2209f7f7163b66b0d47f37e7c3515d91bbe6fdad83bb. CasADi step function sewt_pwm_map_f: 49 operations.
  *
  *
  *     pulse = clamp(round(neutral + direction · gain · δ), min, max)

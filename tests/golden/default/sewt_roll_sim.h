@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_roll_sim: Roll simulation (paper Eqs. 5–6): linearised roll dynamics of the whole aircraft. (paper Eqs. 5-6).
- * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_roll_sim_f: 35 operations.
+ * Definition: fdd7c864064efbd2d82c2209f7f7163b66b0d47f37e7c3515d91bbe6fdad83bb. CasADi step function sewt_roll_sim_f: 35 operations.
  *
  *
  *     ṗ = (J_zz · M_x + J_zx · M_z) / (J_xx J_zz − J_zx²),   M_x = M_x,AC + L_p · p + M_other

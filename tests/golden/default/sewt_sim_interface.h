@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_sim_interface: Simulation interface (paper §4.3): balance roll moment, tunnel scale → aircraft scale. (paper §4.3).
- * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_sim_interface_f: 6 operations.
+ * Definition: fdd7c864064efbd2d82c2209f7f7163b66b0d47f37e7c3515d91bbe6fdad83bb. CasADi step function sewt_sim_interface_f: 6 operations.
  *
  *
  *     M_x,AC = n_wings · k_M · M_x,WT

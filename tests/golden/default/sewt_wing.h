@@ -1,7 +1,7 @@
 /* generated from template block.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * sewt_wing: The stand-in wing as the tunnel presents it to the target, one 3 kHz DAQ sample per step. (paper Eq. 7, §6).
- * Definition: 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903. CasADi step function sewt_wing_f: 1734 operations.
+ * Definition: fdd7c864064efbd2d82c2209f7f7163b66b0d47f37e7c3515d91bbe6fdad83bb. CasADi step function sewt_wing_f: 1734 operations.
  *
  *
  *     PWM latch:  at each 560 Hz period edge the servo takes the newest pulse width

@@ -1,7 +1,7 @@
 /* generated from template host_cmd_bounds.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * XCP bounds of the operator commands (host_cmd_t, target_c/host_link.h), from
- * codegen/host_commands.py (manifest 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903): the same numbers as the
+ * codegen/host_commands.py (manifest fdd7c864064efbd2d82c2209f7f7163b66b0d47f37e7c3515d91bbe6fdad83bb): the same numbers as the
  * A2L's cmd_* limits. The slave refuses any DOWNLOAD outside [lo, hi] or NaN.
  */
 #ifndef SEWT_HOST_CMD_BOUNDS_H

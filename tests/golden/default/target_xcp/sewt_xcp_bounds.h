@@ -1,7 +1,7 @@
 /* generated from template xcp_bounds.h.j2 by sewt 0.1.0 — do not edit */
 /*
  * XCP calibration bounds of the model parameters (sewt_model_params_t), from the
- * definitions (manifest 133515b1cd2648de7288a1764ee07f38f22977e4b833d9a3557b16393f4d7903).
+ * definitions (manifest fdd7c864064efbd2d82c2209f7f7163b66b0d47f37e7c3515d91bbe6fdad83bb).
  * The XCP slave refuses any DOWNLOAD whose value is outside [lo, hi] or NaN.
  */
 #ifndef SEWT_XCP_BOUNDS_H
