@@ -229,9 +229,11 @@ def test_unknown_scenario_is_a_user_error(capsys: pytest.CaptureFixture[str]) ->
 @pytest.mark.slow
 def test_gla_amplifies_nowhere_in_the_time_domain(cfg: Config, instances) -> None:
     """Issue 11 item 4 as `sewt sil 3 --gust-hz F` measures it: closed over open gust
-    roll-moment RMS ≤ 1.2 at the frequencies where the linear sweep of `sewt analyze` puts
-    its largest amplification, on each flank of the GLA notch and at the band's ends. The
-    linear sweep alone missed it once: 1.198 there, 1.203 in the SIL at 1.6 Hz."""
+    roll-moment RMS ≤ 1.2 where the linear sweep of `sewt analyze` puts its largest
+    amplification, across the outer loop's hump (1–3 Hz), on each flank of the GLA notch and
+    at the band's end. The linear sweep alone missed it once: 1.198 at 1.59 Hz, and the SIL
+    read 1.203 at 1.6 Hz (1.187 at 1.59 Hz: the RMS over 4 s windows moves by ≈ 1.5 % with
+    the number of periods in them, so one frequency is not enough)."""
     from sewt.codegen.chain import build_definitions
     from sewt.codegen.synthesis import closed_loop as cl
     from sewt.codegen.synthesis import loop_analysis as la
@@ -240,8 +242,8 @@ def test_gla_amplifies_nowhere_in_the_time_domain(cfg: Config, instances) -> Non
     sweep = la.gla_sweep(cl.linearize_chain(build_definitions(cfg)),
                          cl.lift_wing(wing, cfg.timing.ts_s), cfg.timing.ts_s)
     worst = {}
-    for f_hz in sorted({round(sweep["gla_amplification_max_at_hz"], 2), 1.0, 2.0, 8.0, 9.0,
-                        20.0}):
+    for f_hz in sorted({round(sweep["gla_amplification_max_at_hz"], 2), 1.0, 1.6, 2.0, 3.0,
+                        8.0, 9.0, 20.0}):
         m = session.run(cfg, 3, wing, instances, gust_frequency_hz=f_hz).metrics
         worst[f_hz] = 1.0 - m["gla_rms_reduction"]
     assert max(worst.values()) <= 1.2, worst
