@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     result = engine.run(s, out, args.workers, args.scheduler, sys.stderr)
     if args.json:
         print(strict_json.dumps({k: v for k, v in result.json().items()
-                          if k not in ("startup_s", "compute_s")}))
+                                 if k not in ("startup_s", "compute_s")}))
     else:
         print(f"{result.cases} cases: {result.computed} computed, {result.cached} cached, "
               f"{result.failed} failed; {result.accepted} accepted, {result.rejected} rejected")
