@@ -115,3 +115,33 @@ def test_release_overshoot_grows_with_a_slower_outer_loop_and_weaker_flaps(wing,
     weak = overshoot(shipped, lt.WEAK_FLAPS)
     assert weak > overshoot(shipped, 1.0) > 0.0
     assert overshoot(replace(shipped, outer_pole_1_s=st.OUTER_POLE_MIN_1_S), lt.WEAK_FLAPS) > weak
+
+
+def test_d_scaling_survives_scales_beyond_the_float_range() -> None:
+    """The μ bound's D search can wander to log-scales of ±700 where a channel barely
+    couples; the scaled matrix then overflowed and the SVD raised (`sewt design --method
+    structured --wing` at 20 m/s stopped with a traceback). Any D gives a valid bound, so the
+    scales are clipped and the bound stays finite."""
+    from sewt.codegen.synthesis import robust
+
+    m = np.array([[0.5, 2.0], [0.0, 0.5]], dtype=complex)
+    assert math.isfinite(robust._sigma(m, np.array([800.0, -800.0])))
+    assert robust.mu_upper(m)[0] == pytest.approx(0.5, rel=1e-3)
+
+
+@pytest.mark.slow
+def test_structured_design_for_a_wing_at_another_airspeed(tmp_path, capsys) -> None:
+    """A lab at 20 m/s designs its own loop: `sewt design --method structured --wing`
+    writes a robustly stable design (it stopped in the μ bound's SVD before)."""
+    from pathlib import Path
+
+    from sewt.host.cli import main
+
+    src = Path(__file__).parents[1] / "host" / "wing" / "wing_default.toml"
+    text = src.read_text()
+    assert "velocity_m_s = 30.0" in text
+    wing = tmp_path / "wing_20ms.toml"
+    wing.write_text(text.replace("velocity_m_s = 30.0", "velocity_m_s = 20.0"))
+    out = tmp_path / "d.json"
+    assert main(["design", "--method", "structured", "--wing", str(wing), "--out", str(out)]) == 0
+    assert load_design(str(out), TS).metadata["robustly_stable"] is True

@@ -13,19 +13,28 @@ from scipy.optimize import minimize
 
 from sewt.codegen.synthesis.lti import SS
 
+# the D searches wander off to e^±700 scales where a channel barely couples (the optimum is
+# at infinity) and the SVD of the overflowed matrix fails: `sewt design --method structured
+# --wing` with the wing at 20 m/s stopped on it. Any D gives a valid bound, so clipping log D
+# is safe
+LOGD_MAX = 50.0
+
 
 def _sigma(m: np.ndarray, logd: np.ndarray) -> float:
-    d = np.exp(logd)
-    return float(np.linalg.svd(d[:, None] * m / d[None, :], compute_uv=False)[0])
+    d = np.exp(np.clip(logd, -LOGD_MAX, LOGD_MAX))
+    scaled = d[:, None] * m / d[None, :]
+    if not np.all(np.isfinite(scaled)):
+        return float("inf")
+    return float(np.linalg.svd(scaled, compute_uv=False)[0])
 
 
 def mu_upper(m: np.ndarray) -> tuple[float, np.ndarray]:
     """Upper bound of μ for a complex-diagonal structure; returns (bound, log D)."""
-    x0 = _osborne_simple(m)
+    x0 = np.clip(_osborne_simple(m), -LOGD_MAX, LOGD_MAX)
     best = minimize(lambda x: _sigma(m, x), x0, method="Nelder-Mead",
                     options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 4000})
     if best.fun < _sigma(m, x0):
-        return float(best.fun), best.x
+        return float(best.fun), np.clip(best.x, -LOGD_MAX, LOGD_MAX)
     return _sigma(m, x0), x0
 
 
@@ -72,9 +81,7 @@ def rp_upper(m: np.ndarray, n_unc: int) -> float:
     nz, nw = m.shape
 
     def sigma(logd: np.ndarray) -> float:
-        # clipped: the search wandered to e^±700 scales for a loop with a large bound and the
-        # SVD of the overflowed matrix failed; any D gives a valid bound, so clipping is safe
-        logd = np.clip(logd, -50.0, 50.0)
+        logd = np.clip(logd, -LOGD_MAX, LOGD_MAX)  # as in _sigma
         left = np.ones(nz)
         right = np.ones(nw)
         left[:n_unc] = np.exp(logd)
