@@ -145,3 +145,12 @@ def test_structured_design_for_a_wing_at_another_airspeed(tmp_path, capsys) -> N
     out = tmp_path / "d.json"
     assert main(["design", "--method", "structured", "--wing", str(wing), "--out", str(out)]) == 0
     assert load_design(str(out), TS).metadata["robustly_stable"] is True
+
+
+def test_tuning_reports_each_evaluation(wing, tmp_path) -> None:
+    """`sewt design --tune-loop` shows progress over minutes of evaluations: the tuning
+    calls back once per closed-loop evaluation, counting up to its budget."""
+    seen: list[int] = []
+    res = st.tune(default_config(), wing, str(tmp_path / "c.json"), max_evaluations=3,
+                  on_evaluation=seen.append)
+    assert seen == list(range(1, res.evaluations + 1)) and res.evaluations >= 3

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
@@ -250,8 +251,10 @@ class TuningResult:
 
 
 def tune(cfg: Config, design: Design, wing: WingModel, path: str,
-         start: LoopParams | None = None, max_evaluations: int = MAX_EVALUATIONS) -> TuningResult:
-    """Nelder–Mead on the log of the four parameters from `start`."""
+         start: LoopParams | None = None, max_evaluations: int = MAX_EVALUATIONS,
+         on_evaluation: Callable[[int], None] | None = None) -> TuningResult:
+    """Nelder–Mead on the log of the four parameters from `start`; `on_evaluation(n)` after
+    each of the closed-loop evaluations (progress)."""
     t0 = time.perf_counter()
     start = start or LoopParams()
     best: dict[str, Any] = {"cost": math.inf}
@@ -262,7 +265,13 @@ def tune(cfg: Config, design: Design, wing: WingModel, path: str,
         prm = replace(start, **{k: float(math.exp(v)) for k, v in zip(names, x, strict=True)})
         return replace(prm, outer_pole_1_s=max(prm.outer_pole_1_s, OUTER_POLE_MIN_1_S))
 
+    evaluations = 0
+
     def f(x: np.ndarray) -> float:
+        nonlocal evaluations
+        evaluations += 1
+        if on_evaluation is not None:
+            on_evaluation(evaluations)
         prm = params_of(x)
         try:
             o = evaluate(cfg, design, wing, prm, path)

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
@@ -220,8 +221,10 @@ def cost(o: dict[str, Any]) -> float:
 
 
 def tune(cfg: Config, wing: WingModel, path: str, start: StructuredParams | None = None,
-         max_evaluations: int = 400) -> lt.TuningResult:
-    """Nelder–Mead on `TUNED` (log of the positive ones, plain for the signed ones)."""
+         max_evaluations: int = 400,
+         on_evaluation: Callable[[int], None] | None = None) -> lt.TuningResult:
+    """Nelder–Mead on `TUNED` (log of the positive ones, plain for the signed ones);
+    `on_evaluation(n)` after each of the closed-loop evaluations (progress)."""
     t0 = time.perf_counter()
     start = start or StructuredParams()
     best: dict[str, Any] = {"cost": math.inf, "params": start, "figures": {}}
@@ -231,7 +234,13 @@ def tune(cfg: Config, wing: WingModel, path: str, start: StructuredParams | None
                 for k, v in zip(TUNED, x, strict=True)}
         return replace(start, **vals)
 
+    evaluations = 0
+
     def f(x: np.ndarray) -> float:
+        nonlocal evaluations
+        evaluations += 1
+        if on_evaluation is not None:
+            on_evaluation(evaluations)
         p = params_of(x)
         # bounds: W_ref not far above the paper's band, the integral's low-pass below the
         # mode (else the inner flaps join the GLA, which scenario 3 rejects)

@@ -6,6 +6,7 @@ import argparse
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -97,8 +98,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"sewt design: wing {wing.source} ({wing.n_states} states, delay "
           f"{wing.delay_s * 1e3:g} ms), method {args.method}", file=sys.stderr)
     if args.method == structured.METHOD and not args.base:
-        with Progress("sewt design: structured loop"):
-            s, design = _structured(args, cfg, wing)
+        with Progress("sewt design: structured loop",
+                      total=args.tune_evaluations if args.tune_loop else None,
+                      unit="evaluations") as progress:
+            s, design = _structured(args, cfg, wing, progress.update)
     elif args.base:
         base = load_design(args.base, cfg.timing.ts_s)
         if base.metadata.get("synthesis_method") == structured.METHOD:
@@ -113,9 +116,11 @@ def run(args: argparse.Namespace) -> int:
                              dk_iterations=args.iterations, dk_start=args.dk_start or DK_BOTH)
         s, design = rep.summary, rep.design
     if args.tune_loop and design.metadata.get("synthesis_method") != structured.METHOD:
-        with tempfile.TemporaryDirectory() as tmp, Progress("sewt design: tuning the loop"):
+        with tempfile.TemporaryDirectory() as tmp, Progress(
+                "sewt design: tuning the loop", total=args.tune_evaluations,
+                unit="evaluations") as progress:
             res = lt.tune(cfg, design, wing, str(Path(tmp) / "candidate_inner_loop.json"),
-                          max_evaluations=args.tune_evaluations)
+                          max_evaluations=args.tune_evaluations, on_evaluation=progress.update)
         label = args.base or f"sewt design --method {args.method}"
         design = lt.tuned_design(design, res, args.name, label, wing)
         s = design.metadata
@@ -143,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _structured(args: argparse.Namespace, cfg: Config, wing: WingModel,
-                ) -> tuple[dict[str, Any], Design]:
+                on_evaluation: Callable[[int], None]) -> tuple[dict[str, Any], Design]:
     """The structured loop from the shipped parameters; with --tune-loop, Nelder–Mead from
     there on the whole closed loop first."""
     t0 = time.perf_counter()
@@ -152,7 +157,8 @@ def _structured(args: argparse.Namespace, cfg: Config, wing: WingModel,
     if args.tune_loop:
         with tempfile.TemporaryDirectory() as tmp:
             res = structured.tune(cfg, wing, str(Path(tmp) / "candidate_inner_loop.json"),
-                                  params, max_evaluations=args.tune_evaluations)
+                                  params, max_evaluations=args.tune_evaluations,
+                                  on_evaluation=on_evaluation)
         params = res.params
         extra = {"tuning": {"evaluations": res.evaluations, "cost": res.cost,
                             "time_s": round(res.time_s, 1)}}
