@@ -106,6 +106,7 @@ CLI_VALUES = [
     ["sil", "5"],
     ["sil", "one"],
     ["sil", "1", "--gust-hz", "0", "--build-dir", "@/bd"],
+    ["scenario", "run", "3", "--gust-hz", "200", "--build-dir", "@/bd"],
     ["sil", "3", "--gust-amplitude", "9", "--build-dir", "@/bd"],
     ["sil", "1", "--wing", "@/nonexistent.toml", "--build-dir", "@/bd"],
     ["sil", "1", "--wing", "@/F", "--build-dir", "@/bd"],

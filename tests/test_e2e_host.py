@@ -347,6 +347,30 @@ def test_scenario3_live_gla_reduction_agrees_with_sil(
         assert (tmp_path / fig).stat().st_size > 10_000
 
 
+@pytest.mark.slow
+def test_live_gust_sweep_point_amplifies_no_more_than_the_sil(
+        rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 11's sweep on the live processes: `sewt scenario run 3 --gust-hz 1.6`, at the
+    outer loop's hump, where the SIL's closed/open is largest (1.165). The live figure is the
+    SIL's (measured 1.173) and within the 1.2 bound; the tunnel played the asked frequency."""
+    from sewt.host.recording import read_mf4
+
+    _, out, _ = _run(["sil", "3", "--json", "--gust-hz", "1.6", "--config", str(rig.config),
+                      "--build-dir", str(rig.root)], capsys)
+    sil = 1.0 - json.loads(out)["gla_rms_reduction"]
+    rec = tmp_path / "s3_1.6.mf4"
+    rc, out, err = _run(["scenario", "run", "3", "--gust-hz", "1.6", "--json", "--vwt",
+                         f"127.0.0.1:{rig.vwt_port}", "--out", str(rec), *rig.args()], capsys)
+    assert out, err
+    live = json.loads(out)
+    assert rc == (0 if live["accepted"] else 1), err
+    assert live["samples_lost"] == 0 and "FAULT" not in live["states"], err
+    assert read_mf4(rec).meta["gust_hz"] == "1.6"
+    ratio = 1.0 - live["gla_rms_reduction"]
+    assert abs(ratio - sil) <= 0.03, (ratio, sil)
+    assert ratio <= 1.2
+
+
 class _FailingVwt:
     """The vwt's control port through a proxy that forwards `answers` requests, then
     answers none: the tunnel going away in the middle of a scenario."""

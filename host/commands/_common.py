@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sewt import outputs
+from sewt.errors import UserError
 
 if TYPE_CHECKING:
     from sewt.codegen.config import Config
@@ -82,6 +83,18 @@ def positive(text: str) -> float:
     if not (value > 0 and value < float("inf")):
         raise argparse.ArgumentTypeError(f"{text!r}: expected a finite number > 0")
     return value
+
+
+def add_gust_hz(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--gust-hz", type=float, metavar="F", default=8.5,
+                   help="scenarios 3 and 4: gust frequency in Hz (default 8.5, the first "
+                   "bending mode; for a frequency sweep)")
+
+
+def check_gust_hz(hz: float) -> None:
+    """The sweep's range (NaN refused too: the comparison is false)."""
+    if not 0.1 <= hz <= 100.0:
+        raise UserError(f"--gust-hz {hz}: expected 0.1 <= Hz <= 100")
 
 
 def config_of(args: argparse.Namespace) -> Config:

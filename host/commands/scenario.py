@@ -19,7 +19,7 @@ from typing import Any
 from sewt import outputs, strict_json
 from sewt.errors import UserError
 from sewt.host import live_scenario as live
-from sewt.host.commands._common import Progress, add_build_dir
+from sewt.host.commands._common import Progress, add_build_dir, add_gust_hz, check_gust_hz
 from sewt.host.link import Session, connect
 
 
@@ -27,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "scenario", help="run a paper scenario against the live target",
         usage="sewt scenario run {1,2,3,4} [--json] [--out FILE.mf4] [--vwt HOST:PORT] "
-        "[--build-dir DIR] [--key FILE]",
+        "[--gust-hz F] [--build-dir DIR] [--key FILE]",
         description="Arms the loaded target, plays scenario 1 (full stick, Fig. 11), 2 "
         "(alternating stick, Fig. 12) or 3 (8.5 Hz gust from the vwt, controller and GLA "
         "switched on at 6 s, Figs. 13-14) or 4 (engagement after 20 s with the controller off, "
@@ -45,6 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the virtual wind tunnel's control port (default 127.0.0.1:20011)")
     p.add_argument("--out", type=outputs.file, metavar="FILE.mf4",
                    help="recording (default DIR/scenarioN.mf4)")
+    add_gust_hz(p)
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.set_defaults(func=run)
 
@@ -73,9 +74,10 @@ def run(args: argparse.Namespace) -> int:
     from sewt.host.sil import scenarios
     from sewt.host.wing import load_wing
 
+    check_gust_hz(args.gust_hz)
     session = Session.load(args.build_dir)
     amplitude = load_wing(None).gust_amplitude_m_s
-    sc = scenarios.get(args.number, amplitude)
+    sc = scenarios.get(args.number, amplitude, args.gust_hz)
     out = args.out or outputs.check_file(args.build_dir / f"scenario{args.number}.mf4", "recording")
     meta = run_metadata(args.build_dir, scenario=str(args.number), title=sc.title,
                         t_switch_s=f"{sc.t_switch_s:g}", gust_hz=f"{sc.gust_frequency_hz:g}")

@@ -8,7 +8,13 @@ import sys
 
 from sewt import outputs, strict_json
 from sewt.errors import UserError
-from sewt.host.commands._common import add_build_dir, add_config, config_of
+from sewt.host.commands._common import (
+    add_build_dir,
+    add_config,
+    add_gust_hz,
+    check_gust_hz,
+    config_of,
+)
 from sewt.host.sil import session
 from sewt.host.wing.model import load_wing
 
@@ -33,9 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--gust-amplitude", type=float, metavar="M_S",
                    help="scenario 3 gust amplitude in m/s (default: the wing file's "
                    "[gust] harmonic_amplitude_m_s, 0.5 m/s for a .mat/.npz model)")
-    p.add_argument("--gust-hz", type=float, metavar="F", default=8.5,
-                   help="scenarios 3 and 4: gust frequency in Hz (default 8.5, the first "
-                   "bending mode; for a frequency sweep)")
+    add_gust_hz(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--plots", metavar="DIR", type=outputs.directory,
                    help="write PNG figures into DIR")
@@ -51,8 +55,7 @@ def run(args: argparse.Namespace) -> int:
     wing = load_wing(args.wing)
     if args.gust_amplitude is not None and not 0.0 < args.gust_amplitude <= 5.0:
         raise UserError(f"--gust-amplitude {args.gust_amplitude}: expected 0 < m/s <= 5")
-    if not 0.1 <= args.gust_hz <= 100.0:
-        raise UserError(f"--gust-hz {args.gust_hz}: expected 0.1 <= Hz <= 100")
+    check_gust_hz(args.gust_hz)
     if args.record is not None:
         from sewt.host.recording import check_writable
 
