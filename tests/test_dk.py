@@ -60,10 +60,20 @@ def hinf_k(plant: SS) -> hinf.HinfResult:
     return hinf.synthesize(pn, 2, 2, OMEGA, margin=1.1)
 
 
+REPORTED: list[tuple[int, float]] = []  # the progress callback's calls in `result`
+
+
 @pytest.fixture(scope="module")
 def result(plant: SS, hinf_k: hinf.HinfResult) -> dk.DkResult:
     return dk.iterate(plant, 2, 2, N_UNC, iterations=2, margin=1.1, omega=OMEGA,
-                      k0=hinf_k.k, gamma_lo=hinf_k.gamma_min / 1.02)
+                      k0=hinf_k.k, gamma_lo=hinf_k.gamma_min / 1.02,
+                      on_iteration=lambda it, mu: REPORTED.append((it, mu)))
+
+
+def test_each_iteration_is_reported_with_its_mu(result: dk.DkResult) -> None:
+    """`sewt design --method mu` shows progress per D-K iteration (minutes in all)."""
+    done = [(h["iteration"], h["mu_rp_upper"]) for h in result.history if "mu_rp_upper" in h]
+    assert REPORTED == done and len(done) >= 2
 
 
 def _independent_rp(cl: SS, omega: np.ndarray) -> float:

@@ -32,6 +32,7 @@ returned. The performance block's scale is fixed at 1 (only ratios matter).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import control as ct
@@ -283,11 +284,13 @@ def k_step(ps: SS, nmeas: int, ncon: int, k: SS, omega: np.ndarray, gamma_lo: fl
 def iterate(p: SS, nmeas: int, ncon: int, n_unc: int, iterations: int = 3,
             margin: float = 1.1, omega: np.ndarray | None = None,
             k0: SS | None = None, log: list[str] | None = None,
-            gamma_lo: float = 0.0) -> DkResult:
+            gamma_lo: float = 0.0,
+            on_iteration: Callable[[int, float], None] | None = None) -> DkResult:
     """D-K iteration from D = I (an H∞ step on the unscaled plant with its uncertainty
     channels) or from a given controller k0; `iterations` K-steps on D-scaled plants after
     iteration 0. gamma_lo: a γ known to be infeasible (or optimal) for the scaled problems,
-    e.g. the nominal plant's optimal γ (‖D M D⁻¹‖∞ ≥ ‖M_perf‖∞ ≥ that)."""
+    e.g. the nominal plant's optimal γ (‖D M D⁻¹‖∞ ≥ ‖M_perf‖∞ ≥ that). on_iteration(it,
+    μ_RP) after each iteration's D-step (progress: an iteration takes tens of seconds)."""
     omega = OMEGA if omega is None else omega
     best: DkResult | None = None
     history: list[dict[str, float | int | str | list[int]]] = []
@@ -339,6 +342,8 @@ def iterate(p: SS, nmeas: int, ncon: int, n_unc: int, iterations: int = 3,
         history.append(entry)
         if log is not None:
             log.append(str(entry))
+        if on_iteration is not None:
+            on_iteration(it, float(mus[peak]))
         if best is None or mus[peak] < best.mu_rp:
             best = DkResult(k, float(mus[peak]), float(grid[peak]), it, used)
         if not improved:

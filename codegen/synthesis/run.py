@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -101,7 +102,8 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
                dk_grid: np.ndarray | None = None, dk_start: str = "both",
                gamma_margin: float = 1.1, reduce_tol: float = 1e-5,
                max_order: int | None = None, mu_grid: np.ndarray | None = None,
-               ) -> SynthesisReport:
+               on_dk_step: Callable[[int], None] | None = None) -> SynthesisReport:
+    """`on_dk_step(n)`: the n-th D-K iteration done, over every start (--method mu)."""
     t0 = time.perf_counter()
     w = weights or Weights()
     g = build_plant(wing, w)
@@ -120,12 +122,15 @@ def synthesize(wing: WingModel, weights: Weights | None = None, ts_s: float = 0.
         pn = nominal_plant(g)
         h0 = hinf.synthesize(pn, g.nmeas, g.ncon, grid, margin=gamma_margin)
         runs: dict[str, dk.DkResult | str] = {}
-        for start in (DK_STARTS[:2] if dk_start == DK_BOTH else (dk_start,)):
+        for i, start in enumerate(DK_STARTS[:2] if dk_start == DK_BOTH else (dk_start,)):
+            def step(it: int, _mu: float, i: int = i) -> None:
+                if on_dk_step is not None:
+                    on_dk_step(i * (dk_iterations + 1) + it + 1)
             try:
                 runs[start] = dk.iterate(g.p, g.nmeas, g.ncon, g.n_unc, dk_iterations,
                                          gamma_margin, omega=dk_grid,
                                          k0=h0.k if start == DK_FROM_HINF else None,
-                                         gamma_lo=h0.gamma_min / 1.02)
+                                         gamma_lo=h0.gamma_min / 1.02, on_iteration=step)
             except RuntimeError as exc:  # e.g. no verified H∞ controller for D = I
                 runs[start] = str(exc)
         done = {k: r for k, r in runs.items() if isinstance(r, dk.DkResult)}

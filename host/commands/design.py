@@ -110,10 +110,14 @@ def run(args: argparse.Namespace) -> int:
         s = dict(base.metadata)
         design = base
     else:
-        with Progress(f"sewt design: synthesising ({args.method})"):
+        starts = 2 if (args.dk_start or DK_BOTH) == DK_BOTH else 1
+        steps = (args.iterations + 1) * starts if args.method == METHOD_MU else None
+        with Progress(f"sewt design: synthesising ({args.method})", total=steps,
+                      unit="D-K iterations") as progress:
             rep = synthesize(wing, weights_of(args.weights or WEIGHTS_FIG10),
                              ts_s=cfg.timing.ts_s, method=args.method, name=args.name,
-                             dk_iterations=args.iterations, dk_start=args.dk_start or DK_BOTH)
+                             dk_iterations=args.iterations, dk_start=args.dk_start or DK_BOTH,
+                             on_dk_step=progress.update)
         s, design = rep.summary, rep.design
     if args.tune_loop and design.metadata.get("synthesis_method") != structured.METHOD:
         with tempfile.TemporaryDirectory() as tmp, Progress(
