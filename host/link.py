@@ -211,6 +211,19 @@ def parse_status(line: str) -> dict[str, str]:
     return dict(w.split("=", 1) for w in line.split() if "=" in w)
 
 
+def arm_refusal(status: dict[str, str]) -> str:
+    """Why the target refused to arm, from its status line (`reject`), and what to do when
+    the DAQ is stale because it comes from a source the target does not take: it keeps the
+    DAQ peer it first heard (docs/supervisor.md, DAQ peer filter), so a tunnel restarted under a
+    running target feeds it nothing."""
+    why = status.get("reject", "?").replace("_", " ")
+    foreign = status.get("can_foreign", "0")
+    if why == "DAQ not fresh" and foreign.isdigit() and int(foreign) > 0:
+        why += (f" ({foreign} DAQ datagrams from a source other than the target's DAQ peer: "
+                "a restarted tunnel needs 'sewt load --restart')")
+    return why
+
+
 def fault_names(bits: int) -> str:
     names = [n for i, n in enumerate(FAULTS) if bits & (1 << i)]
     return "|".join(names) or "none"

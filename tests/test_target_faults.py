@@ -126,6 +126,34 @@ def test_forged_daq_from_another_sender_is_dropped_and_the_real_feed_times_out(
         assert st["faults"] == "DAQ_TIMEOUT" and int(st["can_foreign"]) == 10, st
 
 
+def test_arming_on_a_tunnel_restarted_under_the_target_says_what_to_do(
+        target_exe: Path, tmp_path: Path, daq: CanDaq) -> None:
+    """The target keeps the DAQ peer it first heard; a tunnel restarted beside it sends from
+    a new port and feeds it nothing. Arming is refused for a stale DAQ, and the host's
+    refusal names the cause and the remedy (it said only "DAQ not fresh")."""
+    from sewt.host.link import arm_refusal
+
+    root = make_sysfs_tree(tmp_path / "pwm")
+    with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
+        step(t, daq)  # the first tunnel: the target's DAQ peer
+        restarted = can.Bus(interface="sewt-udp", channel=f"127.0.0.1:{t.can_port}")
+        sentinel = [can.Message(arbitration_id=0x555, data=bytes(8), is_extended_id=False)]
+        try:
+            for i in range(10):
+                if i == 5:  # the operator arms on the restarted tunnel
+                    t.command("arm")
+                restarted.send_batch(frames(daq))
+                t.send_frames(sentinel)
+                r = t.tick()
+        finally:
+            restarted.shutdown()
+        assert r.state == "DISARMED" and r.pulse_ns == NEUTRAL, r
+        st = t.status()
+        assert st["reject"] == "DAQ_not_fresh" and int(st["can_foreign"]) == 10, st
+        assert "'sewt load --restart'" in arm_refusal(st)
+    assert arm_refusal({"reject": "DAQ_not_fresh", "can_foreign": "0"}) == "DAQ not fresh"
+
+
 def test_only_the_configured_peer_feeds_the_daq(target_exe: Path, tmp_path: Path,
                                                 daq: CanDaq) -> None:
     """`--can udp:ADDR:PORT=PEER`: frames from 127.0.0.2 never count, from the peer they do."""

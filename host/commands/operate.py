@@ -23,6 +23,7 @@ from sewt.host.commands._common import add_build_dir
 from sewt.host.link import (
     DEG,
     Session,
+    arm_refusal,
     bump,
     command_port,
     connect,
@@ -129,7 +130,7 @@ def run_status(args: argparse.Namespace) -> int:
 
 def _reject_reason(session: Session) -> str:
     line = command_port(session, "status")
-    return parse_status(line).get("reject", "?").replace("_", " ") if line else "see sewt status"
+    return arm_refusal(parse_status(line)) if line else "see sewt status"
 
 
 def _state_anyhow(session: Session) -> str:

@@ -22,6 +22,7 @@ from sewt.errors import UserError
 from sewt.host.link import (
     DEG,
     Session,
+    arm_refusal,
     bump,
     command_port,
     fault_names,
@@ -159,7 +160,7 @@ class Operator:
             why = state
             if read(c, "tm.arm_rejects") > rejects:
                 line = command_port(self.target, "status")
-                why = parse_status(line).get("reject", "?").replace("_", " ") if line else "?"
+                why = arm_refusal(parse_status(line)) if line else "?"
             raise UserError(f"arm refused ({before}): {why}")
         return f"arm: {before} -> {state}"
 
