@@ -105,6 +105,23 @@ def test_arming_checks_every_pwm_channel_now(target_exe: Path, tmp_path: Path,
         assert t.status()["reject"] == "PWM_not_ready"
 
 
+def feed_from_another_sender(t: TargetProcess, daq: CanDaq, steps: int,
+                             **raw: int) -> StepResult:
+    """`steps` lockstep periods fed from a new UDP source (a forger, or a restarted tunnel);
+    the target's own feed sends only a sentinel after them, so each tick waits for the
+    foreign frames to have arrived."""
+    other = can.Bus(interface="sewt-udp", channel=f"127.0.0.1:{t.can_port}")
+    sentinel = [can.Message(arbitration_id=0x555, data=bytes(8), is_extended_id=False)]
+    try:
+        for _ in range(steps):
+            other.send_batch(frames(daq, **raw))
+            t.send_frames(sentinel)
+            r = t.tick()
+    finally:
+        other.shutdown()
+    return r
+
+
 def test_forged_daq_from_another_sender_is_dropped_and_the_real_feed_times_out(
         target_exe: Path, tmp_path: Path, daq: CanDaq) -> None:
     """The real feed pauses; an in-range feed from another port takes its place: dropped,
@@ -112,15 +129,7 @@ def test_forged_daq_from_another_sender_is_dropped_and_the_real_feed_times_out(
     root = make_sysfs_tree(tmp_path / "pwm")
     with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
         active(t, daq)
-        forger = can.Bus(interface="sewt-udp", channel=f"127.0.0.1:{t.can_port}")
-        sentinel = [can.Message(arbitration_id=0x555, data=bytes(8), is_extended_id=False)]
-        try:
-            for _ in range(10):
-                forger.send_batch(frames(daq, balance_mx=2000))
-                t.send_frames(sentinel)  # after the forged frames: the tick waits for it
-                r = t.tick()
-        finally:
-            forger.shutdown()
+        r = feed_from_another_sender(t, daq, 10, balance_mx=2000)
         assert r.state == "FAULT" and r.pulse_ns == NEUTRAL, r
         st = t.status()
         assert st["faults"] == "DAQ_TIMEOUT" and int(st["can_foreign"]) == 10, st
@@ -136,17 +145,9 @@ def test_arming_on_a_tunnel_restarted_under_the_target_says_what_to_do(
     root = make_sysfs_tree(tmp_path / "pwm")
     with TargetProcess(target_exe, f"sysfs:{root}", lockstep=True) as t:
         step(t, daq)  # the first tunnel: the target's DAQ peer
-        restarted = can.Bus(interface="sewt-udp", channel=f"127.0.0.1:{t.can_port}")
-        sentinel = [can.Message(arbitration_id=0x555, data=bytes(8), is_extended_id=False)]
-        try:
-            for i in range(10):
-                if i == 5:  # the operator arms on the restarted tunnel
-                    t.command("arm")
-                restarted.send_batch(frames(daq))
-                t.send_frames(sentinel)
-                r = t.tick()
-        finally:
-            restarted.shutdown()
+        feed_from_another_sender(t, daq, 5)  # the restarted one
+        t.command("arm")  # the operator arms on it
+        r = feed_from_another_sender(t, daq, 5)
         assert r.state == "DISARMED" and r.pulse_ns == NEUTRAL, r
         st = t.status()
         assert st["reject"] == "DAQ_not_fresh" and int(st["can_foreign"]) == 10, st
