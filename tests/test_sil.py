@@ -220,6 +220,19 @@ def test_cli_gust_frequency_override(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "--gust-hz 0.0: expected 0.1 <= Hz <= 100" in capsys.readouterr().err
 
 
+def test_gust_options_on_a_scenario_without_gust_are_flagged(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`sewt sil 2 --gust-hz 3` flew scenario 2 without a word that the option did nothing."""
+    rc = main(["sil", "2", "--json", "--gust-hz", "3", "--gust-amplitude", "1",
+               "--build-dir", str(tmp_path / "b")])
+    cap = capsys.readouterr()
+    assert rc == 0 and json.loads(cap.out)["scenario"] == 2  # the run is unchanged
+    assert ("sewt sil: --gust-hz and --gust-amplitude ignored: scenario 2 has no gust"
+            in cap.err)
+    rc = main(["sil", "3", "--json", "--gust-hz", "8.5", "--build-dir", str(tmp_path / "b")])
+    assert rc == 0 and "ignored" not in capsys.readouterr().err
+
+
 def test_unknown_scenario_is_a_user_error(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         main(["sil", "5"])

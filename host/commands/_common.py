@@ -7,6 +7,7 @@ Imports nothing heavy at module level: the one-shot operator verbs use `add_buil
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -85,16 +86,32 @@ def positive(text: str) -> float:
     return value
 
 
+GUST_HZ_DEFAULT = 8.5  # the first bending mode
+GUST_SCENARIOS = (3, 4)
+
+
 def add_gust_hz(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--gust-hz", type=float, metavar="F", default=8.5,
-                   help="scenarios 3 and 4: gust frequency in Hz (default 8.5, the first "
-                   "bending mode; for a frequency sweep)")
+    p.add_argument("--gust-hz", type=float, metavar="F",
+                   help=f"scenarios 3 and 4: gust frequency in Hz (default {GUST_HZ_DEFAULT:g}, "
+                   "the first bending mode; for a frequency sweep)")
 
 
-def check_gust_hz(hz: float) -> None:
-    """The sweep's range (NaN refused too: the comparison is false)."""
+def gust_hz_of(command: str, scenario: int, args: argparse.Namespace) -> float:
+    """--gust-hz checked against the sweep's range (NaN refused too: the comparison is
+    false). Gust options given for a scenario without a gust are ignored, with a warning
+    rather than an error: such a run exited 0 before and still does, but a sweep over
+    scenarios 1 and 2 must not look as if it flew the gust."""
+    hz = GUST_HZ_DEFAULT if args.gust_hz is None else args.gust_hz
     if not 0.1 <= hz <= 100.0:
         raise UserError(f"--gust-hz {hz}: expected 0.1 <= Hz <= 100")
+    given = [flag for flag, value in (("--gust-hz", args.gust_hz),
+                                      ("--gust-amplitude", getattr(args, "gust_amplitude", None)))
+             if value is not None]
+    if given and scenario not in GUST_SCENARIOS:
+        print(f"{command}: {' and '.join(given)} ignored: scenario {scenario} has no gust "
+              f"(the gust flies in scenarios {' and '.join(map(str, GUST_SCENARIOS))})",
+              file=sys.stderr)
+    return hz
 
 
 def config_of(args: argparse.Namespace) -> Config:
@@ -115,8 +132,6 @@ class Progress:
     is not one — a log file gets a few lines, not thousands of redraws."""
 
     def __init__(self, label: str, total: float | None = None, unit: str = "s") -> None:
-        import sys
-
         self.label, self.total, self.unit = label, total, unit
         self.stream = sys.stderr
         self.tty = self.stream.isatty()

@@ -19,7 +19,7 @@ from typing import Any
 from sewt import outputs, strict_json
 from sewt.errors import UserError
 from sewt.host import live_scenario as live
-from sewt.host.commands._common import Progress, add_build_dir, add_gust_hz, check_gust_hz
+from sewt.host.commands._common import Progress, add_build_dir, add_gust_hz, gust_hz_of
 from sewt.host.link import Session, connect
 
 
@@ -74,10 +74,10 @@ def run(args: argparse.Namespace) -> int:
     from sewt.host.sil import scenarios
     from sewt.host.wing import load_wing
 
-    check_gust_hz(args.gust_hz)
+    gust_hz = gust_hz_of("sewt scenario", args.number, args)
     session = Session.load(args.build_dir)
     amplitude = load_wing(None).gust_amplitude_m_s
-    sc = scenarios.get(args.number, amplitude, args.gust_hz)
+    sc = scenarios.get(args.number, amplitude, gust_hz)
     out = args.out or outputs.check_file(args.build_dir / f"scenario{args.number}.mf4", "recording")
     meta = run_metadata(args.build_dir, scenario=str(args.number), title=sc.title,
                         t_switch_s=f"{sc.t_switch_s:g}", gust_hz=f"{sc.gust_frequency_hz:g}")

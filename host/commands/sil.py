@@ -12,8 +12,8 @@ from sewt.host.commands._common import (
     add_build_dir,
     add_config,
     add_gust_hz,
-    check_gust_hz,
     config_of,
+    gust_hz_of,
 )
 from sewt.host.sil import session
 from sewt.host.wing.model import load_wing
@@ -55,16 +55,16 @@ def run(args: argparse.Namespace) -> int:
     wing = load_wing(args.wing)
     if args.gust_amplitude is not None and not 0.0 < args.gust_amplitude <= 5.0:
         raise UserError(f"--gust-amplitude {args.gust_amplitude}: expected 0 < m/s <= 5")
-    check_gust_hz(args.gust_hz)
+    gust_hz = gust_hz_of("sewt sil", args.scenario, args)
     if args.record is not None:
         from sewt.host.recording import check_writable
 
         check_writable(args.record)  # now, not after the run
     res = session.run(cfg, args.scenario, wing, build_root=args.build_dir,
-                      gust_amplitude_m_s=args.gust_amplitude, gust_frequency_hz=args.gust_hz,
+                      gust_amplitude_m_s=args.gust_amplitude, gust_frequency_hz=gust_hz,
                       record=args.record is not None)
     meta = {"config": str(args.config or "built-in"), "wing": str(args.wing or "built-in"),
-            "gust_hz": repr(args.gust_hz)}
+            "gust_hz": repr(gust_hz)}
     written = session.write_outputs(res, cfg, args.plots, args.trace, args.record, meta)
     if args.json:
         doc = {"scenario": args.scenario, "title": res.scenario.title,
