@@ -152,13 +152,14 @@ def fly(xcp: XcpClient, sc: Any, vwt: str, amplitude: float,
 
 
 def gla_metrics(t: np.ndarray, d: dict[str, np.ndarray], t_switch: float,
-                duration: float) -> dict[str, Any]:
+                duration: float, gust_hz: float | None = None) -> dict[str, Any]:
     """The SIL's GLA figures (host/sil/metrics.gla) from a recording; the switch time is the
     recorded one (the first step the model saw the controller on)."""
     from sewt.host.sil import metrics
 
     flaps = np.column_stack([d[f"flap{i}_cmd_rad"] for i in range(1, 5)]) * D
-    m = metrics.gla(t, d["mx_wt_nm"], flaps, (2.0, t_switch), (t_switch + 4.0, duration))
+    m = metrics.gla(t, d["mx_wt_nm"], flaps, (2.0, t_switch), (t_switch + 4.0, duration),
+                    gust_hz)
     return {**m, "t_switch_s": t_switch}
 
 
@@ -174,7 +175,7 @@ def metrics_of(rec: Any, sc: Any) -> dict[str, Any]:
         if sc.number == 4:  # the engagement the model saw, at its recorded step
             live = dataclasses.replace(sc, t_engage_s=float(t[k]))
             return metrics.compute(trace_of(rec), live, Config())
-        return gla_metrics(t, rec.data, float(t[k]), float(t[-1]))
+        return gla_metrics(t, rec.data, float(t[k]), float(t[-1]), sc.gust_frequency_hz)
     return metrics.compute(trace_of(rec), sc, Config())
 
 

@@ -115,6 +115,26 @@ def test_scenario3_peak_includes_the_switch_on_and_torsion_change() -> None:
     assert not metrics.accepted(3, m, Config())  # the 12° kick fails the 8° bound
 
 
+def test_scenario3_rms_over_whole_gust_periods() -> None:
+    """A 1.6 Hz gust: the 4 s windows hold 6.4 periods, whose std about the window mean is
+    off by a phase-dependent fraction; the moment's amplitude 4 → 1 is a reduction of 0.75
+    exactly once each window is cut to 6 periods (3.75 s = 3750 samples)."""
+    n = 14000
+    t = np.arange(n) * TS
+    mx = 0.3 + np.where(t >= 6.0, 1.0, 4.0) * np.sin(2 * np.pi * 1.6 * t + 0.4)
+    tr = _trace(n, flap3_cmd_rad=mx * 0.01, mx_wt_nm=mx, m_wr_x_nm=mx, m_wr_y_nm=mx)
+    m = metrics.scenario3(tr, scenarios.harmonic_gust(0.5, 1.6), Config())
+    assert m["gla_rms_reduction"] == pytest.approx(0.75, abs=1e-9)
+    assert m["m_wr_x_rms_reduction"] == pytest.approx(0.75, abs=1e-9)
+    assert m["torsion_rms_change"] == pytest.approx(-0.75, abs=1e-9)
+    assert m["rms_window_on_s"] == pytest.approx([10.0, 13.75])
+    assert m["window_on_s"] == [10.0, 14.0]  # the flap figures keep the whole window
+    # at 8.5 Hz the windows are 34 whole periods: nothing is cut
+    m = metrics.scenario3(tr, scenarios.harmonic_gust(0.5), Config())
+    assert m["rms_window_off_s"] == pytest.approx([2.0, 6.0])
+    assert m["rms_window_on_s"] == pytest.approx([10.0, 14.0])
+
+
 def test_scenario3_a_transient_decaying_into_the_window_is_seen_against_its_settled_end() -> None:
     """Flap amplitude 5° at 10 s decaying linearly to 4° at 12 s, then 4°: the window's maximum
     holds the transient (overshoot 0 against it), its last 2 s say 4° (+25 %)."""

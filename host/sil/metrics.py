@@ -117,17 +117,37 @@ def gla_windows(sc: Scenario) -> tuple[tuple[float, float], tuple[float, float]]
     return (2.0, sc.t_switch_s), (sc.t_switch_s + 4.0, sc.duration_s)
 
 
+def whole_periods(t: np.ndarray, window_s: tuple[float, float],
+                  gust_hz: float | None) -> np.ndarray:
+    """The window's samples, cut to the most whole gust periods from its start. The std
+    about the window's mean of a sine over a fraction of a period more is off by up to
+    ≈ 1.5 % for the 4 s windows (1.6 Hz: 6.4 periods), enough to move a closed/open ratio
+    across a bound; at 8.5 Hz the 4 s windows hold 34 periods and nothing is cut."""
+    a, b = window_s
+    if gust_hz is not None and gust_hz > 0:
+        # n periods of samples end half a step before a + n T (34 periods of 8.5 Hz: 4.0 s)
+        b = a + math.floor((b - a) * gust_hz + 1e-6) / gust_hz - 0.5 * _step_s(t)
+    return (t >= a) & (t < b)
+
+
+def _step_s(t: np.ndarray) -> float:
+    return float(t[1] - t[0]) if t.size > 1 else 0.0
+
+
 def gla(t: np.ndarray, mx_nm: np.ndarray, flaps_deg: np.ndarray,
-        off_s: tuple[float, float], on_s: tuple[float, float]) -> dict[str, Any]:
+        off_s: tuple[float, float], on_s: tuple[float, float],
+        gust_hz: float | None = None) -> dict[str, Any]:
     """The GLA figures from a roll moment and flap trace, SIL or recorded alike (one
     definition, so live and SIL results compare like with like). The steady figures use the
-    windows; the peaks take the whole on phase from the switch-on (the end of `off_s`)."""
+    windows (the RMS over their whole gust periods when `gust_hz` is given); the peaks take
+    the whole on phase from the switch-on (the end of `off_s`)."""
     off = (t >= off_s[0]) & (t < off_s[1])
     on = (t >= on_s[0]) & (t < on_s[1])
     switched_on = (t >= off_s[1]) & (t < on_s[1])
     # gust-induced part: the moment about its own mean in each window
-    rms_off = float(np.std(mx_nm[off])) if off.any() else 0.0
-    rms_on = float(np.std(mx_nm[on])) if on.any() else 0.0
+    rms_off_mask, rms_on_mask = whole_periods(t, off_s, gust_hz), whole_periods(t, on_s, gust_hz)
+    rms_off = float(np.std(mx_nm[rms_off_mask])) if rms_off_mask.any() else 0.0
+    rms_on = float(np.std(mx_nm[rms_on_mask])) if rms_on_mask.any() else 0.0
     outer = float(np.abs(flaps_deg[on, 2:]).max()) if on.any() else 0.0
     inner = float(np.abs(flaps_deg[on, :2]).max()) if on.any() else 0.0
     steady = max(outer, inner)
@@ -143,6 +163,8 @@ def gla(t: np.ndarray, mx_nm: np.ndarray, flaps_deg: np.ndarray,
         "mx_gust_rms_on_nm": rms_on,
         "window_off_s": list(off_s),
         "window_on_s": list(on_s),
+        "rms_window_off_s": _span(t, rms_off_mask),
+        "rms_window_on_s": _span(t, rms_on_mask),
         "gla_flap_peak_deg": peak,
         "inner_flap_gla_peak_deg": peak_abs(flaps_deg[switched_on, :2]),
         # the switch-on's flap peak over the steady in-window one, − 1: 0 = no transient
@@ -153,12 +175,19 @@ def gla(t: np.ndarray, mx_nm: np.ndarray, flaps_deg: np.ndarray,
     }
 
 
+def _span(t: np.ndarray, mask: np.ndarray) -> list[float]:
+    """[first, end) of a mask's samples in s: the end is one step past the last."""
+    if not mask.any():
+        return [0.0, 0.0]
+    return [float(t[mask][0]), float(t[mask][-1]) + _step_s(t)]
+
+
 def scenario3(tr: Trace, sc: Scenario, cfg: Config) -> dict[str, Any]:
     (a0, a1), (b0, b1) = gla_windows(sc)
     t = tr.t_s
-    off = (t >= a0) & (t < a1)
-    on = (t >= b0) & (t < b1)
-    m = gla(t, tr["mx_wt_nm"], _flaps(tr), (a0, a1), (b0, b1))
+    off = whole_periods(t, (a0, a1), sc.gust_frequency_hz)
+    on = whole_periods(t, (b0, b1), sc.gust_frequency_hz)
+    m = gla(t, tr["mx_wt_nm"], _flaps(tr), (a0, a1), (b0, b1), sc.gust_frequency_hz)
     m["m_wr_x_rms_reduction"] = 1.0 - float(np.std(tr.m_wr_x_nm[on]) / np.std(tr.m_wr_x_nm[off]))
     m["gust_amplitude_m_s"] = float(np.abs(tr.gust_m_s[off]).max())
     m["gust_frequency_hz"] = sc.gust_frequency_hz
