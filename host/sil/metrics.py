@@ -141,7 +141,6 @@ def gla(t: np.ndarray, mx_nm: np.ndarray, flaps_deg: np.ndarray,
     definition, so live and SIL results compare like with like). The steady figures use the
     windows (the RMS over their whole gust periods when `gust_hz` is given); the peaks take
     the whole on phase from the switch-on (the end of `off_s`)."""
-    off = (t >= off_s[0]) & (t < off_s[1])
     on = (t >= on_s[0]) & (t < on_s[1])
     switched_on = (t >= off_s[1]) & (t < on_s[1])
     # gust-induced part: the moment about its own mean in each window
