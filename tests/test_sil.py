@@ -245,8 +245,9 @@ def test_gla_amplifies_nowhere_in_the_time_domain(cfg: Config, instances) -> Non
     roll-moment RMS ≤ 1.2 where the linear sweep of `sewt analyze` puts its largest
     amplification, across the outer loop's hump (1–3 Hz), on each flank of the GLA notch and
     at the band's end. The linear sweep alone missed it once: 1.198 at 1.59 Hz, and the SIL
-    read 1.203 at 1.6 Hz (1.187 at 1.59 Hz: the RMS over 4 s windows moves by ≈ 1.5 % with
-    the number of periods in them, so one frequency is not enough)."""
+    read 1.203 at 1.6 Hz (1.187 at 1.59 Hz: the RMS over 4 s windows moved by ≈ 1.5 % with
+    the fraction of a period in them, until metrics.whole_periods cut them to whole periods;
+    and one frequency is not enough)."""
     from sewt.codegen.chain import build_definitions
     from sewt.codegen.synthesis import closed_loop as cl
     from sewt.codegen.synthesis import loop_analysis as la
