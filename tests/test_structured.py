@@ -14,6 +14,7 @@ from sewt.codegen.config import default_config
 from sewt.codegen.design_file import load_design
 from sewt.codegen.synthesis import loop_analysis as la
 from sewt.codegen.synthesis import structured as st
+from sewt.host.sil import verify
 from sewt.host.wing import load_wing
 
 TS = 0.001
@@ -129,22 +130,48 @@ def test_d_scaling_survives_scales_beyond_the_float_range() -> None:
     assert robust.mu_upper(m)[0] == pytest.approx(0.5, rel=1e-3)
 
 
-@pytest.mark.slow
-def test_structured_design_for_a_wing_at_another_airspeed(tmp_path, capsys) -> None:
-    """A lab at 20 m/s designs its own loop: `sewt design --method structured --wing`
-    writes a robustly stable design (it stopped in the μ bound's SVD before)."""
+def _wing_at_20_m_s(tmp_path):
     from pathlib import Path
-
-    from sewt.host.cli import main
 
     src = Path(__file__).parents[1] / "host" / "wing" / "wing_default.toml"
     text = src.read_text()
     assert "velocity_m_s = 30.0" in text
     wing = tmp_path / "wing_20ms.toml"
     wing.write_text(text.replace("velocity_m_s = 30.0", "velocity_m_s = 20.0"))
-    out = tmp_path / "d.json"
+    return wing
+
+
+@pytest.mark.slow
+def test_structured_design_for_a_wing_at_another_airspeed(tmp_path, capsys) -> None:
+    """A lab at 20 m/s designs its own loop: `sewt design --method structured --wing`
+    writes a robustly stable design (it stopped in the μ bound's SVD before)."""
+    from sewt.host.cli import main
+
+    wing, out = _wing_at_20_m_s(tmp_path), tmp_path / "d.json"
     assert main(["design", "--method", "structured", "--wing", str(wing), "--out", str(out)]) == 0
     assert load_design(str(out), TS).metadata["robustly_stable"] is True
+
+
+@pytest.mark.slow
+def test_design_verify_flies_the_scenarios_and_says_which_fails(tmp_path, capsys) -> None:
+    """`--verify`: the new design through SIL scenarios 1–4 on its wing. At 20 m/s without
+    re-tuning the GLA (its parameters are the 30 m/s wing's) scenario 3 reduces the gust
+    moment by 0.64 < 0.66: exit 1, and the JSON and the text say it is scenario 3."""
+    import json
+
+    from sewt.host.cli import main
+
+    wing, out = _wing_at_20_m_s(tmp_path), tmp_path / "d.json"
+    assert main(["design", "--method", "structured", "--wing", str(wing), "--out", str(out),
+                 "--verify", "--build-dir", str(tmp_path / "b"), "--json"]) == 1
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["robustly_stable"] is True and doc["sil_accepted"] is False
+    verdicts = {n: r["accepted"] for n, r in doc["sil"].items()}
+    assert verdicts == {"1": True, "2": True, "3": False, "4": True}
+    assert doc["sil"]["3"]["gla_rms_reduction"] < 0.66
+    text = "\n".join(verify.lines(doc["sil"]))  # the text output's lines
+    assert "  sil 3: NOT accepted (gla_rms_reduction ≥ 0.66" in text
+    assert "  sil 1: accepted; phi_overshoot_deg" in text
 
 
 def test_tuning_reports_each_evaluation(wing, tmp_path) -> None:

@@ -1,4 +1,4 @@
-"""sewt design [--config FILE] [--out FILE] [--wing FILE] [--name NAME] [--json]"""
+"""sewt design [--config FILE] [--out FILE] [--wing FILE] [--name NAME] [--verify] [--json]"""
 
 from __future__ import annotations
 
@@ -27,7 +27,8 @@ from sewt.codegen.synthesis.run import (
     weights_of,
 )
 from sewt.errors import UserError
-from sewt.host.commands._common import Progress, add_config, config_of
+from sewt.host.commands._common import Progress, add_build_dir, add_config, config_of
+from sewt.host.sil import verify
 from sewt.host.wing.model import WingModel, load_wing
 
 _SHOWN = [
@@ -78,6 +79,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "synthesising one (the shipped default: --from robust)")
     p.add_argument("--tune-evaluations", type=int, default=lt.MAX_EVALUATIONS, metavar="N",
                    help=f"closed-loop evaluations of the tuning (default {lt.MAX_EVALUATIONS})")
+    p.add_argument("--verify", action="store_true",
+                   help="then fly SIL scenarios 1-4 with the new design on the wing (what "
+                   "`sewt sil N --wing W` says with a config naming the design) and report "
+                   "each one's acceptance; exit 1 when one is not accepted")
+    add_build_dir(p)
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -129,11 +135,15 @@ def run(args: argparse.Namespace) -> int:
         design = lt.tuned_design(design, res, args.name, label, wing)
         s = design.metadata
     design.save(args.out)
+    flown = _verify(args, cfg, wing) if args.verify else {}
+    flown_ok = all(r["accepted"] for r in flown.values())
     if args.json:
         shown = {k: s.get(k) for k in _SHOWN}
         if "loop_tuning" in s:
             shown["loop_tuning"] = {k: v for k, v in s["loop_tuning"].items()
                                     if k != "corner_figures"}
+        if flown:
+            shown |= {"sil": flown, "sil_accepted": flown_ok}
         print(strict_json.dumps(shown | {"out": str(args.out)}))
     else:
         for k in _SHOWN:
@@ -148,7 +158,15 @@ def run(args: argparse.Namespace) -> int:
               f"{s['mu_rs_upper_bound_discrete']:.3f} < 1)" if s["robustly_stable"] else
               f"  {verdict}: μ upper bound {s['mu_rs_upper_bound_discrete']:.3f} >= 1")
         print(f"wrote {args.out}")
-    return 0 if s["robustly_stable"] else 1
+        for line in verify.lines(flown):
+            print(line)
+    return 0 if s["robustly_stable"] and flown_ok else 1
+
+
+def _verify(args: argparse.Namespace, cfg: Config, wing: WingModel) -> dict[str, Any]:
+    with Progress("sewt design: SIL scenarios with the new design", total=len(verify.SCENARIOS),
+                  unit="scenarios") as progress:
+        return verify.fly(cfg, Path(args.out), wing, Path(args.build_dir), progress.update)
 
 
 def _structured(args: argparse.Namespace, cfg: Config, wing: WingModel,
