@@ -351,8 +351,9 @@ def test_scenario3_live_gla_reduction_agrees_with_sil(
 def test_live_gust_sweep_point_amplifies_no_more_than_the_sil(
         rig: Rig, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """Issue 11's sweep on the live processes: `sewt scenario run 3 --gust-hz 1.6`, at the
-    outer loop's hump, where the SIL's closed/open is largest (1.165). The live figure is the
-    SIL's (measured 1.173) and within the 1.2 bound; the tunnel played the asked frequency."""
+    outer loop's hump, where the SIL's closed/open is largest (1.1595). The live figure is the
+    SIL's (measured 1.1596; 1.173 against 1.165 before the RMS was taken over whole gust
+    periods) and within the 1.2 bound; the tunnel played the asked frequency."""
     from sewt.host.recording import read_mf4
 
     _, out, _ = _run(["sil", "3", "--json", "--gust-hz", "1.6", "--config", str(rig.config),
@@ -367,7 +368,7 @@ def test_live_gust_sweep_point_amplifies_no_more_than_the_sil(
     assert live["samples_lost"] == 0 and "FAULT" not in live["states"], err
     assert read_mf4(rec).meta["gust_hz"] == "1.6"
     ratio = 1.0 - live["gla_rms_reduction"]
-    assert abs(ratio - sil) <= 0.03, (ratio, sil)
+    assert abs(ratio - sil) <= 0.01, (ratio, sil)
     assert ratio <= 1.2
 
 
