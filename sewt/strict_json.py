@@ -26,3 +26,10 @@ def finite_or_null(v: Any) -> Any:
 
 def dumps(doc: Any, **kwargs: Any) -> str:
     return json.dumps(finite_or_null(doc), allow_nan=False, **kwargs)
+
+
+def loads(text: str) -> Any:
+    """Parse as strict JSON: `Infinity`, `-Infinity` and `NaN` are refused (ValueError)."""
+    def refuse(name: str) -> Any:
+        raise ValueError(f"not JSON: {name}")
+    return json.loads(text, parse_constant=refuse)

@@ -3,12 +3,12 @@ against each other, the envelope against a loop known to go unstable."""
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
 
+from sewt import strict_json
 from sewt.codegen.chain import build_definitions
 from sewt.codegen.config import Config, ErrorController, InnerLoop, default_config
 from sewt.codegen.synthesis import closed_loop as cl
@@ -127,11 +127,7 @@ def test_trim_point_is_at_rest(lin) -> None:
 
 def test_analyze_json_has_the_contract_keys(capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["analyze", "--json"])
-
-    def not_json(name: str) -> None:
-        raise AssertionError(f"--json printed {name}: not JSON")
-
-    res = json.loads(capsys.readouterr().out, parse_constant=not_json)
+    res = strict_json.loads(capsys.readouterr().out)  # refuses Infinity/NaN
     for key in ("disk_margin_simultaneous_db", "disk_margin_loop_at_a_time_db",
                 "common_gain_margin_db", "spectral_radius", "envelope_points",
                 "envelope_unstable_points", "envelope_unstable", "gla_amplification_max",

@@ -9,11 +9,7 @@ import pytest
 
 from sewt import strict_json
 
-
-def _strict(text: str) -> object:
-    def refuse(name: str) -> float:
-        raise ValueError(f"not JSON: {name}")
-    return json.loads(text, parse_constant=refuse)
+_strict = strict_json.loads
 
 
 def test_non_finite_figures_become_null_at_any_depth() -> None:

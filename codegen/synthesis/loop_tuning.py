@@ -250,6 +250,18 @@ class TuningResult:
     time_s: float
 
 
+class EvaluationCounter:
+    """Counts a tuning's closed-loop evaluations and reports each (`sewt design` progress)."""
+
+    def __init__(self, on_evaluation: Callable[[int], None] | None) -> None:
+        self.n, self.on_evaluation = 0, on_evaluation
+
+    def __call__(self) -> None:
+        self.n += 1
+        if self.on_evaluation is not None:
+            self.on_evaluation(self.n)
+
+
 def tune(cfg: Config, design: Design, wing: WingModel, path: str,
          start: LoopParams | None = None, max_evaluations: int = MAX_EVALUATIONS,
          on_evaluation: Callable[[int], None] | None = None) -> TuningResult:
@@ -265,13 +277,10 @@ def tune(cfg: Config, design: Design, wing: WingModel, path: str,
         prm = replace(start, **{k: float(math.exp(v)) for k, v in zip(names, x, strict=True)})
         return replace(prm, outer_pole_1_s=max(prm.outer_pole_1_s, OUTER_POLE_MIN_1_S))
 
-    evaluations = 0
+    count = EvaluationCounter(on_evaluation)
 
     def f(x: np.ndarray) -> float:
-        nonlocal evaluations
-        evaluations += 1
-        if on_evaluation is not None:
-            on_evaluation(evaluations)
+        count()
         prm = params_of(x)
         try:
             o = evaluate(cfg, design, wing, prm, path)

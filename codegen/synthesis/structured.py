@@ -234,13 +234,10 @@ def tune(cfg: Config, wing: WingModel, path: str, start: StructuredParams | None
                 for k, v in zip(TUNED, x, strict=True)}
         return replace(start, **vals)
 
-    evaluations = 0
+    count = lt.EvaluationCounter(on_evaluation)
 
     def f(x: np.ndarray) -> float:
-        nonlocal evaluations
-        evaluations += 1
-        if on_evaluation is not None:
-            on_evaluation(evaluations)
+        count()
         p = params_of(x)
         # bounds: W_ref not far above the paper's band, the integral's low-pass below the
         # mode (else the inner flaps join the GLA, which scenario 3 rejects)
