@@ -4,11 +4,14 @@ the generated library in the SIL loop with the stand-in wing, and the chained mo
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from sewt.codegen.config import DEG, Config
+from sewt.codegen.chain import build_definitions
+from sewt.codegen.config import DEG, Config, InnerLoop
+from sewt.codegen.synthesis import closed_loop as cl
 from sewt.host.sil import runner, scenarios, session
 from sewt.host.wing import load_wing
 
@@ -51,6 +54,29 @@ def test_rate_limit_holds_for_every_stick_profile(instances, name: str) -> None:
     assert p_ref.max() <= LIMIT_DEG_S * DEG  # exactly, no tolerance
     assert np.abs(tr["p_rad_s"]).max() <= 1.1 * LIMIT_DEG_S * DEG
     assert np.abs(tr["phi_rad"]).max() <= 61.0 * DEG
+
+
+@pytest.mark.slow
+def test_scenario1_acceptance_catches_the_limit_cycle_it_is_named_for(instances,
+                                                                       tmp_path) -> None:
+    """Issue 11: the first wave's design (H∞ `robust`, outer loop (s + 1)³) with the flaps
+    ×1.7 limit-cycled at ±15° in `sewt sil 1 --wing`. The real SIL flies it again: scenario
+    1's acceptance must fail on the limit cycle (and the rate), the linear loop of `sewt
+    analyze` must call the same wing unstable, and the shipped default flies it accepted."""
+    text = (Path(__file__).parents[1] / "host" / "wing" / "wing_default.toml").read_text()
+    assert "cl_delta_per_rad = 1.65\n" in text
+    (tmp_path / "strong.toml").write_text(text.replace("cl_delta_per_rad = 1.65\n",
+                                                       f"cl_delta_per_rad = {1.65 * 1.7!r}\n"))
+    strong = load_wing(str(tmp_path / "strong.toml"))
+    old = Config(inner_loop=InnerLoop(design_file="robust"))
+    res = session.run(old, 1, strong, runner.library_instances(old, tmp_path))
+    assert res.metrics["limit_cycle"] >= 10.0 and res.metrics["no_limit_cycle"] is False
+    assert res.metrics["p_max_deg_s"] > 1.1 * LIMIT_DEG_S and not res.accepted
+    lw = cl.lift_wing(strong, old.timing.ts_s)
+    assert cl.close(cl.linearize_chain(build_definitions(old)), lw).spectral_radius() > 1.0
+    new = session.run(Config(), 1, strong, instances)
+    assert new.accepted and new.metrics["limit_cycle"] < 0.5
+    assert cl.close(cl.linearize_chain(build_definitions(Config())), lw).spectral_radius() < 1.0
 
 
 @pytest.fixture(scope="module")
