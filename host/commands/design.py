@@ -48,7 +48,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "uncertainty) for the wing, synthesise H∞ with SLICOT SB10FD (own γ search; "
         "closed loop and norm re-checked), bound μ for robust stability, reduce by "
         "balanced truncation, discretise (Tustin, Ts of the config), re-check the discrete "
-        "loop with the delay, and write the design file. Exit 0 when robustly stable.",
+        "loop with the delay, and write the design file. Exit 0 when robustly stable "
+        "(with --verify: and every SIL scenario accepted).",
     )
     add_config(p)
     p.add_argument("--wing", metavar="FILE", help="wing model (.toml, .mat, .npz)")
