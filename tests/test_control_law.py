@@ -79,6 +79,35 @@ def test_scenario1_acceptance_catches_the_limit_cycle_it_is_named_for(instances,
     assert cl.close(cl.linearize_chain(build_definitions(Config())), lw).spectral_radius() < 1.0
 
 
+def _random_profile(rng: np.random.Generator) -> Callable[[float], float]:
+    """12 s of stick: segments of 0.05–7 s at full, neutral or any rate within ±25 °/s
+    (beyond the limit too), stepped or moved at a random hand's slew (30–300 °/s²)."""
+    t, segs = 0.0, []
+    while t < 12.0:
+        d = float(rng.choice([0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 3.0, 5.0])) * rng.uniform(0.5, 1.5)
+        segs.append((T0 + t, T0 + t + d, float(rng.choice([-15.0, 15.0, 0.0,
+                                                           rng.uniform(-25.0, 25.0)]))))
+        t += d
+    if rng.uniform() < 0.5:
+        return scenarios._slewed(segs, T0 + 15.0, rng.uniform(30.0, 300.0))
+    return lambda tt: next((r for a, b, r in segs if a <= tt < b), 0.0) * DEG
+
+
+@pytest.mark.slow
+def test_rate_limit_holds_for_random_stick_profiles(instances) -> None:
+    """Issue 11's bounds over profiles nobody chose (fixed seed, so a failure reproduces):
+    p_ref never above the stick limit, p within 1.1 × it, Φ within the bank limit + 1°.
+    240 such profiles measured: p_ref ≤ 14.9999999, p ≤ 15.24 °/s, |Φ| ≤ 60.66°."""
+    rng = np.random.default_rng(11)
+    for i in range(24):
+        sc = scenarios.Scenario(1, f"random {i}", 18.0, _random_profile(rng), scenarios._zero,
+                                scenarios._on, scenarios._on)
+        tr = runner.run(Config(), load_wing(), sc, instances)
+        assert np.abs(tr["phi_dot_ref_rad_s"]).max() <= LIMIT_DEG_S * DEG, i
+        assert np.abs(tr["p_rad_s"]).max() <= 1.1 * LIMIT_DEG_S * DEG, i
+        assert np.abs(tr["phi_rad"]).max() <= 61.0 * DEG, i
+
+
 @pytest.fixture(scope="module")
 def full_stick(instances) -> runner.Trace:
     return session.run(Config(), 1, load_wing(), instances).trace
