@@ -1,8 +1,8 @@
 """A design file flown through the SIL scenarios on its wing (`sewt design --verify`): what
 `sewt sil N --config C --wing W` says for each N, C naming the design, without writing C.
 A design tuned on the linear loop can still fail a scenario's acceptance, whose figures are
-taken in the time domain (20 m/s wing, `--tune-loop`: inner/outer GLA flap 0.053 in the
-SIL where the tuning's 8.5 Hz figure said 0.045)."""
+taken in the time domain (20 m/s wing, `--tune-loop`: inner/outer GLA flap 0.065 in the
+SIL where the tuning's 8.5 Hz figure said 0.053)."""
 
 from __future__ import annotations
 
